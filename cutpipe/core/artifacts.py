@@ -1,0 +1,362 @@
+"""The artifact store: versioned, content-addressed, atomically written folders.
+
+An artifact is a folder ``<store>/<kind>-<key16>/`` holding its tables
+(``<table>.parquet``) or arrays (``<name>.npz``) and ``manifest.json``. The
+*key* hashes the kind, its schema version, the parameters and the content
+hashes of the inputs, so the same inputs and parameters find the same folder
+and the work is skipped. The *content hash* hashes the data files, so a
+consumer can name exactly what it read.
+
+Writes go to a hidden temporary folder inside the store and are renamed into
+place at the end: a failed run leaves nothing behind, and an artifact that
+already exists is never overwritten (two parallel jobs that compute the same
+key both finish; the first rename wins, the second result is dropped).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import hashlib
+import io
+import json
+import os
+import shutil
+import uuid
+from collections.abc import Callable, Collection, Mapping
+from dataclasses import dataclass, field
+from datetime import UTC, datetime
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pyarrow as pa
+import pyarrow.parquet as pq
+
+from cutpipe import __version__
+from cutpipe.core.errors import ArtifactError, SchemaVersionError
+from cutpipe.core.schemas import KINDS, READABLE_VERSIONS, KindSpec
+
+__all__ = [
+    "Artifact",
+    "ArtifactData",
+    "InputRef",
+    "Store",
+    "canonical_json",
+    "hash_path",
+    "open_artifact",
+]
+
+MANIFEST = "manifest.json"
+_BLOCK = 1 << 20
+
+
+def canonical_json(obj: Any) -> str:
+    """JSON with sorted keys and no whitespace: the form that is hashed."""
+    return json.dumps(obj, sort_keys=True, separators=(",", ":"), allow_nan=False)
+
+
+def hash_path(path: Path) -> str:
+    """sha256 of a file's bytes, or of a folder's files (relative names and bytes, sorted)."""
+    h = hashlib.sha256()
+    files = [path] if path.is_file() else sorted(p for p in path.rglob("*") if p.is_file())
+    for f in files:
+        if f is not path:
+            h.update(f.relative_to(path).as_posix().encode() + b"\0")
+        with f.open("rb") as fh:
+            while block := fh.read(_BLOCK):
+                h.update(block)
+    return h.hexdigest()
+
+
+@dataclass(frozen=True)
+class InputRef:
+    """An input of a stage: where it was read from and the hash of its content."""
+
+    path: str
+    content_hash: str
+
+    @classmethod
+    def of_file(cls, path: Path) -> InputRef:
+        return cls(str(path), hash_path(path))
+
+
+@dataclass
+class ArtifactData:
+    """What a stage returns: the data of one artifact, before it is written."""
+
+    kind: str
+    tables: dict[str, pa.Table] = field(default_factory=dict)
+    arrays: dict[str, dict[str, np.ndarray]] = field(default_factory=dict)
+    report: dict[str, Any] = field(default_factory=dict)
+
+
+def _spec(kind: str, where: str) -> KindSpec:
+    spec = KINDS.get(kind)
+    if spec is None:
+        raise ArtifactError(f"{where}: unknown artifact kind {kind!r}; known: {', '.join(KINDS)}")
+    return spec
+
+
+def _key(kind: str, params: Mapping[str, Any], inputs: Mapping[str, InputRef]) -> str:
+    spec = _spec(kind, "store")
+    blob = canonical_json(
+        {
+            "kind": kind,
+            "schema_version": spec.version,
+            "cutpipe_version": __version__,
+            "params": params,
+            "inputs": {name: ref.content_hash for name, ref in sorted(inputs.items())},
+        }
+    )
+    return hashlib.sha256(blob.encode()).hexdigest()
+
+
+def _write_parquet(table: pa.Table, path: Path) -> None:
+    pq.write_table(table, path, compression="zstd", write_statistics=True)
+
+
+def _write_npz(arrays: Mapping[str, np.ndarray], path: Path) -> None:
+    for name, a in arrays.items():
+        if a.dtype == object:
+            raise TypeError(f"array {name!r} has dtype object; npz artifacts hold no pickles")
+    buf = io.BytesIO()
+    np.savez(buf, **{k: arrays[k] for k in sorted(arrays)})
+    path.write_bytes(buf.getvalue())
+
+
+class Artifact:
+    """A written artifact, opened for reading; its manifest already checked."""
+
+    def __init__(self, path: Path, manifest: dict[str, Any], spec: KindSpec) -> None:
+        self.path = path
+        self.manifest = manifest
+        self.spec = spec
+
+    @property
+    def kind(self) -> str:
+        return str(self.manifest["kind"])
+
+    @property
+    def content_hash(self) -> str:
+        return str(self.manifest["content_hash"])
+
+    @property
+    def report(self) -> dict[str, Any]:
+        return dict(self.manifest.get("report", {}))
+
+    def has_table(self, name: str) -> bool:
+        return (self.path / f"{name}.parquet").is_file()
+
+    def table(self, name: str) -> pa.Table:
+        """Read a table and check it against the kind's published field list."""
+        file = self.path / f"{name}.parquet"
+        if not file.is_file():
+            raise ArtifactError(f"{self.path}: {self.kind} artifact has no table {name!r}")
+        try:
+            table = pq.read_table(file)
+        except (OSError, pa.ArrowException) as err:
+            raise ArtifactError(f"{file}: unreadable Parquet table ({err})") from err
+        return conform_table(table, self.spec, name, str(file))
+
+    def arrays(self, name: str) -> dict[str, np.ndarray]:
+        file = self.path / f"{name}.npz"
+        if not file.is_file():
+            raise ArtifactError(f"{self.path}: {self.kind} artifact has no arrays {name!r}")
+        try:
+            with np.load(file, allow_pickle=False) as npz:
+                return {k: npz[k] for k in npz.files}
+        except (OSError, ValueError) as err:
+            raise ArtifactError(f"{file}: unreadable npz ({err})") from err
+
+
+def conform_table(table: pa.Table, spec: KindSpec, name: str, where: str) -> pa.Table:
+    """Select and order the published columns of ``name``, casting where that is lossless.
+
+    Extra columns written by another program are dropped; a missing column or
+    one of an incompatible type is refused, naming it.
+    """
+    tspec = spec.table(name)
+    cols = []
+    for f in tspec.fields:
+        if f.name not in table.column_names:
+            raise ArtifactError(f"{where}: table {name!r} has no column {f.name!r}")
+        col = table.column(f.name)
+        if col.type != f.type:
+            try:
+                col = col.cast(f.type, safe=True)
+            except (pa.ArrowInvalid, pa.ArrowNotImplementedError) as err:
+                raise ArtifactError(
+                    f"{where}: column {f.name!r} of table {name!r} is {col.type}, expected {f.type}"
+                ) from err
+        if not f.nullable and col.null_count:
+            raise ArtifactError(
+                f"{where}: column {f.name!r} of table {name!r} has {col.null_count} null values"
+            )
+        cols.append(col)
+    return pa.Table.from_arrays(cols, schema=tspec.arrow_schema())
+
+
+def _check_manifest(path: Path, manifest: Any) -> KindSpec:
+    where = str(path / MANIFEST)
+    if not isinstance(manifest, dict) or "kind" not in manifest:
+        raise ArtifactError(f"{where}: not a cutpipe manifest (no 'kind')")
+    spec = _spec(str(manifest["kind"]), where)
+    version = manifest.get("schema_version")
+    if not isinstance(version, int):
+        raise ArtifactError(f"{where}: schema_version missing or not an integer")
+    if version not in READABLE_VERSIONS[spec.kind]:
+        newer = version > spec.version
+        raise SchemaVersionError(
+            f"{where}: {spec.kind} schema version {version} is "
+            + ("newer than this cutpipe reads" if newer else "unknown to this cutpipe")
+            + f" (reads {', '.join(map(str, READABLE_VERSIONS[spec.kind]))})"
+            + ("; upgrade cutpipe" if newer else "")
+        )
+    return spec
+
+
+def open_artifact(path: Path, kind: str | Collection[str] | None = None) -> Artifact:
+    """Open an artifact folder, check its manifest, schema version and file hashes.
+
+    Parameters
+    ----------
+    path : the artifact folder (or its ``manifest.json``)
+    kind : the kind(s) the caller accepts; ``None`` accepts any known kind
+    """
+    path = Path(path)
+    if path.name == MANIFEST:
+        path = path.parent
+    mfile = path / MANIFEST
+    if not mfile.is_file():
+        raise ArtifactError(f"{path}: not an artifact (no {MANIFEST})")
+    try:
+        manifest = json.loads(mfile.read_text())
+    except (OSError, ValueError) as err:
+        raise ArtifactError(f"{mfile}: unreadable manifest ({err})") from err
+    spec = _check_manifest(path, manifest)
+    if kind is not None:
+        kinds = {kind} if isinstance(kind, str) else set(kind)
+        if spec.kind not in kinds:
+            raise ArtifactError(
+                f"{path}: expected an artifact of kind {' or '.join(sorted(kinds))}, "
+                f"got {spec.kind}"
+            )
+    for name, digest in manifest.get("files", {}).items():
+        f = path / name
+        if not f.is_file():
+            raise ArtifactError(f"{path}: data file {name} listed in the manifest is missing")
+        if hash_path(f) != digest:
+            raise ArtifactError(f"{f}: content does not match its manifest hash (modified?)")
+    return Artifact(path, manifest, spec)
+
+
+class Store:
+    """A folder of artifacts (the ``--out DIR`` of every command)."""
+
+    def __init__(self, root: Path) -> None:
+        self.root = Path(root)
+
+    def path_for(self, kind: str, key: str) -> Path:
+        return self.root / f"{kind}-{key[:16]}"
+
+    def lookup(self, kind: str, key: str) -> Artifact | None:
+        """The artifact of this key if it exists and is intact, else None."""
+        path = self.path_for(kind, key)
+        if not (path / MANIFEST).is_file():
+            return None
+        try:
+            art = open_artifact(path, kind)
+        except ArtifactError:
+            return None
+        return art if art.manifest.get("key") == key else None
+
+    def run(
+        self,
+        kind: str,
+        params: Mapping[str, Any],
+        inputs: Mapping[str, InputRef],
+        compute: Callable[[], ArtifactData],
+    ) -> tuple[Artifact, bool]:
+        """Return the artifact of (kind, params, inputs), computing it only if absent.
+
+        Returns
+        -------
+        artifact, skipped : skipped is True when an existing artifact was reused
+        """
+        key = _key(kind, params, inputs)
+        found = self.lookup(kind, key)
+        if found is not None:
+            return found, True
+        data = compute()
+        if data.kind != kind:
+            raise TypeError(f"stage returned a {data.kind} artifact, expected {kind}")
+        return self.write(data, key=key, params=params, inputs=inputs), False
+
+    def write(
+        self,
+        data: ArtifactData,
+        *,
+        key: str,
+        params: Mapping[str, Any],
+        inputs: Mapping[str, InputRef],
+    ) -> Artifact:
+        """Write ``data`` atomically; an existing artifact of the same key is kept."""
+        spec = _spec(data.kind, str(self.root))
+        final = self.path_for(data.kind, key)
+        self.root.mkdir(parents=True, exist_ok=True)
+        tmp = self.root / f".tmp-{data.kind}-{os.getpid()}-{uuid.uuid4().hex[:8]}"
+        tmp.mkdir()
+        try:
+            tables: dict[str, Any] = {}
+            for name, table in sorted(data.tables.items()):
+                table = conform_table(table, spec, name, f"{data.kind} table {name!r}")
+                _write_parquet(table, tmp / f"{name}.parquet")
+                tables[name] = {
+                    "rows": table.num_rows,
+                    "fields": [f.describe() for f in spec.table(name).fields],
+                }
+            for name, arrays in sorted(data.arrays.items()):
+                _write_npz(arrays, tmp / f"{name}.npz")
+            files = {p.name: hash_path(p) for p in sorted(tmp.iterdir())}
+            content = hashlib.sha256(canonical_json(files).encode()).hexdigest()
+            manifest = {
+                "kind": data.kind,
+                "schema_version": spec.version,
+                "cutpipe_version": __version__,
+                "created": datetime.now(UTC).isoformat(timespec="seconds"),
+                "key": key,
+                "content_hash": content,
+                "params": dict(params),
+                "inputs": {n: vars(ref) for n, ref in sorted(inputs.items())},
+                "files": files,
+                "tables": tables,
+                "report": data.report,
+            }
+            text = json.dumps(manifest, indent=2, sort_keys=True, allow_nan=False) + "\n"
+            (tmp / MANIFEST).write_text(text)
+            for p in tmp.iterdir():
+                with p.open("rb") as fh:
+                    os.fsync(fh.fileno())
+            if final.exists() and self.lookup(data.kind, key) is None:
+                # A damaged folder of this key (not an intact artifact): set it aside.
+                final.rename(final.with_name(f".damaged-{final.name}-{uuid.uuid4().hex[:8]}"))
+            try:
+                os.rename(tmp, final)
+            except OSError:
+                if not (final / MANIFEST).is_file():
+                    raise
+                # Another job wrote the same key first: keep its artifact.
+        finally:
+            if tmp.exists():
+                shutil.rmtree(tmp, ignore_errors=True)
+        with contextlib.suppress(OSError):
+            _fsync_dir(self.root)
+        return open_artifact(final, data.kind)
+
+
+def _fsync_dir(path: Path) -> None:
+    fd = os.open(path, os.O_RDONLY)
+    try:
+        os.fsync(fd)
+    finally:
+        os.close(fd)

@@ -1,0 +1,224 @@
+"""The TOML configuration of DESIGN.md, validated field by field.
+
+A file names only what differs from the defaults. Unknown keys in a known
+table are refused (a misspelt key must not be silently ignored); tables of
+stages this version does not have yet are kept as they are for those stages.
+"""
+
+from __future__ import annotations
+
+import tomllib
+from collections.abc import Mapping
+from dataclasses import asdict, dataclass, field, fields, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from cutpipe.core.camera import MarkerSpec
+from cutpipe.core.errors import ConfigError
+
+__all__ = ["ROLES", "Config", "IngestParams", "TopicMap", "load_config"]
+
+#: Roles of a recording whose topic ingest looks for (DESIGN.md, Recordings).
+ROLES: tuple[str, ...] = ("wrench", "flange_pose", "joint_states", "cam1", "cam2")
+
+#: Stage tables that later stages read; kept verbatim until then.
+STAGE_TABLES = ("calibrate", "align", "fit", "simulate", "view", "report", "run")
+
+
+@dataclass(frozen=True)
+class TopicMap:
+    """Topic names by role; defaults as in DESIGN.md."""
+
+    cam1_image: str = "/cam1/image_raw/compressed"
+    cam1_info: str = "/cam1/camera_info"
+    cam2_image: str = "/cam2/image_raw/compressed"
+    cam2_info: str = "/cam2/camera_info"
+    wrench: str = "/ft_sensor/wrench"
+    flange_pose: str = "/robot/flange_pose"
+    joint_states: str = "/joint_states"
+
+    def image(self, camera: str) -> str:
+        return str(getattr(self, f"{camera}_image"))
+
+    def info(self, camera: str) -> str:
+        return str(getattr(self, f"{camera}_info"))
+
+
+@dataclass(frozen=True)
+class IngestParams:
+    """``[ingest]``: which roles must be present, and detection parallelism.
+
+    ``require`` lists roles (``wrench``, ``flange_pose``, ``joint_states``,
+    ``cam1``, ``cam2``) whose absence is fatal; by default a recording only
+    needs one of them. ``workers`` = 0 uses every core.
+    """
+
+    require: tuple[str, ...] = ()
+    workers: int = 0
+
+
+@dataclass(frozen=True)
+class Config:
+    """The whole configuration; ``source`` is the file it came from (or ``""``)."""
+
+    marker: MarkerSpec = field(default_factory=MarkerSpec)
+    T_flange_sensor: tuple[tuple[float, ...], ...] | None = None
+    topics: TopicMap = field(default_factory=TopicMap)
+    ingest: IngestParams = field(default_factory=IngestParams)
+    stages: Mapping[str, Mapping[str, Any]] = field(default_factory=dict)
+    source: str = ""
+
+    def flange_sensor(self) -> np.ndarray:
+        """T_flange_sensor as a 4x4 array; refuses when the config does not give it."""
+        if self.T_flange_sensor is None:
+            raise ConfigError(
+                f"{self.source or 'config'}: [tool] T_flange_sensor is required for F/T "
+                "processing (a 4x4 matrix, metres)"
+            )
+        return np.array(self.T_flange_sensor, dtype=np.float64)
+
+    def params_of(self, *parts: str) -> dict[str, Any]:
+        """The named parts of the config as plain JSON data (for manifests and hashing)."""
+        out: dict[str, Any] = {}
+        for p in parts:
+            value = getattr(self, p)
+            out[p] = asdict(value) if hasattr(value, "__dataclass_fields__") else value
+        return _jsonable(out)
+
+
+def _jsonable(obj: Any) -> Any:
+    if isinstance(obj, Mapping):
+        return {str(k): _jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, list | tuple):
+        return [_jsonable(v) for v in obj]
+    return obj
+
+
+class _Checker:
+    def __init__(self, source: str) -> None:
+        self.source = source
+
+    def fail(self, table: str, key: str, msg: str) -> ConfigError:
+        return ConfigError(f"{self.source}: [{table}] {key}: {msg}")
+
+    def table(self, doc: Mapping[str, Any], name: str, known: tuple[str, ...]) -> dict[str, Any]:
+        raw = doc.get(name, {})
+        if not isinstance(raw, dict):
+            raise ConfigError(f"{self.source}: [{name}] must be a table")
+        unknown = sorted(set(raw) - set(known))
+        if unknown:
+            raise self.fail(name, unknown[0], f"unknown key; known keys: {', '.join(known)}")
+        return raw
+
+    def string(self, table: str, key: str, value: Any) -> str:
+        if not isinstance(value, str) or not value:
+            raise self.fail(table, key, f"expected a non-empty string, got {value!r}")
+        return value
+
+    def integer(self, table: str, key: str, value: Any, minimum: int = 0) -> int:
+        if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
+            raise self.fail(table, key, f"expected an integer >= {minimum}, got {value!r}")
+        return value
+
+    def positive(self, table: str, key: str, value: Any) -> float:
+        if isinstance(value, bool) or not isinstance(value, int | float) or not value > 0:
+            raise self.fail(table, key, f"expected a positive number, got {value!r}")
+        return float(value)
+
+
+def _marker(c: _Checker, doc: Mapping[str, Any]) -> MarkerSpec:
+    raw = c.table(doc, "marker", ("dictionary", "id", "size_m"))
+    spec = MarkerSpec()
+    if "dictionary" in raw:
+        name = c.string("marker", "dictionary", raw["dictionary"])
+        import cv2
+
+        if not name.startswith("DICT_") or not hasattr(cv2.aruco, name):
+            raise c.fail("marker", "dictionary", f"{name!r} is not a cv2.aruco predefined dictionary")
+        spec = replace(spec, dictionary=name)
+    if "id" in raw:
+        spec = replace(spec, marker_id=c.integer("marker", "id", raw["id"]))
+    if "size_m" in raw:
+        spec = replace(spec, size_m=c.positive("marker", "size_m", raw["size_m"]))
+    return spec
+
+
+def _tool(c: _Checker, doc: Mapping[str, Any]) -> tuple[tuple[float, ...], ...] | None:
+    raw = c.table(doc, "tool", ("T_flange_sensor",))
+    if "T_flange_sensor" not in raw:
+        return None
+    value = raw["T_flange_sensor"]
+    try:
+        T = np.array(value, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise c.fail("tool", "T_flange_sensor", "expected a 4x4 matrix of numbers") from None
+    if T.shape != (4, 4) or not np.all(np.isfinite(T)):
+        raise c.fail("tool", "T_flange_sensor", f"expected a 4x4 matrix, got shape {T.shape}")
+    R = T[:3, :3]
+    if not np.allclose(T[3], [0, 0, 0, 1]) or not np.allclose(R @ R.T, np.eye(3), atol=1e-6) or (
+        np.linalg.det(R) < 0
+    ):
+        raise c.fail(
+            "tool", "T_flange_sensor", "not a rigid transform (rotation must be orthonormal, "
+            "det +1, last row 0 0 0 1)"
+        )
+    return tuple(tuple(float(x) for x in row) for row in T)
+
+
+def _topics(c: _Checker, doc: Mapping[str, Any]) -> TopicMap:
+    names = tuple(f.name for f in fields(TopicMap))
+    raw = c.table(doc, "topics", names)
+    values = {k: c.string("topics", k, v) for k, v in raw.items()}
+    for k, v in values.items():
+        if not v.startswith("/"):
+            raise c.fail("topics", k, f"topic names start with '/', got {v!r}")
+    return TopicMap(**values)
+
+
+def _ingest(c: _Checker, doc: Mapping[str, Any]) -> IngestParams:
+    raw = c.table(doc, "ingest", ("require", "workers"))
+    params = IngestParams()
+    if "require" in raw:
+        req = raw["require"]
+        if not isinstance(req, list) or any(r not in ROLES for r in req):
+            raise c.fail("ingest", "require", f"expected a list of roles from {ROLES}, got {req!r}")
+        params = replace(params, require=tuple(req))
+    if "workers" in raw:
+        params = replace(params, workers=c.integer("ingest", "workers", raw["workers"]))
+    return params
+
+
+def config_from_dict(doc: Mapping[str, Any], source: str = "config") -> Config:
+    """Validate a parsed TOML document."""
+    c = _Checker(source)
+    known = ("marker", "tool", "topics", "ingest", *STAGE_TABLES)
+    unknown = sorted(set(doc) - set(known))
+    if unknown:
+        raise ConfigError(f"{source}: unknown table [{unknown[0]}]; known: {', '.join(known)}")
+    stages = {name: dict(doc[name]) for name in STAGE_TABLES if name in doc}
+    return Config(
+        marker=_marker(c, doc),
+        T_flange_sensor=_tool(c, doc),
+        topics=_topics(c, doc),
+        ingest=_ingest(c, doc),
+        stages=stages,
+        source=source,
+    )
+
+
+def load_config(path: Path | None) -> Config:
+    """Read and validate ``path``; ``None`` gives the defaults."""
+    if path is None:
+        return Config()
+    try:
+        with Path(path).open("rb") as fh:
+            doc = tomllib.load(fh)
+    except FileNotFoundError:
+        raise ConfigError(f"{path}: config file not found") from None
+    except tomllib.TOMLDecodeError as err:
+        raise ConfigError(f"{path}: not valid TOML ({err})") from err
+    except OSError as err:
+        raise ConfigError(f"{path}: cannot read config ({err.strerror})") from err
+    return config_from_dict(doc, str(path))

@@ -1,0 +1,264 @@
+"""The published schemas of every artifact kind.
+
+This module is the single source of the table layouts (Arrow field lists with
+unit and frame per field) and of the manifest's JSON Schema. ``schemas/`` in
+the repository is generated from it (``make schemas``) and a test fails when the two drift apart.
+
+A new kind or a new version of a kind is added here; readers refuse any kind
+or version that is not listed.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import pyarrow as pa
+
+__all__ = [
+    "KINDS",
+    "Field",
+    "KindSpec",
+    "TableSpec",
+    "generate_schema_files",
+    "manifest_json_schema",
+]
+
+
+@dataclass(frozen=True)
+class Field:
+    """One column of a table: Arrow type, unit and frame (``""`` when not applicable)."""
+
+    name: str
+    type: pa.DataType
+    unit: str = ""
+    frame: str = ""
+    doc: str = ""
+    nullable: bool = False
+
+    def describe(self) -> dict[str, Any]:
+        """The field as the manifest and ``schemas/`` publish it."""
+        return {
+            "name": self.name,
+            "dtype": str(self.type),
+            "unit": self.unit,
+            "frame": self.frame,
+            "doc": self.doc,
+            "nullable": self.nullable,
+        }
+
+
+@dataclass(frozen=True)
+class TableSpec:
+    """A table of an artifact: its name (file ``<name>.parquet``) and fields."""
+
+    name: str
+    fields: tuple[Field, ...]
+    doc: str = ""
+    optional: bool = False
+
+    def arrow_schema(self) -> pa.Schema:
+        """The Arrow schema a table of this spec is written with."""
+        return pa.schema([pa.field(f.name, f.type, nullable=f.nullable) for f in self.fields])
+
+    def describe(self) -> dict[str, Any]:
+        return {
+            "name": self.name,
+            "doc": self.doc,
+            "optional": self.optional,
+            "fields": [f.describe() for f in self.fields],
+        }
+
+
+@dataclass(frozen=True)
+class KindSpec:
+    """An artifact kind at one schema version."""
+
+    kind: str
+    version: int
+    tables: tuple[TableSpec, ...]
+    doc: str = ""
+
+    def table(self, name: str) -> TableSpec:
+        for t in self.tables:
+            if t.name == name:
+                return t
+        raise KeyError(name)
+
+    def describe(self) -> dict[str, Any]:
+        return {
+            "kind": self.kind,
+            "schema_version": self.version,
+            "doc": self.doc,
+            "tables": [t.describe() for t in self.tables],
+        }
+
+
+F64 = pa.float64()
+I64 = pa.int64()
+I32 = pa.int32()
+STR = pa.string()
+
+
+def _pose_fields(frame: str, doc: str) -> tuple[Field, ...]:
+    pos = tuple(Field(a, F64, "m", frame, f"{doc}: position {a}") for a in ("x", "y", "z"))
+    quat = tuple(
+        Field(a, F64, "", frame, f"{doc}: unit quaternion {a} (sign continuous)")
+        for a in ("qw", "qx", "qy", "qz")
+    )
+    return pos + quat
+
+
+def _wrench_fields(frame: str) -> tuple[Field, ...]:
+    forces = tuple(Field(a, F64, "N", frame, f"force {a[1]}") for a in ("fx", "fy", "fz"))
+    torques = tuple(Field(a, F64, "N*m", frame, f"torque {a[1]}") for a in ("tx", "ty", "tz"))
+    return forces + torques
+
+
+T_NS = Field("t_ns", I64, "ns", "", "header.stamp of the sample, int64 nanoseconds")
+
+RECORDING_V1 = KindSpec(
+    kind="recording",
+    version=1,
+    doc="One ingested recording (calibration session or demonstration).",
+    tables=(
+        TableSpec(
+            "wrench",
+            (T_NS, *_wrench_fields("S"), Field("frame_id", STR, "", "", "header.frame_id")),
+            doc="Raw wrench at the sensor, as recorded (frame S).",
+            optional=True,
+        ),
+        TableSpec(
+            "flange_pose",
+            (T_NS, *_pose_fields("W", "T_world_flange")),
+            doc="Robot flange pose T_world_flange (calibration sessions).",
+            optional=True,
+        ),
+        TableSpec(
+            "joint_states",
+            (
+                T_NS,
+                Field("name", pa.list_(STR), "", "", "joint names"),
+                Field("position", pa.list_(F64), "rad or m", "", "joint positions"),
+                Field("velocity", pa.list_(F64), "rad/s or m/s", "", "NaN when not sent"),
+                Field("effort", pa.list_(F64), "N*m or N", "", "NaN when not sent"),
+            ),
+            doc="sensor_msgs/JointState, one row per message.",
+            optional=True,
+        ),
+        TableSpec(
+            "camera_info",
+            (
+                Field("camera", STR, "", "", "cam1 or cam2"),
+                Field("width", I32, "px"),
+                Field("height", I32, "px"),
+                Field("K", pa.list_(F64, 9), "px", "camK", "intrinsic matrix, row major"),
+                Field("D", pa.list_(F64), "", "camK", "distortion coefficients (OpenCV order)"),
+                Field("distortion_model", STR, "", "", "plumb_bob or rational_polynomial"),
+            ),
+            doc="One row per camera: the intrinsics used for detection.",
+            optional=True,
+        ),
+        TableSpec(
+            "marker_observations",
+            (
+                T_NS,
+                Field("camera", STR, "", "", "cam1 or cam2"),
+                Field("detected", pa.bool_(), "", "", "marker found and its pose solved"),
+                Field("status", STR, "", "", "ok, no_marker or undecodable"),
+                *(
+                    Field(f"{a}{i}", F64, "px", "image", f"corner {i} {a} (detectMarkers order)")
+                    for i in range(4)
+                    for a in ("u", "v")
+                ),
+                *_pose_fields("camK", "T_camK_marker"),
+                Field("reproj_px", F64, "px", "image", "RMS corner reprojection error"),
+            ),
+            doc="One row per camera image; NaN pose and corners when not detected.",
+            optional=True,
+        ),
+    ),
+)
+
+#: Every kind this cutpipe reads and writes, by name, at its current version.
+KINDS: dict[str, KindSpec] = {spec.kind: spec for spec in (RECORDING_V1,)}
+
+#: Earlier versions still read (none yet), by kind.
+READABLE_VERSIONS: dict[str, tuple[int, ...]] = {k: (v.version,) for k, v in KINDS.items()}
+
+
+def manifest_json_schema() -> dict[str, Any]:
+    """JSON Schema (draft 2020-12) of ``manifest.json``, common to every kind."""
+    sha = {"type": "string", "pattern": "^[0-9a-f]{64}$"}
+    return {
+        "$schema": "https://json-schema.org/draft/2020-12/schema",
+        "$id": "cutpipe/manifest.schema.json",
+        "title": "cutpipe artifact manifest",
+        "type": "object",
+        "required": [
+            "kind",
+            "schema_version",
+            "cutpipe_version",
+            "created",
+            "key",
+            "content_hash",
+            "params",
+            "inputs",
+            "files",
+            "tables",
+            "report",
+        ],
+        "properties": {
+            "kind": {"enum": sorted(KINDS)},
+            "schema_version": {"type": "integer", "minimum": 1},
+            "cutpipe_version": {"type": "string"},
+            "created": {"type": "string", "description": "UTC, ISO 8601"},
+            "key": {**sha, "description": "hash of kind, version, params and input hashes"},
+            "content_hash": {**sha, "description": "hash of the data files (not the manifest)"},
+            "params": {"type": "object"},
+            "inputs": {
+                "type": "object",
+                "description": "name -> {path, content_hash}",
+                "additionalProperties": {
+                    "type": "object",
+                    "required": ["content_hash"],
+                    "properties": {"path": {"type": "string"}, "content_hash": sha},
+                },
+            },
+            "files": {
+                "type": "object",
+                "description": "data file name -> sha256 of its bytes",
+                "additionalProperties": sha,
+            },
+            "tables": {
+                "type": "object",
+                "description": "table name -> {rows, fields: [{name, dtype, unit, frame}]}",
+            },
+            "report": {"type": "object", "description": "counts and figures of the run"},
+        },
+    }
+
+
+def generate_schema_files() -> dict[str, str]:
+    """File name -> text of every file in ``schemas/``."""
+    files = {"manifest.schema.json": manifest_json_schema()}
+    for spec in KINDS.values():
+        files[f"{spec.kind}.v{spec.version}.json"] = spec.describe()
+    return {name: json.dumps(obj, indent=2, sort_keys=True) + "\n" for name, obj in files.items()}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description="Write or check the published schemas.")
+    parser.add_argument("--write", type=Path, help="folder to write the schema files into")
+    args = parser.parse_args()
+    out: Path = args.write or Path("schemas")
+    out.mkdir(parents=True, exist_ok=True)
+    for name, text in generate_schema_files().items():
+        (out / name).write_text(text)
+
+
+if __name__ == "__main__":
+    main()
