@@ -159,14 +159,32 @@ class Artifact:
         return conform_table(table, self.spec, name, str(file))
 
     def arrays(self, name: str) -> dict[str, np.ndarray]:
+        """Read an npz file (never with pickles) and check it against the kind's spec."""
         file = self.path / f"{name}.npz"
         if not file.is_file():
             raise ArtifactError(f"{self.path}: {self.kind} artifact has no arrays {name!r}")
         try:
             with np.load(file, allow_pickle=False) as npz:
-                return {k: npz[k] for k in npz.files}
+                arrays = {k: npz[k] for k in npz.files}
         except (OSError, ValueError) as err:
             raise ArtifactError(f"{file}: unreadable npz ({err})") from err
+        check_arrays(arrays, self.spec, name, str(file))
+        return arrays
+
+
+def check_arrays(arrays: Mapping[str, np.ndarray], spec: KindSpec, name: str, where: str) -> None:
+    """Refuse an npz whose arrays miss, or do not fit, the kind's published spec."""
+    try:
+        nspec = spec.npz_spec(name)
+    except KeyError:
+        raise ArtifactError(f"{where}: {spec.kind} artifacts have no npz {name!r}") from None
+    for a in nspec.arrays:
+        if a.name not in arrays:
+            if a.optional:
+                continue
+            raise ArtifactError(f"{where}: npz {name!r} has no array {a.name!r}")
+        if (reason := a.check(arrays[a.name], where)) is not None:
+            raise ArtifactError(reason)
 
 
 def conform_table(table: pa.Table, spec: KindSpec, name: str, where: str) -> pa.Table:
@@ -315,8 +333,11 @@ class Store:
                     "rows": table.num_rows,
                     "fields": [f.describe() for f in spec.table(name).fields],
                 }
+            npz: dict[str, Any] = {}
             for name, arrays in sorted(data.arrays.items()):
                 _write_npz(arrays, tmp / f"{name}.npz")
+                check_arrays(arrays, spec, name, f"{data.kind} npz {name!r}")
+                npz[name] = [a.describe() for a in spec.npz_spec(name).arrays if a.name in arrays]
             files = {p.name: hash_path(p) for p in sorted(tmp.iterdir())}
             content = hashlib.sha256(canonical_json(files).encode()).hexdigest()
             manifest = {
@@ -330,6 +351,7 @@ class Store:
                 "inputs": {n: vars(ref) for n, ref in sorted(inputs.items())},
                 "files": files,
                 "tables": tables,
+                "npz": npz,
                 "report": data.report,
             }
             text = json.dumps(manifest, indent=2, sort_keys=True, allow_nan=False) + "\n"

@@ -20,7 +20,9 @@ import pyarrow as pa
 
 __all__ = [
     "KINDS",
+    "ArraySpec",
     "Field",
+    "NpzSpec",
     "KindSpec",
     "TableSpec",
     "generate_schema_files",
@@ -74,6 +76,52 @@ class TableSpec:
 
 
 @dataclass(frozen=True)
+class ArraySpec:
+    """One array of an npz file: dtype, shape (-1 = any length), unit and frame."""
+
+    name: str
+    dtype: str
+    shape: tuple[int, ...]
+    unit: str = ""
+    frame: str = ""
+    doc: str = ""
+    optional: bool = False
+
+    def describe(self) -> dict[str, Any]:
+        return {
+            "name": self.name,
+            "dtype": self.dtype,
+            "shape": list(self.shape),
+            "unit": self.unit,
+            "frame": self.frame,
+            "doc": self.doc,
+            "optional": self.optional,
+        }
+
+    def check(self, a: Any, where: str) -> str | None:
+        """None if ``a`` fits this spec, else the reason it does not."""
+        if str(a.dtype) != self.dtype:
+            return f"{where}: array {self.name!r} is {a.dtype}, expected {self.dtype}"
+        if len(a.shape) != len(self.shape) or any(
+            want not in (-1, got) for want, got in zip(self.shape, a.shape, strict=True)
+        ):
+            return f"{where}: array {self.name!r} has shape {a.shape}, expected {self.shape}"
+        return None
+
+
+@dataclass(frozen=True)
+class NpzSpec:
+    """An npz file of an artifact (``<name>.npz``) and its arrays."""
+
+    name: str
+    arrays: tuple[ArraySpec, ...]
+    doc: str = ""
+
+    def describe(self) -> dict[str, Any]:
+        return {"name": self.name, "doc": self.doc, "arrays": [a.describe() for a in self.arrays]}
+
+
+@dataclass(frozen=True)
 class KindSpec:
     """An artifact kind at one schema version."""
 
@@ -81,6 +129,13 @@ class KindSpec:
     version: int
     tables: tuple[TableSpec, ...]
     doc: str = ""
+    npz: tuple[NpzSpec, ...] = ()
+
+    def npz_spec(self, name: str) -> NpzSpec:
+        for n in self.npz:
+            if n.name == name:
+                return n
+        raise KeyError(name)
 
     def table(self, name: str) -> TableSpec:
         for t in self.tables:
@@ -94,6 +149,7 @@ class KindSpec:
             "schema_version": self.version,
             "doc": self.doc,
             "tables": [t.describe() for t in self.tables],
+            "npz": [n.describe() for n in self.npz],
         }
 
 
@@ -236,6 +292,10 @@ def manifest_json_schema() -> dict[str, Any]:
             "tables": {
                 "type": "object",
                 "description": "table name -> {rows, fields: [{name, dtype, unit, frame}]}",
+            },
+            "npz": {
+                "type": "object",
+                "description": "npz name -> [{name, dtype, shape, unit, frame}]",
             },
             "report": {"type": "object", "description": "counts and figures of the run"},
         },

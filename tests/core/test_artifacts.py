@@ -126,15 +126,46 @@ def test_table_of_another_program_is_conformed_or_refused(tmp_path):
         open_artifact(art.path).table("wrench")
 
 
-def test_npz_arrays_round_trip_without_pickles(tmp_path):
-    d = ArtifactData("recording", arrays={"extra": {"a": np.arange(3.0), "b": np.eye(2)}})
+@pytest.fixture
+def npz_kind(monkeypatch):
+    from cutpipe.core import schemas
+
+    spec = schemas.KindSpec(
+        "testkind", 1, (),
+        npz=(schemas.NpzSpec("model", (
+            schemas.ArraySpec("a", "float64", (-1,), "m"),
+            schemas.ArraySpec("T", "float64", (4, 4)),
+            schemas.ArraySpec("o", "int64", (2,), optional=True),
+        )),),
+    )
+    monkeypatch.setitem(schemas.KINDS, "testkind", spec)
+    monkeypatch.setitem(schemas.READABLE_VERSIONS, "testkind", (1,))
+    return spec
+
+
+def test_npz_arrays_round_trip_without_pickles(tmp_path, npz_kind):
+    d = ArtifactData("testkind", arrays={"model": {"a": np.arange(3.0), "T": np.eye(4)}})
     art = Store(tmp_path).write(d, key="k" * 64, params={}, inputs=INPUTS)
-    back = art.arrays("extra")
-    assert np.array_equal(back["a"], np.arange(3.0)) and np.array_equal(back["b"], np.eye(2))
+    back = open_artifact(art.path).arrays("model")
+    assert np.array_equal(back["a"], np.arange(3.0)) and np.array_equal(back["T"], np.eye(4))
+    assert art.manifest["npz"]["model"][0]["unit"] == "m"
     with pytest.raises(TypeError, match="dtype object"):
         Store(tmp_path / "x").write(
-            ArtifactData("recording", arrays={"o": {"a": np.array([{}], dtype=object)}}),
+            ArtifactData("testkind", arrays={"model": {"a": np.array([{}], dtype=object)}}),
             key="j" * 64, params={}, inputs=INPUTS)
+
+
+@pytest.mark.parametrize(("arrays", "match"), [
+    ({"a": np.arange(3.0)}, "no array 'T'"),
+    ({"a": np.arange(3.0), "T": np.eye(3)}, r"array 'T' has shape \(3, 3\), expected \(4, 4\)"),
+    ({"a": np.arange(3), "T": np.eye(4)}, "array 'a' is int64, expected float64"),
+])
+def test_npz_that_misses_its_spec_is_refused_and_nothing_written(tmp_path, npz_kind, arrays,
+                                                                 match):
+    with pytest.raises(ArtifactError, match=match):
+        Store(tmp_path).write(ArtifactData("testkind", arrays={"model": arrays}),
+                              key="k" * 64, params={}, inputs=INPUTS)
+    assert list(tmp_path.iterdir()) == []
 
 
 def test_parallel_writers_of_one_key_leave_one_consistent_artifact(tmp_path):
