@@ -65,6 +65,7 @@ class Config:
 
     marker: MarkerSpec = field(default_factory=MarkerSpec)
     T_flange_sensor: tuple[tuple[float, ...], ...] | None = None
+    sensor_frame: str | None = None
     topics: TopicMap = field(default_factory=TopicMap)
     ingest: IngestParams = field(default_factory=IngestParams)
     stages: Mapping[str, Mapping[str, Any]] = field(default_factory=dict)
@@ -145,8 +146,15 @@ def _marker(c: _Checker, doc: Mapping[str, Any]) -> MarkerSpec:
     return spec
 
 
+def _sensor_frame(c: _Checker, doc: Mapping[str, Any]) -> str | None:
+    raw = doc.get("tool", {})
+    if isinstance(raw, dict) and "sensor_frame" in raw:
+        return c.string("tool", "sensor_frame", raw["sensor_frame"])
+    return None
+
+
 def _tool(c: _Checker, doc: Mapping[str, Any]) -> tuple[tuple[float, ...], ...] | None:
-    raw = c.table(doc, "tool", ("T_flange_sensor",))
+    raw = c.table(doc, "tool", ("T_flange_sensor", "sensor_frame"))
     if "T_flange_sensor" not in raw:
         return None
     value = raw["T_flange_sensor"]
@@ -201,6 +209,7 @@ def config_from_dict(doc: Mapping[str, Any], source: str = "config") -> Config:
     return Config(
         marker=_marker(c, doc),
         T_flange_sensor=_tool(c, doc),
+        sensor_frame=_sensor_frame(c, doc),
         topics=_topics(c, doc),
         ingest=_ingest(c, doc),
         stages=stages,
