@@ -112,7 +112,9 @@ def _key(kind: str, params: Mapping[str, Any], inputs: Mapping[str, InputRef]) -
 
 
 def _write_parquet(table: pa.Table, path: Path) -> None:
-    pq.write_table(table, path, compression="zstd", write_statistics=True)
+    # Dictionary-encode strings only: on float columns it costs 4x the write time for nothing.
+    strings = [f.name for f in table.schema if pa.types.is_string(f.type)]
+    pq.write_table(table, path, compression="zstd", use_dictionary=strings or False)
 
 
 def _write_npz(arrays: Mapping[str, np.ndarray], path: Path) -> None:

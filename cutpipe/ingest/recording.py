@@ -1,0 +1,128 @@
+"""The value types of a recording and the :class:`Recording` interface.
+
+The readers live in :mod:`cutpipe.ingest.containers` (rosbags) and
+:mod:`cutpipe.ingest.mcap_recording` (mcap); use
+:func:`cutpipe.ingest.containers.open_recording`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Collection, Iterator
+from dataclasses import dataclass
+from functools import cache
+from pathlib import Path
+from types import TracebackType
+from typing import Literal, Self
+
+from rosbags.typesys import Stores, get_typestore
+from rosbags.typesys.store import Typestore
+
+from cutpipe.core.errors import IngestError
+
+__all__ = ["Encoding", "Raw", "Recording", "TopicInfo", "default_typestore", "normalize_msgtype"]
+
+Encoding = Literal["cdr", "ros1"]
+#: A serialized message as the container hands it out.
+Raw = bytes | memoryview
+#: What :func:`open_recording` accepts, for error messages.
+_DEFAULT_STORES: dict[Encoding, Stores] = {"cdr": Stores.ROS2_HUMBLE, "ros1": Stores.ROS1_NOETIC}
+
+
+@dataclass(frozen=True)
+class TopicInfo:
+    """One topic of a recording.
+
+    Attributes
+    ----------
+    topic : str
+    msgtype : str
+        ROS 2 style name, ``pkg/msg/Type``.
+    encoding : {'cdr', 'ros1'}
+        Serialization of the raw messages.
+    count : int
+        Number of messages on the topic.
+    """
+
+    topic: str
+    msgtype: str
+    encoding: Encoding
+    count: int
+
+
+@cache
+def default_typestore(encoding: Encoding) -> Typestore:
+    """The typestore for recordings without embedded definitions (Humble or Noetic)."""
+    return get_typestore(_DEFAULT_STORES[encoding])
+
+
+def normalize_msgtype(name: str) -> str:
+    """``pkg/Type`` (ROS 1) to ``pkg/msg/Type``; ROS 2 names are returned unchanged."""
+    parts = name.split("/")
+    return f"{parts[0]}/msg/{parts[1]}" if len(parts) == 2 else name
+
+
+class Recording:
+    """An open recording; use :func:`open_recording` and ``with``.
+
+    Attributes
+    ----------
+    path : Path
+    name : str
+        The file name used in every error message.
+    topics : dict of str to TopicInfo
+        The topics the recording can deliver.
+    """
+
+    def __init__(self, path: Path) -> None:
+        self.path = path
+        self.name = path.name
+        self.topics: dict[str, TopicInfo] = {}
+        self._refused: dict[str, str] = {}
+        self._stores: dict[str, Typestore] = {}
+
+    def __enter__(self) -> Self:
+        return self
+
+    def __exit__(
+        self,
+        exc_type: type[BaseException] | None,
+        exc: BaseException | None,
+        tb: TracebackType | None,
+    ) -> None:
+        self.close()
+
+    def close(self) -> None:
+        """Release the file handles."""
+
+    def _check_topics(self, topics: Collection[str]) -> None:
+        for topic in topics:
+            if topic in self._refused:
+                raise IngestError(f"{topic} in {self.name}: {self._refused[topic]}")
+            if topic not in self.topics:
+                have = ", ".join(sorted(self.topics)) or "none"
+                raise IngestError(f"{self.name}: no topic {topic} (topics: {have})")
+
+    def raw_messages(self, topics: Collection[str]) -> Iterator[tuple[str, int, Raw]]:
+        """Serialized messages of ``topics`` in log-time order, one row per message.
+
+        Yields
+        ------
+        topic : str
+        log_time_ns : int, nanoseconds
+        raw : bytes or memoryview
+            The message as serialized in the container (see ``TopicInfo.encoding``).
+        """
+        raise NotImplementedError
+
+    def deserialize(self, raw: Raw, topic: str) -> object:
+        """A rosbags message object from a raw message of ``topic``."""
+        self._check_topics([topic])
+        info = self.topics[topic]
+        store = self._stores.get(topic) or default_typestore(info.encoding)
+        try:
+            if info.encoding == "ros1":
+                return store.deserialize_ros1(raw, info.msgtype)
+            return store.deserialize_cdr(raw, info.msgtype)
+        except Exception as err:  # rosbags raises SerdeError, KeyError, struct.error, ...
+            msg = f"{topic} in {self.name}: cannot deserialize {info.msgtype} ({err!r})"
+            raise IngestError(msg) from err
