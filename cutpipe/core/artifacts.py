@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import contextlib
 import hashlib
-import io
 import json
 import os
 import shutil
@@ -34,6 +33,7 @@ import pyarrow.parquet as pq
 
 from cutpipe import __version__
 from cutpipe.core.errors import ArtifactError, SchemaVersionError
+from cutpipe.core.npz import npz_bytes
 from cutpipe.core.schemas import KINDS, READABLE_VERSIONS, KindSpec
 
 __all__ = [
@@ -118,12 +118,7 @@ def _write_parquet(table: pa.Table, path: Path) -> None:
 
 
 def _write_npz(arrays: Mapping[str, np.ndarray], path: Path) -> None:
-    for name, a in arrays.items():
-        if a.dtype == object:
-            raise TypeError(f"array {name!r} has dtype object; npz artifacts hold no pickles")
-    buf = io.BytesIO()
-    np.savez(buf, **{k: arrays[k] for k in sorted(arrays)})
-    path.write_bytes(buf.getvalue())
+    path.write_bytes(npz_bytes(arrays))
 
 
 class Artifact:

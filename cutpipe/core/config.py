@@ -86,7 +86,8 @@ class Config:
         for p in parts:
             value = getattr(self, p)
             out[p] = asdict(value) if hasattr(value, "__dataclass_fields__") else value
-        return _jsonable(out)
+        plain: dict[str, Any] = _jsonable(out)
+        return plain
 
 
 def _jsonable(obj: Any) -> Any:
@@ -137,7 +138,9 @@ def _marker(c: _Checker, doc: Mapping[str, Any]) -> MarkerSpec:
         import cv2
 
         if not name.startswith("DICT_") or not hasattr(cv2.aruco, name):
-            raise c.fail("marker", "dictionary", f"{name!r} is not a cv2.aruco predefined dictionary")
+            raise c.fail(
+                "marker", "dictionary", f"{name!r} is not a cv2.aruco predefined dictionary"
+            )
         spec = replace(spec, dictionary=name)
     if "id" in raw:
         spec = replace(spec, marker_id=c.integer("marker", "id", raw["id"]))
@@ -165,12 +168,15 @@ def _tool(c: _Checker, doc: Mapping[str, Any]) -> tuple[tuple[float, ...], ...] 
     if T.shape != (4, 4) or not np.all(np.isfinite(T)):
         raise c.fail("tool", "T_flange_sensor", f"expected a 4x4 matrix, got shape {T.shape}")
     R = T[:3, :3]
-    if not np.allclose(T[3], [0, 0, 0, 1]) or not np.allclose(R @ R.T, np.eye(3), atol=1e-6) or (
-        np.linalg.det(R) < 0
+    if (
+        not np.allclose(T[3], [0, 0, 0, 1])
+        or not np.allclose(R @ R.T, np.eye(3), atol=1e-6)
+        or (np.linalg.det(R) < 0)
     ):
         raise c.fail(
-            "tool", "T_flange_sensor", "not a rigid transform (rotation must be orthonormal, "
-            "det +1, last row 0 0 0 1)"
+            "tool",
+            "T_flange_sensor",
+            "not a rigid transform (rotation must be orthonormal, det +1, last row 0 0 0 1)",
         )
     return tuple(tuple(float(x) for x in row) for row in T)
 

@@ -74,9 +74,7 @@ def rotvec_from_quat(quat_wxyz: ArrayLike) -> Array:
 
 def quat_from_rotvec(rotvec: ArrayLike) -> Array:
     """``exp_q``: ``(w, x, y, z)`` quaternions of rotation vectors (rad)."""
-    q: Array = Rotation.from_rotvec(np.asarray(rotvec, dtype=np.float64)).as_quat(
-        scalar_first=True
-    )
+    q: Array = Rotation.from_rotvec(np.asarray(rotvec, dtype=np.float64)).as_quat(scalar_first=True)
     return q
 
 

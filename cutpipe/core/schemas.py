@@ -239,8 +239,100 @@ RECORDING_V1 = KindSpec(
     ),
 )
 
+
+def _scalar(name: str, unit: str, doc: str) -> ArraySpec:
+    return ArraySpec(name, "float64", (), unit, "", doc, optional=True)
+
+
+CALIBRATION_V1 = KindSpec(
+    kind="calibration",
+    version=1,
+    doc=(
+        "Eye-to-hand calibration of both cameras and the marker, and the gravity/bias "
+        "identification of the F/T sensor, from one calibration session. A part that "
+        "could not run (no cameras, no wrench) leaves its arrays out; the report says why."
+    ),
+    tables=(
+        TableSpec(
+            "static_windows",
+            (
+                Field("t_start_ns", I64, "ns", "", "start of the static window (trimmed)"),
+                Field("t_end_ns", I64, "ns", "", "end of the static window (trimmed)"),
+                *_pose_fields("W", "mean T_world_flange in the window"),
+                Field("n_cam1", I32, "", "", "marker detections of cam1 in the window"),
+                Field("n_cam2", I32, "", "", "marker detections of cam2 in the window"),
+                Field("n_wrench", I32, "", "", "wrench samples in the window"),
+                Field("used_hand_eye", pa.bool_(), "", "", "used by the eye-to-hand calibration"),
+                Field("used_gravity", pa.bool_(), "", "", "used by the gravity identification"),
+                Field("used", pa.bool_(), "", "", "used by at least one part"),
+                Field("reason", STR, "", "", "ok, or why (a part) rejected the window"),
+            ),
+            doc="Every static window found in the flange pose stream.",
+        ),
+    ),
+    npz=(
+        NpzSpec(
+            "calibration",
+            (
+                *(
+                    ArraySpec(n, "float64", (4, 4), "m", f, d, optional=True)
+                    for n, f, d in (
+                        ("T_world_cam1", "W", "pose of camera 1 in the world (maps cam1 -> W)"),
+                        ("T_world_cam2", "W", "pose of camera 2 in the world (maps cam2 -> W)"),
+                        ("T_marker_flange", "T", "flange pose in the marker frame"),
+                        ("T_flange_sensor", "E", "sensor pose in the flange frame (config)"),
+                    )
+                ),
+                *(
+                    a
+                    for k in (1, 2)
+                    for a in (
+                        ArraySpec(
+                            f"K{k}", "float64", (3, 3), "px", f"cam{k}", "intrinsics", optional=True
+                        ),
+                        ArraySpec(
+                            f"D{k}",
+                            "float64",
+                            (-1,),
+                            "",
+                            f"cam{k}",
+                            "distortion coefficients (OpenCV order)",
+                            optional=True,
+                        ),
+                        ArraySpec(
+                            f"image_size{k}",
+                            "int64",
+                            (2,),
+                            "px",
+                            f"cam{k}",
+                            "width, height",
+                            optional=True,
+                        ),
+                    )
+                ),
+                ArraySpec("force_bias", "float64", (3,), "N", "S", "force bias", optional=True),
+                ArraySpec("torque_bias", "float64", (3,), "N*m", "S", "torque bias", optional=True),
+                _scalar("mass_kg", "kg", "tool mass below the sensor"),
+                ArraySpec(
+                    "com_sensor_m", "float64", (3,), "m", "S", "tool centre of mass", optional=True
+                ),
+                _scalar("reproj_rms_px_cam1", "px", "RMS corner reprojection error, cam1"),
+                _scalar("reproj_rms_px_cam2", "px", "RMS corner reprojection error, cam2"),
+                _scalar("pose_residual_mm", "mm", "RMS position residual of the AX = ZB loop"),
+                _scalar("pose_residual_deg", "deg", "RMS rotation residual of the AX = ZB loop"),
+                _scalar("wrench_residual_n", "N", "RMS force residual of the gravity fit"),
+                _scalar("wrench_residual_nm", "N*m", "RMS torque residual of the gravity fit"),
+                _scalar("heldout_wrench_residual_n", "N", "leave-one-pose-out RMS force error"),
+                _scalar("heldout_wrench_residual_nm", "N*m", "leave-one-pose-out RMS torque error"),
+                _scalar("condition_number", "", "of the column-scaled gravity design matrix"),
+            ),
+            doc="The calibration: transforms, intrinsics, sensor bias and tool load, residuals.",
+        ),
+    ),
+)
+
 #: Every kind this cutpipe reads and writes, by name, at its current version.
-KINDS: dict[str, KindSpec] = {spec.kind: spec for spec in (RECORDING_V1,)}
+KINDS: dict[str, KindSpec] = {spec.kind: spec for spec in (RECORDING_V1, CALIBRATION_V1)}
 
 #: Earlier versions still read (none yet), by kind.
 READABLE_VERSIONS: dict[str, tuple[int, ...]] = {k: (v.version,) for k, v in KINDS.items()}

@@ -3,7 +3,6 @@
 import json
 import os
 import threading
-from pathlib import Path
 
 import numpy as np
 import pyarrow as pa
@@ -113,15 +112,19 @@ def test_table_of_another_program_is_conformed_or_refused(tmp_path):
     # another writer: float32 forces, an extra column, columns in another order
     t = wrench_table()
     other = pa.table({"extra": [1] * 5, **{c: t.column(c) for c in reversed(t.column_names)}})
-    other = other.set_column(other.column_names.index("fx"), "fx", other.column("fx").cast(pa.float32()))
+    other = other.set_column(
+        other.column_names.index("fx"), "fx", other.column("fx").cast(pa.float32())
+    )
     m = json.loads((art.path / "manifest.json").read_text())
     pq.write_table(other, art.path / "wrench.parquet")
     m["files"] = {}
     (art.path / "manifest.json").write_text(json.dumps(m))
     back = open_artifact(art.path).table("wrench")
     assert back.column_names == t.column_names and back.schema.field("fx").type == pa.float64()
-    pq.write_table(other.set_column(other.column_names.index("fy"), "fy",
-                                    pa.array(["a"] * 5)), art.path / "wrench.parquet")
+    pq.write_table(
+        other.set_column(other.column_names.index("fy"), "fy", pa.array(["a"] * 5)),
+        art.path / "wrench.parquet",
+    )
     with pytest.raises(ArtifactError, match="column 'fy' of table 'wrench' is string"):
         open_artifact(art.path).table("wrench")
 
@@ -131,12 +134,19 @@ def npz_kind(monkeypatch):
     from cutpipe.core import schemas
 
     spec = schemas.KindSpec(
-        "testkind", 1, (),
-        npz=(schemas.NpzSpec("model", (
-            schemas.ArraySpec("a", "float64", (-1,), "m"),
-            schemas.ArraySpec("T", "float64", (4, 4)),
-            schemas.ArraySpec("o", "int64", (2,), optional=True),
-        )),),
+        "testkind",
+        1,
+        (),
+        npz=(
+            schemas.NpzSpec(
+                "model",
+                (
+                    schemas.ArraySpec("a", "float64", (-1,), "m"),
+                    schemas.ArraySpec("T", "float64", (4, 4)),
+                    schemas.ArraySpec("o", "int64", (2,), optional=True),
+                ),
+            ),
+        ),
     )
     monkeypatch.setitem(schemas.KINDS, "testkind", spec)
     monkeypatch.setitem(schemas.READABLE_VERSIONS, "testkind", (1,))
@@ -152,19 +162,28 @@ def test_npz_arrays_round_trip_without_pickles(tmp_path, npz_kind):
     with pytest.raises(TypeError, match="dtype object"):
         Store(tmp_path / "x").write(
             ArtifactData("testkind", arrays={"model": {"a": np.array([{}], dtype=object)}}),
-            key="j" * 64, params={}, inputs=INPUTS)
+            key="j" * 64,
+            params={},
+            inputs=INPUTS,
+        )
 
 
-@pytest.mark.parametrize(("arrays", "match"), [
-    ({"a": np.arange(3.0)}, "no array 'T'"),
-    ({"a": np.arange(3.0), "T": np.eye(3)}, r"array 'T' has shape \(3, 3\), expected \(4, 4\)"),
-    ({"a": np.arange(3), "T": np.eye(4)}, "array 'a' is int64, expected float64"),
-])
-def test_npz_that_misses_its_spec_is_refused_and_nothing_written(tmp_path, npz_kind, arrays,
-                                                                 match):
+@pytest.mark.parametrize(
+    ("arrays", "match"),
+    [
+        ({"a": np.arange(3.0)}, "no array 'T'"),
+        ({"a": np.arange(3.0), "T": np.eye(3)}, r"array 'T' has shape \(3, 3\), expected \(4, 4\)"),
+        ({"a": np.arange(3), "T": np.eye(4)}, "array 'a' is int64, expected float64"),
+    ],
+)
+def test_npz_that_misses_its_spec_is_refused_and_nothing_written(tmp_path, npz_kind, arrays, match):
     with pytest.raises(ArtifactError, match=match):
-        Store(tmp_path).write(ArtifactData("testkind", arrays={"model": arrays}),
-                              key="k" * 64, params={}, inputs=INPUTS)
+        Store(tmp_path).write(
+            ArtifactData("testkind", arrays={"model": arrays}),
+            key="k" * 64,
+            params={},
+            inputs=INPUTS,
+        )
     assert list(tmp_path.iterdir()) == []
 
 
@@ -186,10 +205,18 @@ def test_parallel_writers_of_one_key_leave_one_consistent_artifact(tmp_path):
 
 
 @settings(max_examples=25, suppress_health_check=[HealthCheck.function_scoped_fixture])
-@given(st.dictionaries(st.text(min_size=1, max_size=8),
-                       st.one_of(st.integers(), st.text(max_size=5), st.floats(allow_nan=False,
-                                 allow_infinity=False), st.lists(st.integers(), max_size=3)),
-                       max_size=4))
+@given(
+    st.dictionaries(
+        st.text(min_size=1, max_size=8),
+        st.one_of(
+            st.integers(),
+            st.text(max_size=5),
+            st.floats(allow_nan=False, allow_infinity=False),
+            st.lists(st.integers(), max_size=3),
+        ),
+        max_size=4,
+    )
+)
 def test_params_round_trip_and_key_is_deterministic(tmp_path, params):
     store = Store(tmp_path / str(abs(hash(json.dumps(params, sort_keys=True)))))
     a, _ = store.run("recording", params, INPUTS, data)
@@ -207,3 +234,14 @@ def test_input_hash_of_a_folder_sees_every_file(tmp_path):
     assert InputRef.of_file(d).content_hash != h1
     os.rename(d / "bag2_0.db3", d / "other.db3")
     assert InputRef.of_file(d).content_hash != h1
+
+
+def test_npz_bytes_are_deterministic_across_writes(tmp_path, npz_kind):
+    import time
+
+    d = ArtifactData("testkind", arrays={"model": {"a": np.arange(3.0), "T": np.eye(4)}})
+    a = Store(tmp_path / "a").write(d, key="k" * 64, params={}, inputs=INPUTS)
+    time.sleep(2.1)  # zip timestamps have a 2 s resolution
+    b = Store(tmp_path / "b").write(d, key="k" * 64, params={}, inputs=INPUTS)
+    assert (a.path / "model.npz").read_bytes() == (b.path / "model.npz").read_bytes()
+    assert a.content_hash == b.content_hash

@@ -42,8 +42,10 @@ def test_composition_cancels_inner_names(p_ab, q_ab, p_bc, q_bc, p_c):
     T_a_c = T_a_b @ T_b_c
     point_c = np.append(p_c, 1.0)
     assert np.allclose(T_a_c @ point_c, T_a_b @ (T_b_c @ point_c))
-    assert np.allclose(frames.invert_transform(T_a_c), frames.invert_transform(T_b_c)
-                       @ frames.invert_transform(T_a_b))
+    assert np.allclose(
+        frames.invert_transform(T_a_c),
+        frames.invert_transform(T_b_c) @ frames.invert_transform(T_a_b),
+    )
     assert np.allclose(frames.invert_transform(T_a_b) @ T_a_b, np.eye(4), atol=1e-12)
 
 
@@ -53,8 +55,7 @@ def test_transform_maps_points_of_b_into_a():
     assert np.allclose(T_a_b @ [1, 0, 0, 1], [1, 1, 0, 1])
 
 
-@given(arrays(np.float64, (20, 4), elements=st.floats(-1, 1)),
-       arrays(np.bool_, 20))
+@given(arrays(np.float64, (20, 4), elements=st.floats(-1, 1)), arrays(np.bool_, 20))
 def test_sign_continuity_keeps_rotations_and_removes_flips(raw, flip):
     norms = np.linalg.norm(raw, axis=1, keepdims=True)
     if np.any(norms < 0.1):

@@ -1,0 +1,1 @@
+"""cutpipe.align."""

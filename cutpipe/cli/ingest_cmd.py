@@ -1,0 +1,47 @@
+"""``cutpipe ingest``."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from cutpipe.cli.common import ConfigOpt, JsonOpt, OutOpt, emit, progress_bar
+from cutpipe.core.artifacts import Store
+from cutpipe.core.config import load_config
+from cutpipe.runner import run_ingest
+
+
+def ingest(
+    recording: Annotated[
+        Path, typer.Argument(help="A .mcap file, a ROS 1 .bag, or a ROS 2 bag folder.")
+    ],
+    out: OutOpt,
+    config: ConfigOpt = None,
+    as_json: JsonOpt = False,
+    quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress bar.")] = False,
+) -> None:
+    """Read a recording into a `recording` artifact: wrench, flange pose, joint states,
+    camera intrinsics, and the ArUco marker pose in every image.
+
+    Example:
+
+        cutpipe ingest sample_data/calibration/calib.mcap --out store
+    """
+    cfg = load_config(config)
+    with progress_bar(quiet) as progress:
+        art, skipped = run_ingest(Store(out), recording, cfg, progress)
+    report = art.report
+    lines = [f"{'reused' if skipped else 'wrote'} recording artifact of {recording}"]
+    for name, t in art.manifest["tables"].items():
+        lines.append(f"  {name}: {t['rows']} rows")
+    for cam, c in report.get("cameras", {}).items():
+        lines.append(
+            f"  {cam}: marker in {c['detected']}/{c['images']} images "
+            f"({c['no_marker']} without it, {c['undecodable']} undecodable)"
+        )
+    if "wrench" in report:
+        lines.append(f"  wrench: {report['wrench']['gaps']} gaps (dropped samples)")
+    lines += [f"  warning: {w}" for w in report.get("warnings", [])]
+    emit({"skipped": skipped, "report": report}, art.path, as_json, lines)

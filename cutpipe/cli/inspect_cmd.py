@@ -1,0 +1,85 @@
+"""``cutpipe inspect``."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Annotated, Any
+
+import typer
+
+from cutpipe.cli.common import JsonOpt
+from cutpipe.core.artifacts import MANIFEST, open_artifact
+from cutpipe.ingest.containers import open_recording
+
+
+def _recording_summary(path: Path) -> dict[str, Any]:
+    with open_recording(path) as rec:
+        return {
+            "kind": "container",
+            "path": str(path),
+            "topics": {
+                t: {"type": i.msgtype, "encoding": i.encoding, "count": i.count}
+                for t, i in sorted(rec.topics.items())
+            },
+        }
+
+
+def _artifact_summary(path: Path) -> dict[str, Any]:
+    art = open_artifact(path)
+    m = art.manifest
+    return {
+        "kind": m["kind"],
+        "path": str(art.path),
+        "schema_version": m["schema_version"],
+        "cutpipe_version": m["cutpipe_version"],
+        "created": m["created"],
+        "key": m["key"],
+        "content_hash": m["content_hash"],
+        "inputs": m["inputs"],
+        "tables": {name: t["rows"] for name, t in m["tables"].items()},
+        "report": m["report"],
+    }
+
+
+def inspect(
+    path: Annotated[Path, typer.Argument(help="An artifact folder, or a recording to list.")],
+    as_json: JsonOpt = False,
+) -> None:
+    """Show an artifact's kind, schema, hashes, tables and figures, or a recording's topics.
+
+    Example:
+
+        cutpipe inspect store/recording-1a2b3c4d5e6f7a8b --json
+    """
+    is_artifact = (path / MANIFEST).is_file() or path.name == MANIFEST
+    summary = _artifact_summary(path) if is_artifact else _recording_summary(path)
+    if as_json:
+        typer.echo(json.dumps(summary, indent=2))
+        return
+    if summary["kind"] == "container":
+        typer.echo(f"recording {path}")
+        for t, i in summary["topics"].items():
+            typer.echo(f"  {t}  {i['type']}  ({i['encoding']})  {i['count']} messages")
+        return
+    typer.echo(
+        f"{summary['kind']} artifact (schema v{summary['schema_version']}, "
+        f"cutpipe {summary['cutpipe_version']}, {summary['created']})"
+    )
+    typer.echo(f"  content hash {summary['content_hash']}")
+    for name, ref in summary["inputs"].items():
+        typer.echo(f"  input {name}: {ref.get('path', '')} ({ref['content_hash'][:16]})")
+    for name, rows in summary["tables"].items():
+        typer.echo(f"  table {name}: {rows} rows")
+    report = summary["report"]
+    for cam, c in report.get("cameras", {}).items():
+        rate = c["detected"] / c["images"] if c["images"] else 0.0
+        typer.echo(f"  {cam}: marker detected in {c['detected']}/{c['images']} ({rate:.0%})")
+    if "wrench" in report:
+        w = report["wrench"]
+        typer.echo(
+            f"  wrench: {w['samples']} samples at {w['rate_hz']:.1f} Hz, {w['gaps']} gaps, "
+            f"frame {w['frame_id']!r}"
+        )
+    for w in report.get("warnings", []):
+        typer.echo(f"  warning: {w}")

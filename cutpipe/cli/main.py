@@ -1,0 +1,61 @@
+"""The ``cutpipe`` command: a thin typer shell over the stage functions."""
+
+from __future__ import annotations
+
+import os
+import sys
+
+import typer
+
+from cutpipe import __version__
+from cutpipe.cli import ingest_cmd, inspect_cmd, run_cmd, synth
+from cutpipe.core.errors import CutpipeError
+
+app = typer.Typer(
+    name="cutpipe",
+    help=(
+        "From sensorised-knife cutting demonstrations to robot skill files.\n\n"
+        "Example: cutpipe ingest sample_data/calibration/calib.mcap --out store"
+    ),
+    no_args_is_help=True,
+    pretty_exceptions_enable=False,
+    add_completion=False,
+)
+app.command("ingest")(ingest_cmd.ingest)
+app.command("inspect")(inspect_cmd.inspect)
+app.command("run")(run_cmd.run)
+
+app.add_typer(synth.app, name="synth")
+
+
+def _version(value: bool) -> None:
+    if value:
+        typer.echo(f"cutpipe {__version__}")
+        raise typer.Exit()
+
+
+@app.callback()
+def _root(
+    version: bool = typer.Option(
+        False, "--version", callback=_version, is_eager=True, help="Print the version and exit."
+    ),
+) -> None:
+    """cutpipe: recordings -> calibration -> aligned demos -> skill."""
+
+
+def main() -> None:
+    """Entry point: bad input is one line on stderr and exit code 1, never a traceback."""
+    try:
+        app(standalone_mode=True)
+    except CutpipeError as err:
+        if os.environ.get("CUTPIPE_DEBUG") == "1":
+            raise
+        typer.echo(f"error: {err}", err=True)
+        sys.exit(1)
+    except KeyboardInterrupt:
+        typer.echo("error: interrupted", err=True)
+        sys.exit(130)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,281 @@
+"""The ingest stage: one recording -> the tables of a ``recording`` artifact.
+
+Two passes over the container: the camera intrinsics first (detection needs
+them before the first image), then every other topic of the topic map in one
+stream, in which the images go to the parallel detector as they are read and
+nothing else is held but the raw wrench bytes.
+
+Fatal (IngestError): an unreadable container, no topic of the map present, a
+required role absent, a topic of an unexpected type, a camera without
+camera_info, duplicate or non-monotonic stamps, NaN or infinite samples.
+Counted: images without the marker, images that do not decode, wrench gaps.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pyarrow as pa
+
+from cutpipe.core.artifacts import ArtifactData
+from cutpipe.core.camera import CAMERAS, CameraModel, ImageJob
+from cutpipe.core.config import Config
+from cutpipe.core.errors import IngestError
+from cutpipe.ingest import decode
+from cutpipe.ingest.containers import Recording, open_recording
+from cutpipe.ingest.detect_pool import detect_jobs
+
+__all__ = ["INGEST_VERSION", "Progress", "ingest_params", "ingest_recording"]
+
+#: Bumped when ingest's output changes for the same input (part of the cache key).
+INGEST_VERSION = 1
+
+
+@dataclass
+class Progress:
+    """Callbacks a runner passes in to show progress; both may be no-ops."""
+
+    start: Callable[[str, int], None] = lambda label, total: None
+    advance: Callable[[int], None] = lambda n: None
+
+
+def ingest_params(config: Config) -> dict[str, Any]:
+    """The parameters that determine ingest's output (hashed into the artifact key)."""
+    params = config.params_of("marker", "topics")
+    params["ingest"] = {"require": list(config.ingest.require), "version": INGEST_VERSION}
+    return params
+
+
+def _role_topics(config: Config) -> dict[str, str]:
+    t = config.topics
+    return {
+        "wrench": t.wrench,
+        "flange_pose": t.flange_pose,
+        "joint_states": t.joint_states,
+        "cam1": t.cam1_image,
+        "cam2": t.cam2_image,
+    }
+
+
+def _present_roles(rec: Recording, config: Config, where: str) -> dict[str, str]:
+    roles = {r: topic for r, topic in _role_topics(config).items() if topic in rec.topics}
+    for role, topic in roles.items():
+        decode.check_type(rec.topics[topic], f"{role}_image" if role in CAMERAS else role, where)
+    missing = [r for r in config.ingest.require if r not in roles]
+    if missing or not roles:
+        wanted = missing or list(_role_topics(config))
+        names = ", ".join(f"{_role_topics(config)[r]} ({r})" for r in wanted)
+        have = ", ".join(sorted(rec.topics)) or "none"
+        raise IngestError(f"{where}: topic {names} not in the recording; it has: {have}")
+    return roles
+
+
+def _camera_models(
+    rec: Recording, config: Config, roles: dict[str, str], where: str
+) -> dict[str, CameraModel]:
+    models: dict[str, CameraModel] = {}
+    for cam in CAMERAS:
+        if cam not in roles:
+            continue
+        info_topic = config.topics.info(cam)
+        if info_topic not in rec.topics:
+            raise IngestError(
+                f"{where}: {roles[cam]} has images but its camera_info topic {info_topic} "
+                "is missing (intrinsics are needed to solve the marker pose)"
+            )
+        decode.check_type(rec.topics[info_topic], f"{cam}_info", where)
+        for _, _, raw in rec.raw_messages([info_topic]):
+            models[cam] = decode.camera_model_from_info(
+                rec.deserialize(raw, info_topic), info_topic, where
+            )
+            break
+    return models
+
+
+def _observation_table(rows: list[Any]) -> pa.Table:
+    n = len(rows)
+    cols: dict[str, Any] = {
+        "t_ns": np.fromiter((r.t_ns for r in rows), np.int64, n),
+        "camera": [r.camera for r in rows],
+        "detected": np.fromiter((r.detected for r in rows), np.bool_, n),
+        "status": [r.status for r in rows],
+    }
+    corners = np.array([r.corners_px for r in rows], dtype=np.float64).reshape(n, 8)
+    for i in range(4):
+        cols[f"u{i}"] = corners[:, 2 * i]
+        cols[f"v{i}"] = corners[:, 2 * i + 1]
+    p = np.array([r.p_cam_marker for r in rows], dtype=np.float64).reshape(n, 3)
+    q = np.array([r.quat_wxyz for r in rows], dtype=np.float64).reshape(n, 4)
+    for j, a in enumerate("xyz"):
+        cols[a] = p[:, j]
+    for j, a in enumerate(("qw", "qx", "qy", "qz")):
+        cols[a] = q[:, j]
+    cols["reproj_px"] = np.fromiter((r.reproj_px for r in rows), np.float64, n)
+    return pa.table(cols)
+
+
+def ingest_recording(path: Path, config: Config, progress: Progress | None = None) -> ArtifactData:
+    """Read one recording and detect the marker in every image.
+
+    Parameters
+    ----------
+    path : a ``.mcap`` file, a ROS 1 ``.bag`` or a ROS 2 bag directory
+    config : topic map, marker and ``[ingest]`` parameters
+    progress : callbacks for a progress bar over the images
+
+    Returns
+    -------
+    ArtifactData of kind ``recording`` (tables as in ``schemas/recording.v1.json``)
+    """
+    progress = progress or Progress()
+    where = path.name
+    with open_recording(path) as rec:
+        roles = _present_roles(rec, config, where)
+        cameras = _camera_models(rec, config, roles, where)
+        topic_role = {topic: role for role, topic in roles.items()}
+        raw_wrench: list[bytes | memoryview] = []
+        poses: list[Any] = []
+        joints: list[Any] = []
+        n_images = sum(rec.topics[roles[c]].count for c in cameras)
+        progress.start("detecting markers", n_images)
+
+        def images() -> Iterator[ImageJob]:
+            for topic, _, raw in rec.raw_messages(list(roles.values())):
+                role = topic_role[topic]
+                if role == "wrench":
+                    raw_wrench.append(raw)
+                elif role == "flange_pose":
+                    poses.append(rec.deserialize(raw, topic))
+                elif role == "joint_states":
+                    joints.append(rec.deserialize(raw, topic))
+                else:
+                    msg = rec.deserialize(raw, topic)
+                    yield decode.image_job_from_msg(
+                        msg, rec.topics[topic].msgtype, role, topic, where
+                    )
+
+        # A pool costs a second to start: not worth it for a handful of images.
+        workers = config.ingest.workers or (1 if n_images < 32 else None)
+        rows = detect_jobs(
+            images(),
+            cameras,
+            config.marker,
+            workers=workers,
+            on_done=progress.advance,
+        )
+        tables: dict[str, pa.Table] = {}
+        report: dict[str, Any] = {
+            "source": str(path),
+            "topics": {t: {"type": i.msgtype, "count": i.count} for t, i in rec.topics.items()},
+            "roles_present": sorted(roles),
+            "warnings": [],
+        }
+        if "wrench" in roles:
+            tables["wrench"], report["wrench"] = _wrench_table(
+                raw_wrench, rec.topics[roles["wrench"]].encoding, roles["wrench"], where
+            )
+        if "flange_pose" in roles:
+            tables["flange_pose"] = _pose_table(poses, roles["flange_pose"], where)
+        if "joint_states" in roles:
+            tables["joint_states"] = _joint_table(joints, roles["joint_states"], where)
+    if cameras:
+        tables["camera_info"] = _camera_table(cameras)
+        tables["marker_observations"], report["cameras"] = _observations(rows, roles, where)
+        for cam, counts in report["cameras"].items():
+            if counts["detected"] == 0:
+                report["warnings"].append(
+                    f"{roles[cam]}: marker {config.marker.marker_id} never detected"
+                )
+    return ArtifactData(kind="recording", tables=tables, report=report)
+
+
+def _wrench_table(
+    raws: list[bytes | memoryview], encoding: str, topic: str, where: str
+) -> tuple[pa.Table, dict[str, Any]]:
+    cols = decode.decode_wrench(raws, encoding, topic=topic, path=where)
+    names = ("fx", "fy", "fz", "tx", "ty", "tz")
+    decode.check_stamps(cols.t_ns, topic, where)
+    decode.check_finite(cols.values, names, topic, where, t_ns=cols.t_ns)
+    table = pa.table(
+        {
+            "t_ns": cols.t_ns,
+            **{n: cols.values[:, i] for i, n in enumerate(names)},
+            "frame_id": pa.array([cols.frame_id] * len(cols.t_ns), pa.string()),
+        }
+    )
+    gaps = decode.count_gaps(cols.t_ns)
+    period = float(np.median(np.diff(cols.t_ns))) * 1e-9 if len(cols.t_ns) > 1 else float("nan")
+    return table, {
+        "samples": len(cols.t_ns),
+        "gaps": gaps,
+        "rate_hz": 1.0 / period,
+        "frame_id": cols.frame_id,
+    }
+
+
+def _pose_table(msgs: list[Any], topic: str, where: str) -> pa.Table:
+    t_ns, p, q = decode.decode_pose_stamped(msgs, topic=topic, path=where)
+    decode.check_stamps(t_ns, topic, where)
+    decode.check_finite(
+        np.hstack([p, q]), ("x", "y", "z", "qw", "qx", "qy", "qz"), topic, where, t_ns=t_ns
+    )
+    cols = {"t_ns": t_ns, "x": p[:, 0], "y": p[:, 1], "z": p[:, 2]}
+    cols.update({a: q[:, j] for j, a in enumerate(("qw", "qx", "qy", "qz"))})
+    return pa.table(cols)
+
+
+def _joint_table(msgs: list[Any], topic: str, where: str) -> pa.Table:
+    js = decode.decode_joint_states(msgs, topic=topic, path=where)
+    decode.check_stamps(js.t_ns, topic, where)
+    n = len(js.t_ns)
+    return pa.table(
+        {
+            "t_ns": js.t_ns,
+            "name": [list(js.names)] * n,
+            "position": list(js.position),
+            "velocity": list(js.velocity),
+            "effort": list(js.effort),
+        }
+    )
+
+
+def _camera_table(cameras: dict[str, CameraModel]) -> pa.Table:
+    cams = sorted(cameras)
+    return pa.table(
+        {
+            "camera": cams,
+            "width": pa.array([cameras[c].width for c in cams], pa.int32()),
+            "height": pa.array([cameras[c].height for c in cams], pa.int32()),
+            "K": pa.array(
+                [cameras[c].K.reshape(9).tolist() for c in cams], pa.list_(pa.float64(), 9)
+            ),
+            "D": [cameras[c].D.tolist() for c in cams],
+            "distortion_model": [cameras[c].distortion_model for c in cams],
+        }
+    )
+
+
+def _observations(
+    rows: list[Any], roles: dict[str, str], where: str
+) -> tuple[pa.Table, dict[str, dict[str, int]]]:
+    table = _observation_table(rows)
+    counts: dict[str, dict[str, int]] = {}
+    cams = np.asarray(table.column("camera").to_pylist())
+    status = np.asarray(table.column("status").to_pylist())
+    t = table.column("t_ns").to_numpy()
+    for cam in CAMERAS:
+        if cam not in roles:
+            continue
+        sel = cams == cam
+        decode.check_stamps(t[sel], roles[cam], where)
+        counts[cam] = {
+            "images": int(sel.sum()),
+            "detected": int(np.sum(sel & (status == "ok"))),
+            "no_marker": int(np.sum(sel & (status == "no_marker"))),
+            "undecodable": int(np.sum(sel & (status == "undecodable"))),
+        }
+    return table, counts

@@ -1,0 +1,38 @@
+"""Runners: read inputs, call a stage, write its artifact into the store.
+
+Every stage is run the same way: hash the inputs, derive the key from kind,
+parameters and input hashes, reuse the artifact of that key if the store has
+it, otherwise compute and write atomically. The CLI and ``cutpipe run`` call
+these; stages never call back up here.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from cutpipe.core.artifacts import Artifact, InputRef, Store
+from cutpipe.core.config import Config
+from cutpipe.core.errors import IngestError
+from cutpipe.ingest.stage import Progress, ingest_params, ingest_recording
+
+__all__ = ["run_ingest"]
+
+
+def run_ingest(
+    store: Store, recording: Path, config: Config, progress: Progress | None = None
+) -> tuple[Artifact, bool]:
+    """Ingest ``recording`` into ``store`` unless the same recording and params are there.
+
+    Returns
+    -------
+    artifact, skipped
+    """
+    if not recording.exists():
+        raise IngestError(f"{recording}: no such file or directory")
+    ref = InputRef.of_file(recording)
+    return store.run(
+        "recording",
+        ingest_params(config),
+        {"recording": ref},
+        lambda: ingest_recording(recording, config, progress),
+    )
