@@ -92,6 +92,14 @@ def _camera_of(job: ImageJob, cameras: Mapping[str, CameraModel]) -> CameraModel
         ) from None
 
 
+def usable_cores() -> int:
+    """The cores this process may run on (its affinity mask, not the machine's count)."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # not on Linux
+        return os.cpu_count() or 1
+
+
 def _init_worker() -> None:
     cv2.setNumThreads(1)
 
@@ -139,7 +147,7 @@ def detect_jobs(
     IngestError
         For an image of a camera without model or of an unsupported format.
     """
-    n_workers = workers if workers is not None else (os.cpu_count() or 1)
+    n_workers = workers if workers is not None else usable_cores()
     cams = dict(cameras)
     out: list[DetectionRow] = []
     if n_workers <= 1:
