@@ -332,7 +332,81 @@ CALIBRATION_V1 = KindSpec(
 )
 
 #: Every kind this cutpipe reads and writes, by name, at its current version.
-KINDS: dict[str, KindSpec] = {spec.kind: spec for spec in (RECORDING_V1, CALIBRATION_V1)}
+
+_DEMO_FIELDS = (
+    T_NS,
+    Field("t", F64, "s", "", "time from the start of the (trimmed) demo"),
+    *_pose_fields("W", "fused T_world_flange"),
+    *_wrench_fields("E"),
+)
+
+DEMO_V1 = KindSpec(
+    kind="demo",
+    version=1,
+    doc=(
+        "One demonstration on a uniform time grid: the fused flange pose in the world and the "
+        "wrench at the flange, bias and tool gravity removed; idle head and tail trimmed."
+    ),
+    tables=(
+        TableSpec(
+            "demo",
+            (
+                *_DEMO_FIELDS,
+                Field("cam1", pa.bool_(), "", "", "cam1 saw the marker within this sample"),
+                Field("cam2", pa.bool_(), "", "", "cam2 saw the marker within this sample"),
+                Field("pos_std_m", F64, "m", "W", "smoothed position standard deviation"),
+                Field("rot_std_rad", F64, "rad", "W", "smoothed orientation standard deviation"),
+            ),
+            doc="Wrench columns are at the flange E, compensated (bias and gravity removed).",
+        ),
+        TableSpec(
+            "camera_poses",
+            (
+                T_NS,
+                Field("camera", STR, "", "", "cam1 or cam2"),
+                *_pose_fields("W", "T_world_flange seen by this camera alone"),
+            ),
+            doc="Each camera's own flange pose estimate, before fusion (for views and checks).",
+            optional=True,
+        ),
+    ),
+)
+
+ALIGNED_SET_V1 = KindSpec(
+    kind="aligned_set",
+    version=1,
+    doc=(
+        "The demos of one scenario warped by DTW onto the time axis of a reference demo, all "
+        "of one length M. Any program may write it; cutpipe fit reads every such table."
+    ),
+    tables=(
+        TableSpec(
+            "aligned",
+            (
+                Field("demo", STR, "", "", "demo name, one per demonstration"),
+                Field("k", I32, "", "", "sample index on the common axis, 0..M-1"),
+                Field("t", F64, "s", "", "time of sample k on the reference demo's axis"),
+                *_pose_fields("W", "T_world_flange"),
+                *_wrench_fields("E"),
+            ),
+            doc="L x M rows; wrench at the flange E, compensated.",
+        ),
+        TableSpec(
+            "paths",
+            (
+                Field("demo", STR, "", "", "demo name"),
+                Field("i", I32, "", "", "index on the reference demo"),
+                Field("j", I32, "", "", "index on this demo (before warping)"),
+            ),
+            doc="The DTW warping path of each demo against the reference (monotone, end to end).",
+            optional=True,
+        ),
+    ),
+)
+
+KINDS: dict[str, KindSpec] = {
+    spec.kind: spec for spec in (RECORDING_V1, CALIBRATION_V1, DEMO_V1, ALIGNED_SET_V1)
+}
 
 #: Earlier versions still read (none yet), by kind.
 READABLE_VERSIONS: dict[str, tuple[int, ...]] = {k: (v.version,) for k, v in KINDS.items()}
