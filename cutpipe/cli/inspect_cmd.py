@@ -4,12 +4,14 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
+from collections.abc import Callable
 from typing import Annotated, Any
 
 import typer
 
 from cutpipe.cli.common import JsonOpt
-from cutpipe.core.artifacts import MANIFEST, open_artifact
+from cutpipe.calibrate.summary import summarize as calibration_summary
+from cutpipe.core.artifacts import MANIFEST, Artifact, open_artifact
 from cutpipe.ingest.containers import open_recording
 
 
@@ -25,10 +27,17 @@ def _recording_summary(path: Path) -> dict[str, Any]:
         }
 
 
+#: Kind-specific figures, merged into the summary at the top level.
+SUMMARIES: dict[str, Callable[[Artifact], dict[str, Any]]] = {
+    "calibration": calibration_summary,
+}
+
+
 def _artifact_summary(path: Path) -> dict[str, Any]:
     art = open_artifact(path)
     m = art.manifest
-    return {
+    extra = SUMMARIES[art.kind](art) if art.kind in SUMMARIES else {}
+    return extra | {
         "kind": m["kind"],
         "path": str(art.path),
         "schema_version": m["schema_version"],
@@ -81,5 +90,7 @@ def inspect(
             f"  wrench: {w['samples']} samples at {w['rate_hz']:.1f} Hz, {w['gaps']} gaps, "
             f"frame {w['frame_id']!r}"
         )
+    for key in SUMMARIES.get(summary["kind"], lambda a: {})(open_artifact(path)):
+        typer.echo(f"  {key}: {json.dumps(summary[key])}")
     for w in report.get("warnings", []):
         typer.echo(f"  warning: {w}")

@@ -8,7 +8,7 @@ import sys
 import typer
 
 from cutpipe import __version__
-from cutpipe.cli import ingest_cmd, inspect_cmd, run_cmd, synth
+from cutpipe.cli import calibrate_cmd, ingest_cmd, inspect_cmd, run_cmd, synth
 from cutpipe.core.errors import CutpipeError
 
 app = typer.Typer(
@@ -22,6 +22,7 @@ app = typer.Typer(
     add_completion=False,
 )
 app.command("ingest")(ingest_cmd.ingest)
+app.command("calibrate")(calibrate_cmd.calibrate)
 app.command("inspect")(inspect_cmd.inspect)
 app.command("run")(run_cmd.run)
 

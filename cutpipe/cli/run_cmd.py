@@ -9,7 +9,8 @@ from typing import Annotated, Any
 import typer
 
 from cutpipe.cli.common import JsonOpt, progress_bar
-from cutpipe.core.artifacts import Store
+from cutpipe.calibrate.run import run_calibrate
+from cutpipe.core.artifacts import Artifact, Store
 from cutpipe.core.config import load_config
 from cutpipe.pipeline import load_pipeline
 from cutpipe.runner import run_ingest
@@ -30,7 +31,7 @@ def run(
     """Run every stage of a pipeline file, skipping what the store already has.
 
     This version runs the stages that exist: ingest of the calibration session
-    and of every demo.
+    and of every demo, and the calibration.
 
     Example:
 
@@ -40,19 +41,29 @@ def run(
     cfg = load_config(pipe.config)
     store = Store(out or pipe.store)
     rows: list[dict[str, Any]] = []
-    for role, scenario, rec in pipe.recordings():
-        with progress_bar(quiet) as progress:
-            art, skipped = run_ingest(store, rec, cfg, progress)
+
+    def record(
+        stage: str, role: str, scenario: str, source: Path, art: Artifact, skipped: bool
+    ) -> None:
         rows.append(
             {
-                "stage": "ingest",
+                "stage": stage,
                 "role": role,
                 "scenario": scenario,
-                "input": str(rec),
+                "input": str(source),
                 "artifact": str(art.path),
                 "skipped": skipped,
             }
         )
+
+    for role, scenario, rec in pipe.recordings():
+        with progress_bar(quiet) as progress:
+            art, skipped = run_ingest(store, rec, cfg, progress)
+        record("ingest", role, scenario, rec, art, skipped)
+        if role == "calibration":
+            with progress_bar(quiet) as progress:
+                cal, skipped = run_calibrate(store, art.path, cfg, None, progress)
+            record("calibrate", role, scenario, rec, cal, skipped)
     if as_json:
         typer.echo(json.dumps({"store": str(store.root), "runs": rows}, indent=2))
         return

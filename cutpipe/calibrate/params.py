@@ -1,0 +1,102 @@
+"""``[calibrate]``: the parameters of the calibration stage, validated field by field."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import asdict, dataclass, fields
+from typing import Any
+
+from cutpipe.core.config import Config
+from cutpipe.core.errors import ConfigError
+
+__all__ = ["CalibrateParams", "calibrate_params"]
+
+
+@dataclass(frozen=True)
+class CalibrateParams:
+    """Thresholds and limits of ``cutpipe calibrate`` (the ``[calibrate]`` TOML table).
+
+    Attributes
+    ----------
+    max_speed_m_s : float, m/s
+        The flange counts as still below this linear speed.
+    max_angular_speed_deg_s : float, deg/s
+        ... and below this angular speed.
+    speed_window_s : float, s
+        Span of the central differences the speeds are measured over.
+    min_static_s : float, s
+        Least duration of a static window, after trimming.
+    trim_s : float, s
+        Cut from both ends of every static window (settling, motion onset).
+    min_poses_hand_eye : int
+        Least static poses with the marker seen (per camera) for hand-eye.
+    min_poses_gravity : int
+        Least static poses with wrench samples for the gravity identification.
+    min_rotation_spread_deg : float, deg
+        Least RMS spread of the static orientations about their second
+        principal axis; below it the session is rotation-poor (translations only,
+        or rotations about one axis) and hand-eye is refused.
+    min_gravity_cone_deg : float, deg
+        Least largest angle between two gravity directions in the sensor frame.
+    max_condition : float
+        Largest condition number of the column-scaled gravity design matrix.
+    robust_scale_px : float, px
+        ``f_scale`` of the soft-L1 loss of the reprojection refinement.
+    """
+
+    max_speed_m_s: float = 0.002
+    max_angular_speed_deg_s: float = 0.5
+    speed_window_s: float = 0.1
+    min_static_s: float = 0.5
+    trim_s: float = 0.1
+    min_poses_hand_eye: int = 6
+    min_poses_gravity: int = 6
+    min_rotation_spread_deg: float = 5.0
+    min_gravity_cone_deg: float = 30.0
+    max_condition: float = 50.0
+    robust_scale_px: float = 1.0
+
+    def as_dict(self) -> dict[str, Any]:
+        """The parameters as plain JSON data (for manifests and hashing)."""
+        return asdict(self)
+
+
+_INTS = ("min_poses_hand_eye", "min_poses_gravity")
+_NONNEG = ("trim_s", "min_rotation_spread_deg", "min_gravity_cone_deg")
+
+
+def calibrate_params(config: Config) -> CalibrateParams:
+    """Validate ``config``'s ``[calibrate]`` table into :class:`CalibrateParams`.
+
+    Raises
+    ------
+    ConfigError
+        On an unknown key or a value of the wrong type or range, naming
+        ``[calibrate] key``.
+    """
+    raw: Mapping[str, Any] = config.stages.get("calibrate", {})
+    where = config.source or "config"
+    known = tuple(f.name for f in fields(CalibrateParams))
+    values: dict[str, Any] = {}
+    for key, value in raw.items():
+        if key not in known:
+            raise ConfigError(
+                f"{where}: [calibrate] {key}: unknown key; known keys: {', '.join(known)}"
+            )
+        if key in _INTS:
+            if isinstance(value, bool) or not isinstance(value, int) or value < 3:
+                raise ConfigError(
+                    f"{where}: [calibrate] {key}: expected an integer >= 3, got {value!r}"
+                )
+            values[key] = value
+            continue
+        ok = not isinstance(value, bool) and isinstance(value, int | float)
+        if ok and key in _NONNEG:
+            ok = value >= 0
+        elif ok:
+            ok = value > 0
+        if not ok:
+            kind = "a number >= 0" if key in _NONNEG else "a positive number"
+            raise ConfigError(f"{where}: [calibrate] {key}: expected {kind}, got {value!r}")
+        values[key] = float(value)
+    return CalibrateParams(**values)

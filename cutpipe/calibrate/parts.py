@@ -1,0 +1,110 @@
+"""The two parts of calibration on the static windows, with their refusals.
+
+Each part checks that the session can identify what it asks for (enough
+static poses, enough rotation, well-spread gravity directions, a well
+conditioned design) and refuses with one line naming the file and saying
+what to record; otherwise it returns its result and the windows it used.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from cutpipe.calibrate.gravity import GravityResult, identify_gravity
+from cutpipe.calibrate.handeye import HandEyeResult, calibrate_hand_eye, rotation_spread_deg
+from cutpipe.calibrate.inputs import SessionData
+from cutpipe.calibrate.params import CalibrateParams
+from cutpipe.calibrate.static import StaticWindow
+from cutpipe.core.camera import CAMERAS
+from cutpipe.core.config import Config
+from cutpipe.core.errors import CalibrationError
+
+__all__ = ["run_gravity", "run_hand_eye"]
+
+
+def run_hand_eye(
+    windows: list[StaticWindow],
+    data: SessionData,
+    config: Config,
+    params: CalibrateParams,
+    where: str,
+    warnings: list[str],
+) -> tuple[HandEyeResult, list[int]]:
+    """Eye-to-hand calibration of every camera that sees the marker in enough poses.
+
+    Returns the result and the indices of the windows used; cameras left out
+    are named in ``warnings``.
+    """
+    ok = [i for i, w in enumerate(windows) if not w.too_short]
+    seen = [i for i in ok if any(windows[i].n_detections(c) for c in data.observations)]
+    need = params.min_poses_hand_eye
+    if len(seen) < need:
+        raise CalibrationError(
+            f"{where}: hand-eye needs at least {need} static poses with the marker seen, found "
+            f"{len(seen)} (of {len(windows)} static windows): record at least {need} "
+            "(15-20 recommended) still poses, tilted about two axes, in view of the cameras"
+        )
+    spread = rotation_spread_deg(np.stack([windows[i].T_world_flange[:3, :3] for i in seen]))
+    if spread[1] < params.min_rotation_spread_deg:
+        raise CalibrationError(
+            f"{where}: rotation-poor session: the static orientations spread {spread[1]:.2f} deg "
+            f"about their second axis ([calibrate] min_rotation_spread_deg = "
+            f"{params.min_rotation_spread_deg:g}); hand-eye is unobservable from (near) pure "
+            "translations: record poses tilted by +-20 deg or more about at least two axes"
+        )
+    cams = {}
+    for cam in CAMERAS:
+        if cam not in data.observations:
+            continue
+        n = sum(1 for i in seen if windows[i].n_detections(cam))
+        if n == 0:
+            warnings.append(f"{cam} never sees the marker in a static pose: {cam} not calibrated")
+        elif n < need:
+            warnings.append(
+                f"{cam} sees the marker in only {n} static poses (min {need}): {cam} not calibrated"
+            )
+        else:
+            cams[cam] = (data.cameras[cam], data.observations[cam])
+    if not cams:
+        raise CalibrationError(
+            f"{where}: no camera sees the marker in {need} static poses: check the marker "
+            f"([marker] id {config.marker.marker_id}, {config.marker.dictionary}) and the views"
+        )
+    used = [i for i in seen if any(windows[i].n_detections(c) for c in cams)]
+    res = calibrate_hand_eye(
+        [windows[i] for i in used], cams, config.marker.size_m, params.robust_scale_px
+    )
+    return res, used
+
+
+def run_gravity(
+    windows: list[StaticWindow], T_flange_sensor: np.ndarray, params: CalibrateParams, where: str
+) -> tuple[GravityResult, list[int]]:
+    """Gravity and bias identification; returns the result and the windows used."""
+    used = [i for i, w in enumerate(windows) if not w.too_short and w.wrench_sensor is not None]
+    need = params.min_poses_gravity
+    if len(used) < need:
+        raise CalibrationError(
+            f"{where}: gravity identification needs at least {need} static poses with wrench "
+            f"samples, found {len(used)}: record at least {need} (15 recommended) still poses "
+            "in well-spread orientations"
+        )
+    R_world_sensor = (
+        np.stack([windows[i].T_world_flange for i in used])[:, :3, :3] @ (T_flange_sensor[:3, :3])
+    )
+    wrench = np.stack([windows[i].wrench_sensor for i in used])  # type: ignore[misc]
+    res = identify_gravity(R_world_sensor, wrench)
+    if res.cone_deg < params.min_gravity_cone_deg:
+        raise CalibrationError(
+            f"{where}: orientations too poorly spread for gravity identification: the gravity "
+            f"directions in the sensor frame span {res.cone_deg:.1f} deg ([calibrate] "
+            f"min_gravity_cone_deg = {params.min_gravity_cone_deg:g}): record poses tilted by "
+            "+-30 deg or more about two axes"
+        )
+    if not res.condition_number <= params.max_condition:
+        raise CalibrationError(
+            f"{where}: gravity identification ill-conditioned: condition number "
+            f"{res.condition_number:.3g} > [calibrate] max_condition = {params.max_condition:g}: "
+            "record more static poses in well-spread orientations"
+        )
+    return res, used

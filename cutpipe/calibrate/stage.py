@@ -1,0 +1,270 @@
+"""The ``calibrate`` stage: a ``recording`` artifact in, a ``calibration`` artifact out.
+
+Pure apart from reading its input artifact: no writing, no printing. Each part
+(hand-eye, gravity) runs when its topics are present; a part that cannot run
+for want of its topics is left out with a warning, unless ``only`` asks for it,
+and a session that cannot identify what it has is refused with one line
+naming the file and what to record.
+
+Decisions where the issue leaves a choice:
+
+- A wrench whose ``frame_id`` differs from ``[tool] sensor_frame`` is always
+  refused (never a silent partial calibration): the config and the data
+  contradict each other and only the user can say which is right.
+- A camera that sees the marker in fewer than ``min_poses_hand_eye`` static
+  poses is left out with a warning; the other camera and the marker are still
+  calibrated. No camera with enough poses is an error.
+- Without ``[tool] T_flange_sensor`` gravity is skipped with a warning (an
+  error under ``--only gravity``).
+"""
+
+from __future__ import annotations
+
+from collections import Counter
+from typing import Any
+
+import numpy as np
+import pyarrow as pa
+
+from cutpipe.calibrate.inputs import SessionData, read_session, source_name
+from cutpipe.calibrate.params import CalibrateParams
+from cutpipe.calibrate.parts import run_gravity, run_hand_eye
+from cutpipe.calibrate.static import StaticWindow, find_static_windows
+from cutpipe.core.artifacts import Artifact, ArtifactData
+from cutpipe.core.camera import CAMERAS
+from cutpipe.core.config import Config
+from cutpipe.core.errors import CalibrationError
+from cutpipe.core.frames import pq_from_transform
+
+__all__ = ["ONLY", "calibrate"]
+
+#: Values of ``--only``.
+ONLY = ("hand-eye", "gravity")
+
+
+def _check_inputs(
+    data: SessionData, config: Config, only: str | None, where: str, warnings: list[str]
+) -> tuple[bool, bool]:
+    """Decide which parts run; refuse what cannot run although asked for."""
+    if only is not None and only not in ONLY:
+        raise CalibrationError(f"--only must be one of {', '.join(ONLY)}, got {only!r}")
+    has_cams = bool(data.observations)
+    has_wrench = data.wrench_sensor is not None
+    run_he = only in (None, "hand-eye") and has_cams
+    run_g = only in (None, "gravity") and has_wrench
+    if only == "hand-eye" and not has_cams:
+        raise CalibrationError(
+            f"{where}: no camera_info / marker_observations: hand-eye needs the camera topics "
+            f"({config.topics.cam1_image}, {config.topics.cam2_image} and their camera_info)"
+        )
+    if only == "gravity" and not has_wrench:
+        raise CalibrationError(
+            f"{where}: no wrench ({config.topics.wrench}): gravity identification needs the "
+            "F/T topic"
+        )
+    if only is None and not has_cams and not has_wrench:
+        raise CalibrationError(
+            f"{where}: neither camera topics nor an F/T topic ({config.topics.wrench}): "
+            "nothing to calibrate"
+        )
+    if only is None and not has_cams:
+        warnings.append("no camera topics: hand-eye skipped (T_world_cam*, T_marker_flange absent)")
+    if only is None and not has_wrench:
+        warnings.append("no F/T topic: gravity skipped (bias, mass, centre of mass absent)")
+    if run_g and config.sensor_frame is not None:
+        wrong = [f for f in data.wrench_frames if f != config.sensor_frame]
+        if wrong:
+            raise CalibrationError(
+                f"{where}: {config.topics.wrench} column frame_id is {wrong[0]!r}, the config's "
+                f"[tool] sensor_frame is {config.sensor_frame!r}: record the wrench in the sensor "
+                "frame or correct the config"
+            )
+    if run_g and config.T_flange_sensor is None:
+        if only == "gravity":
+            config.flange_sensor()  # raises the ConfigError naming [tool] T_flange_sensor
+        warnings.append("[tool] T_flange_sensor not in the config: gravity skipped")
+        run_g = False
+    return run_he, run_g
+
+
+def _finite(x: float) -> float | None:
+    return float(x) if np.isfinite(x) else None
+
+
+def _windows_table(
+    windows: list[StaticWindow],
+    he: set[int],
+    g: set[int],
+    run_he: bool,
+    run_g: bool,
+    params: CalibrateParams,
+) -> pa.Table:
+    rows: dict[str, list[Any]] = {
+        k: []
+        for k in (
+            "t_start_ns",
+            "t_end_ns",
+            "x",
+            "y",
+            "z",
+            "qw",
+            "qx",
+            "qy",
+            "qz",
+            "n_cam1",
+            "n_cam2",
+            "n_wrench",
+            "used_hand_eye",
+            "used_gravity",
+            "used",
+            "reason",
+        )
+    }
+    for i, w in enumerate(windows):
+        p, q = pq_from_transform(w.T_world_flange)
+        reasons = []
+        if w.too_short:
+            reasons.append(f"too short ({w.duration_s:.2f} s < {params.min_static_s:g} s)")
+        else:
+            if run_he and i not in he:
+                reasons.append("no marker detection in a calibrated camera")
+            if run_g and i not in g:
+                reasons.append("no wrench samples")
+        vals = [
+            w.t_start_ns,
+            w.t_end_ns,
+            *p,
+            *q,
+            w.n_detections("cam1"),
+            w.n_detections("cam2"),
+            w.n_wrench,
+            i in he,
+            i in g,
+            i in he or i in g,
+            "; ".join(reasons) or "ok",
+        ]
+        for k, v in zip(rows, vals, strict=True):
+            rows[k].append(v)
+    types = {
+        "t_start_ns": pa.int64(),
+        "t_end_ns": pa.int64(),
+        "n_cam1": pa.int32(),
+        "n_cam2": pa.int32(),
+        "n_wrench": pa.int32(),
+    }
+    return pa.table({k: pa.array(v, type=types.get(k)) for k, v in rows.items()})
+
+
+def calibrate(
+    recording: Artifact, config: Config, params: CalibrateParams, only: str | None = None
+) -> ArtifactData:
+    """Calibrate the cameras, the marker and the F/T sensor from one calibration session.
+
+    Parameters
+    ----------
+    recording : Artifact
+        A ``recording`` artifact (flange pose, and camera and/or wrench tables).
+    config : Config
+        ``marker``, ``[tool] T_flange_sensor`` and ``sensor_frame`` are used.
+    params : CalibrateParams
+    only : {"hand-eye", "gravity"} or None
+        Run one part only; None runs every part whose topics are present.
+
+    Returns
+    -------
+    ArtifactData
+        Kind ``calibration``: npz ``calibration`` and table ``static_windows``.
+
+    Raises
+    ------
+    CalibrationError
+        One line naming the file and what to record.
+    """
+    where = source_name(recording)
+    data = read_session(recording)
+    warnings: list[str] = []
+    if data.flange_t_ns is None or data.T_world_flange is None:
+        raise CalibrationError(
+            f"{where}: no flange pose ({config.topics.flange_pose}): a calibration session "
+            "needs the robot's T_world_flange; record the flange pose topic"
+        )
+    run_he, run_g = _check_inputs(data, config, only, where, warnings)
+    windows = find_static_windows(
+        data.flange_t_ns,
+        data.T_world_flange,
+        params,
+        data.observations if run_he else None,
+        data.wrench_t_ns if run_g else None,
+        data.wrench_sensor if run_g else None,
+    )
+    arrays: dict[str, np.ndarray] = {}
+    residuals: dict[str, float | None] = {}
+    report: dict[str, Any] = {"parts": {}}
+    he_used: list[int] = []
+    g_used: list[int] = []
+    for k, cam in enumerate(CAMERAS, start=1):
+        if run_he and cam in data.cameras:
+            m = data.cameras[cam]
+            arrays[f"K{k}"] = m.K.astype(np.float64)
+            arrays[f"D{k}"] = m.D.astype(np.float64)
+            arrays[f"image_size{k}"] = np.array([m.width, m.height], dtype=np.int64)
+    if run_he:
+        he, he_used = run_hand_eye(windows, data, config, params, where, warnings)
+        for cam, T in he.T_world_cam.items():
+            arrays[f"T_world_{cam}"] = T
+            residuals[f"reproj_rms_px_{cam}"] = he.reproj_rms_px[cam]
+        arrays["T_marker_flange"] = he.T_marker_flange
+        n = he.n_poses
+        mm = np.sqrt(sum(he.pose_residual_mm[c] ** 2 * n[c] for c in n) / sum(n.values()))
+        deg = np.sqrt(sum(he.pose_residual_deg[c] ** 2 * n[c] for c in n) / sum(n.values()))
+        residuals["pose_residual_mm"] = float(mm)
+        residuals["pose_residual_deg"] = float(deg)
+        report["hand_eye"] = {
+            "cameras": sorted(he.T_world_cam),
+            "start": he.start,
+            "n_poses": he.n_poses,
+            "n_detections": he.n_detections,
+            "pose_residual_mm": he.pose_residual_mm,
+            "pose_residual_deg": he.pose_residual_deg,
+        }
+    if run_g:
+        T_flange_sensor = config.flange_sensor()
+        arrays["T_flange_sensor"] = T_flange_sensor
+        g, g_used = run_gravity(windows, T_flange_sensor, params, where)
+        arrays["force_bias"] = g.force_bias
+        arrays["torque_bias"] = g.torque_bias
+        arrays["mass_kg"] = np.array(g.mass_kg)
+        arrays["com_sensor_m"] = g.com_sensor_m
+        residuals.update(
+            wrench_residual_n=g.force_rms_n,
+            wrench_residual_nm=g.torque_rms_nm,
+            heldout_wrench_residual_n=g.heldout_force_rms_n,
+            heldout_wrench_residual_nm=g.heldout_torque_rms_nm,
+            condition_number=g.condition_number,
+        )
+        report["gravity"] = {"n_poses": g.n_poses, "cone_deg": g.cone_deg}
+    elif config.T_flange_sensor is not None:
+        arrays["T_flange_sensor"] = config.flange_sensor()
+    for name, v in residuals.items():
+        if v is not None:
+            arrays[name] = np.array(v, dtype=np.float64)
+    table = _windows_table(windows, set(he_used), set(g_used), run_he, run_g, params)
+    reasons = Counter(r for r in table.column("reason").to_pylist() if r != "ok")
+    used = sum(table.column("used").to_pylist())
+    report["parts"] = {"hand_eye": bool(run_he), "gravity": bool(run_g)}
+    report["missing"] = {
+        part: (f"not asked (--only {only})" if only is not None else "see warnings")
+        for part, ran in (("hand-eye", run_he), ("gravity", run_g))
+        if not ran
+    }
+    report["windows"] = {
+        "found": len(windows),
+        "used": used,
+        "rejected": len(windows) - used,
+        "used_hand_eye": len(he_used),
+        "used_gravity": len(g_used),
+        "reasons": dict(reasons),
+    }
+    report["residuals"] = {k: _finite(v) if v is not None else None for k, v in residuals.items()}
+    report["warnings"] = warnings
+    return ArtifactData("calibration", {"static_windows": table}, {"calibration": arrays}, report)

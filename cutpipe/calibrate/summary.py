@@ -1,0 +1,53 @@
+"""The summary of a calibration artifact that ``cutpipe inspect CAL --json`` prints."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from cutpipe.core.artifacts import Artifact
+from cutpipe.core.errors import ArtifactError
+
+__all__ = ["SUMMARY_KEYS", "summarize"]
+
+#: The keys of the summary, exactly as the issue names them.
+SUMMARY_KEYS = (
+    "T_world_cam1",
+    "T_world_cam2",
+    "T_marker_flange",
+    "T_flange_sensor",
+    "force_bias",
+    "torque_bias",
+    "mass_kg",
+    "com_sensor_m",
+    "residuals",
+)
+
+
+def summarize(art: Artifact) -> dict[str, Any]:
+    """The transforms, sensor bias, tool load and residuals of a calibration artifact.
+
+    Parameters
+    ----------
+    art : Artifact
+        Of kind ``calibration``.
+
+    Returns
+    -------
+    dict
+        Exactly :data:`SUMMARY_KEYS`: transforms as 4x4 nested lists (m), biases
+        as 3-lists (N, N·m, in S), ``mass_kg`` a float, ``com_sensor_m`` a 3-list
+        (m, in S), ``residuals`` an object of named figures; ``None`` for what
+        the session could not calibrate (the report says why).
+    """
+    if art.kind != "calibration":
+        raise ArtifactError(f"{art.path}: expected a calibration artifact, got {art.kind}")
+    arrays = art.arrays("calibration")
+    out: dict[str, Any] = {}
+    for key in SUMMARY_KEYS[:-1]:
+        a = arrays.get(key)
+        out[key] = None if a is None else (float(a) if a.ndim == 0 else np.asarray(a).tolist())
+    residuals = dict(art.report.get("residuals", {}))
+    out["residuals"] = residuals
+    return out

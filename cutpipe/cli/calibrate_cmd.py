@@ -1,0 +1,62 @@
+"""``cutpipe calibrate``."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from cutpipe.calibrate.run import run_calibrate
+from cutpipe.calibrate.summary import summarize
+from cutpipe.cli.common import ConfigOpt, JsonOpt, OutOpt, emit, progress_bar
+from cutpipe.core.artifacts import Store
+from cutpipe.core.config import load_config
+from cutpipe.core.errors import CalibrationError
+
+
+def calibrate(
+    recording: Annotated[
+        Path,
+        typer.Argument(
+            help="A calibration session: a recording (.mcap, .bag, ROS 2 bag folder) "
+            "or an ingested `recording` artifact folder."
+        ),
+    ],
+    out: OutOpt,
+    config: ConfigOpt = None,
+    only: Annotated[
+        str | None,
+        typer.Option("--only", help="Run one part only: hand-eye or gravity."),
+    ] = None,
+    as_json: JsonOpt = False,
+    quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress bar.")] = False,
+) -> None:
+    """Calibrate both cameras and the marker (eye-to-hand) and the F/T sensor's bias and
+    tool load (gravity identification) from a calibration session.
+
+    Example:
+
+        cutpipe calibrate sample_data/calibration/calib.mcap --out store --config cell.toml
+    """
+    if only is not None and only not in ("hand-eye", "gravity"):
+        raise CalibrationError(f"--only must be hand-eye or gravity, got {only!r}")
+    cfg = load_config(config)
+    with progress_bar(quiet) as progress:
+        art, skipped = run_calibrate(Store(out), recording, cfg, only, progress)
+    report = art.report
+    summary = summarize(art)
+    w = report.get("windows", {})
+    lines = [f"{'reused' if skipped else 'wrote'} calibration of {recording}"]
+    lines.append(
+        f"  static windows: {w.get('found', 0)} found, {w.get('used', 0)} used, "
+        f"{w.get('rejected', 0)} rejected"
+    )
+    lines += [f"    {n} x {reason}" for reason, n in w.get("reasons", {}).items()]
+    for name, value in summary["residuals"].items():
+        lines.append(f"  {name}: {value:.4g}" if isinstance(value, float) else f"  {name}: {value}")
+    if summary["mass_kg"] is not None:
+        lines.append(f"  mass: {summary['mass_kg']:.4f} kg")
+    lines += [f"  not calibrated: {p} ({why})" for p, why in report.get("missing", {}).items()]
+    lines += [f"  warning: {m}" for m in report.get("warnings", [])]
+    emit({"skipped": skipped, "report": report, **summary}, art.path, as_json, lines)
