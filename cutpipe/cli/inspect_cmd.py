@@ -3,14 +3,14 @@
 from __future__ import annotations
 
 import json
-from pathlib import Path
 from collections.abc import Callable
+from pathlib import Path
 from typing import Annotated, Any
 
 import typer
 
-from cutpipe.cli.common import JsonOpt
 from cutpipe.calibrate.summary import summarize as calibration_summary
+from cutpipe.cli.common import JsonOpt
 from cutpipe.core.artifacts import MANIFEST, Artifact, open_artifact
 from cutpipe.ingest.containers import open_recording
 
@@ -90,7 +90,8 @@ def inspect(
             f"  wrench: {w['samples']} samples at {w['rate_hz']:.1f} Hz, {w['gaps']} gaps, "
             f"frame {w['frame_id']!r}"
         )
-    for key in SUMMARIES.get(summary["kind"], lambda a: {})(open_artifact(path)):
-        typer.echo(f"  {key}: {json.dumps(summary[key])}")
+    if summary["kind"] in SUMMARIES:
+        for key in SUMMARIES[summary["kind"]](open_artifact(path)):
+            typer.echo(f"  {key}: {json.dumps(summary[key])}")
     for w in report.get("warnings", []):
         typer.echo(f"  warning: {w}")

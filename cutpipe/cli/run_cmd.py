@@ -8,8 +8,8 @@ from typing import Annotated, Any
 
 import typer
 
-from cutpipe.cli.common import JsonOpt, progress_bar
 from cutpipe.calibrate.run import run_calibrate
+from cutpipe.cli.common import JsonOpt, progress_bar
 from cutpipe.core.artifacts import Artifact, Store
 from cutpipe.core.config import load_config
 from cutpipe.pipeline import load_pipeline
