@@ -1,0 +1,270 @@
+"""The align stage, pure: recording + calibration -> ``demo``; demos -> ``aligned_set``.
+
+Refused (:class:`AlignError`): no marker observations or no wrench, the marker
+seen in too small a share of the frames, a gap between detections longer than
+``max_gap_s``, a calibration without the transforms or the load, demos whose
+raw wrench came in different frames. A single demo is aligned onto itself
+with a warning (DTW needs two).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pyarrow as pa
+from numpy.typing import NDArray
+
+from cutpipe.align.dtw import dtw_align, standardised_features, warp_series
+from cutpipe.align.errors import AlignError
+from cutpipe.align.fusion import Measurement, fuse_poses
+from cutpipe.align.measurements import camera_streams
+from cutpipe.align.params import AlignParams
+from cutpipe.align.trim import active_span
+from cutpipe.align.wrench import compensated_wrench_flange, lowpass_wrench
+from cutpipe.core.artifacts import Artifact, ArtifactData
+from cutpipe.core.config import Config
+from cutpipe.core.frames import continuous_quat_signs, quat_from_matrix
+
+__all__ = ["align_demo", "align_set", "check_recording", "demo_name"]
+
+Array = NDArray[np.float64]
+POSE = ("x", "y", "z", "qw", "qx", "qy", "qz")
+WRENCH = ("fx", "fy", "fz", "tx", "ty", "tz")
+#: Corner noise per RMS PnP reprojection residual, measured on generated demos
+#: (normalised errors against the truth), used when ``corner_noise_px = 0``.
+SIGMA_PER_REPROJ = 1.1
+CAL_KEYS = ("T_marker_flange", "force_bias", "torque_bias", "mass_kg", "com_sensor_m")
+
+
+def demo_name(recording: Artifact) -> str:
+    """The name of a demo: the stem of the recording it was ingested from."""
+    src = recording.manifest.get("inputs", {}).get("recording", {}).get("path")
+    return Path(src).stem if src else recording.path.name
+
+
+def _col(table: pa.Table, name: str) -> NDArray[Any]:
+    return np.asarray(table.column(name).to_numpy(zero_copy_only=False))
+
+
+def check_recording(recording: Artifact, params: AlignParams) -> dict[str, Any]:
+    """Refuse a recording the filter cannot follow; return its visibility figures."""
+    where = f"{demo_name(recording)} ({recording.path})"
+    for table in ("marker_observations", "wrench"):
+        if not recording.has_table(table):
+            raise AlignError(f"{where}: recording has no {table} table; align needs it")
+    obs = recording.table("marker_observations")
+    t_ns = _col(obs, "t_ns").astype(np.int64)
+    det = _col(obs, "detected").astype(bool)
+    share = float(det.mean()) if det.size else 0.0
+    if share < params.min_visible_share or det.sum() < 2:
+        raise AlignError(
+            f"{where}: marker seen in {share:.0%} of {det.size} camera frames "
+            f"({int(det.sum())}), below [align] min_visible_share = {params.min_visible_share:g}"
+        )
+    t_det = np.unique(t_ns[det])
+    gaps = np.diff(t_det) * 1e-9
+    k = int(np.argmax(gaps)) if gaps.size else 0
+    if gaps.size and gaps[k] > params.max_gap_s:
+        start = (t_det[k] - t_ns.min()) * 1e-9
+        raise AlignError(
+            f"{where}: no marker detection for {gaps[k]:.2f} s from t = {start:.2f} s to "
+            f"{start + gaps[k]:.2f} s, longer than [align] max_gap_s = {params.max_gap_s:g}"
+        )
+    frames = set(_col(recording.table("wrench"), "frame_id").tolist())
+    if len(frames) != 1:
+        raise AlignError(f"{where}: wrench comes in several frames {sorted(frames)}")
+    return {
+        "visible_share": share,
+        "frames": int(det.size),
+        "detections": int(det.sum()),
+        "longest_gap_s": float(gaps.max()) if gaps.size else 0.0,
+        "wrench_frame_id": frames.pop(),
+    }
+
+
+def _calibration(cal: Mapping[str, Any], config: Config) -> dict[str, Array]:
+    missing = [k for k in CAL_KEYS if k not in cal]
+    cams = [c for c in ("cam1", "cam2") if f"T_world_{c}" in cal]
+    if missing or not cams:
+        raise AlignError(
+            "calibration lacks "
+            + ", ".join(missing + ([] if cams else ["T_world_cam1/T_world_cam2"]))
+        )
+    out = {k: np.asarray(v, dtype=np.float64) for k, v in cal.items() if k != "mass_kg"}
+    out["mass_kg"] = np.asarray(float(np.asarray(cal["mass_kg"])))
+    if "T_flange_sensor" not in cal:
+        out["T_flange_sensor"] = config.flange_sensor()
+    elif config.T_flange_sensor is not None and not np.allclose(
+        config.flange_sensor(), out["T_flange_sensor"], atol=1e-9
+    ):
+        raise AlignError(
+            f"{config.source or 'config'}: [tool] T_flange_sensor differs from the one the "
+            "calibration was identified with"
+        )
+    return out
+
+
+def align_demo(
+    recording: Artifact, calibration: Mapping[str, Any], config: Config, params: AlignParams
+) -> ArtifactData:
+    """Fused pose and compensated wrench of one demo on a uniform grid (a ``demo`` artifact).
+
+    Parameters
+    ----------
+    recording : Artifact
+        A ``recording`` artifact of a demonstration.
+    calibration : mapping of str to array
+        The arrays of a ``calibration`` artifact (``T_world_cam1``,
+        ``T_world_cam2``, ``T_marker_flange``, ``force_bias``, ``torque_bias``,
+        ``mass_kg``, ``com_sensor_m``, optionally ``T_flange_sensor``).
+    config : Config
+    params : AlignParams
+    """
+    figures = check_recording(recording, params)
+    cal = _calibration(calibration, config)
+    T_world_cam = {c: cal[f"T_world_{c}"] for c in ("cam1", "cam2") if f"T_world_{c}" in cal}
+    streams = camera_streams(
+        recording.table("marker_observations"),
+        recording.table("camera_info"),
+        T_world_cam,
+        cal["T_marker_flange"],
+        config.marker.size_m,
+    )
+    streams = [s for s in streams if len(s.t_ns)]
+    if not streams:
+        raise AlignError(f"{demo_name(recording)}: no detection from a calibrated camera")
+    sigmas = {
+        s.camera: params.corner_noise_px
+        or max(SIGMA_PER_REPROJ * float(np.sqrt(np.mean(s.reproj_px**2))), 1e-3)
+        for s in streams
+    }
+    t_all = np.concatenate([s.t_ns for s in streams])
+    order = np.argsort(t_all, kind="stable")
+    meas = Measurement(
+        t_ns=t_all[order],
+        camera=np.concatenate([np.full(len(s.t_ns), k) for k, s in enumerate(streams)])[order],
+        p_world=np.concatenate([s.T_world_flange[:, :3, 3] for s in streams])[order],
+        R_world_flange=np.concatenate([s.T_world_flange[:, :3, :3] for s in streams])[order],
+        cov=np.concatenate([s.cov_unit * sigmas[s.camera] ** 2 for s in streams])[order],
+    )
+    step_ns = int(round(1e9 / params.rate_hz))
+    grid = np.arange(meas.t_ns[0], meas.t_ns[-1] + 1, step_ns, dtype=np.int64)
+    fused = fuse_poses(meas, grid, params.accel_noise, params.ang_accel_noise, params.gate_chi2)
+
+    wt = recording.table("wrench")
+    w_ns = _col(wt, "t_ns").astype(np.int64)
+    raw = np.column_stack([_col(wt, c).astype(np.float64) for c in WRENCH])
+    filtered = lowpass_wrench(
+        w_ns, raw, params.wrench_cutoff_hz, params.wrench_filter_order, demo_name(recording)
+    )
+    inside = (grid >= w_ns[0]) & (grid <= w_ns[-1])
+    wrench = compensated_wrench_flange(
+        w_ns, filtered, grid[inside], fused.R_world_flange[inside], cal["T_flange_sensor"],
+        cal["force_bias"], cal["torque_bias"], float(cal["mass_kg"]), cal["com_sensor_m"],
+    )  # fmt: skip
+    speed = np.linalg.norm(fused.v_world[inside], axis=1)
+    a, b = active_span(
+        speed, np.linalg.norm(wrench[:, :3], axis=1), params.rate_hz,
+        params.trim_speed_m_s, params.trim_force_n, params.trim_margin_s,
+    )  # fmt: skip
+    sel = np.flatnonzero(inside)[a:b]
+    quat = continuous_quat_signs(quat_from_matrix(fused.R_world_flange[sel]))
+    seen = {}
+    for k, s in enumerate(streams):
+        used = s.t_ns[fused.accepted[meas.camera == k]]
+        bins = np.unique((used - grid[0] + step_ns // 2) // step_ns)
+        seen[s.camera] = np.isin(np.arange(len(grid)), bins)[sel]
+    cols: dict[str, Any] = {
+        "t_ns": grid[sel],
+        "t": (grid[sel] - grid[sel][0]) * 1e-9,
+        **{c: fused.p_world[sel, i] for i, c in enumerate("xyz")},
+        **{c: quat[:, i] for i, c in enumerate(("qw", "qx", "qy", "qz"))},
+        **{c: wrench[a:b, i] for i, c in enumerate(WRENCH)},
+        "cam1": seen.get("cam1", np.zeros(len(sel), bool)),
+        "cam2": seen.get("cam2", np.zeros(len(sel), bool)),
+        "pos_std_m": fused.pos_std_m[sel],
+        "rot_std_rad": fused.rot_std_rad[sel],
+    }
+    poses = []
+    for s in streams:
+        q = continuous_quat_signs(quat_from_matrix(s.T_world_flange[:, :3, :3]))
+        poses.append(
+            {
+                "t_ns": s.t_ns, "camera": [s.camera] * len(s.t_ns),
+                **{c: s.T_world_flange[:, i, 3] for i, c in enumerate("xyz")},
+                **{c: q[:, i] for i, c in enumerate(("qw", "qx", "qy", "qz"))},
+            }
+        )  # fmt: skip
+    camera_poses = pa.concat_tables([pa.table(p) for p in poses])
+    report = {
+        "name": demo_name(recording),
+        **figures,
+        "samples": len(sel),
+        "trimmed_head_s": float(a / params.rate_hz),
+        "trimmed_tail_s": float((int(inside.sum()) - b) / params.rate_hz),
+        "corner_noise_px": {k: float(v) for k, v in sigmas.items()},
+        "rejected": {
+            s.camera: int((~fused.accepted[meas.camera == k]).sum()) for k, s in enumerate(streams)
+        },
+        "warnings": [],
+    }
+    return ArtifactData("demo", {"demo": pa.table(cols), "camera_poses": camera_poses}, {}, report)
+
+
+def _columns(table: pa.Table, names: Sequence[str]) -> dict[str, Array]:
+    return {n: np.asarray(table.column(n).to_numpy(), dtype=np.float64) for n in names}
+
+
+def align_set(demos: Sequence[Artifact], params: AlignParams) -> ArtifactData:
+    """DTW-align the demos of one scenario onto the medoid's time axis (``aligned_set``).
+
+    Parameters
+    ----------
+    demos : list of Artifact
+        ``demo`` artifacts of one scenario (at least one).
+    params : AlignParams
+    """
+    if not demos:
+        raise AlignError("no demos to align")
+    names = [str(d.report.get("name", d.path.name)) for d in demos]
+    frames = {n: d.report.get("wrench_frame_id") for n, d in zip(names, demos, strict=True)}
+    if len(set(frames.values())) > 1:
+        raise AlignError(
+            "demos have wrench in different frames: "
+            + ", ".join(f"{n}: {f}" for n, f in frames.items())
+        )
+    if len(set(names)) != len(names):
+        names = [f"{n}#{i}" for i, n in enumerate(names)]
+    series = [_columns(d.table("demo"), ("t", *POSE, *WRENCH)) for d in demos]
+    feats = standardised_features(series, params.dtw_features)
+    res = dtw_align(feats)
+    ref = series[res.reference]
+    q_ref = np.array([ref[c][0] for c in ("qw", "qx", "qy", "qz")])
+    M = len(ref["t"])
+    parts, path_parts = [], []
+    for name, s, j, path in zip(names, series, res.j_of_i, res.paths, strict=True):
+        if np.dot([s[c][0] for c in ("qw", "qx", "qy", "qz")], q_ref) < 0:
+            s = {k: (-v if k in ("qw", "qx", "qy", "qz") else v) for k, v in s.items()}
+        w = warp_series({k: s[k] for k in (*POSE, *WRENCH)}, j)
+        parts.append(
+            pa.table({"demo": [name] * M, "k": np.arange(M, dtype=np.int32), "t": ref["t"], **w})
+        )
+        path_parts.append(
+            pa.table({"demo": [name] * len(path), "i": path[:, 0].astype(np.int32),
+                      "j": path[:, 1].astype(np.int32)})
+        )  # fmt: skip
+    warnings = [] if len(demos) > 1 else ["a single demo: DTW needs two, it is kept as it is"]
+    report = {
+        "demos": names,
+        "reference": names[res.reference],
+        "M": M,
+        "dtw_distances": res.distances.tolist(),
+        "dtw_features": list(params.dtw_features),
+        "wrench_frame_id": next(iter(frames.values())),
+        "warnings": warnings,
+    }
+    tables = {"aligned": pa.concat_tables(parts), "paths": pa.concat_tables(path_parts)}
+    return ArtifactData("aligned_set", tables, {}, report)

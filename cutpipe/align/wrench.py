@@ -1,0 +1,104 @@
+"""The wrench of a demo: low-pass, resample, S → E, bias and tool gravity removed.
+
+The raw wrench ``(f_S, τ_S)`` is filtered with a zero-phase Butterworth
+low-pass (``sosfiltfilt``: no lag against the poses), interpolated onto the
+pose grid, stripped of the sensor bias and of the tool's gravity load
+``f_g = m R_sensor_world g``, ``τ_g = c × f_g`` (``R_sensor_world`` from the
+fused orientation) and moved to the flange with the adjoint of
+``T_flange_sensor``: ``f_E = R_flange_sensor f_S``, ``τ_E = R_flange_sensor
+τ_S + p × f_E`` with ``p`` the sensor origin in E. Both steps are linear, so
+removing the load in S before the transform equals removing it in E after.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.signal import butter, sosfiltfilt
+
+from cutpipe.align.errors import AlignError
+
+__all__ = ["GRAVITY_WORLD", "compensated_wrench_flange", "lowpass_wrench"]
+
+Array = NDArray[np.float64]
+
+#: Gravity in W, m/s² (DESIGN.md).
+GRAVITY_WORLD = np.array([0.0, 0.0, -9.81])
+
+
+def lowpass_wrench(
+    t_ns: NDArray[np.int64], wrench: Array, cutoff_hz: float, order: int, where: str = "wrench"
+) -> Array:
+    """Zero-phase Butterworth low-pass of a wrench series.
+
+    Parameters
+    ----------
+    t_ns : array, shape (n,), int64 ns
+        Sample stamps (nearly uniform; the rate is their median).
+    wrench : array, shape (n, 6), N and N·m
+    cutoff_hz : float
+    order : int
+
+    Returns
+    -------
+    wrench_filtered : array, shape (n, 6)
+    """
+    if len(t_ns) < 2:
+        raise AlignError(f"{where}: {len(t_ns)} wrench samples, need at least 2")
+    fs = 1e9 / float(np.median(np.diff(t_ns)))
+    if cutoff_hz >= 0.5 * fs:
+        raise AlignError(
+            f"{where}: [align] wrench_cutoff_hz = {cutoff_hz:g} Hz is not below the Nyquist "
+            f"frequency {0.5 * fs:g} Hz of the {fs:g} Hz wrench"
+        )
+    sos = butter(order, cutoff_hz, btype="low", fs=fs, output="sos")
+    padlen = min(3 * (2 * len(sos) + 1) * 2, len(t_ns) - 1)
+    out: Array = sosfiltfilt(sos, wrench, axis=0, padlen=padlen)
+    return out
+
+
+def compensated_wrench_flange(
+    t_ns: NDArray[np.int64],
+    wrench_sensor: Array,
+    grid_ns: NDArray[np.int64],
+    R_world_flange: Array,
+    T_flange_sensor: Array,
+    force_bias: Array,
+    torque_bias: Array,
+    mass_kg: float,
+    com_sensor_m: Array,
+) -> Array:
+    """The contact wrench at E in E on the pose grid.
+
+    Parameters
+    ----------
+    t_ns : array, shape (n,), int64 ns
+    wrench_sensor : array, shape (n, 6), N and N·m
+        Filtered raw wrench at S in S.
+    grid_ns : array, shape (m,), int64 ns
+    R_world_flange : array, shape (m, 3, 3)
+        Fused orientation on the grid.
+    T_flange_sensor : array, shape (4, 4), metres
+    force_bias, torque_bias : array, shape (3,), N and N·m, in S
+    mass_kg : float
+    com_sensor_m : array, shape (3,), metres, in S
+
+    Returns
+    -------
+    wrench_flange : array, shape (m, 6): ``fx, fy, fz`` N and ``tx, ty, tz`` N·m at E in E
+    """
+    t_rel = (t_ns - t_ns[0]).astype(np.float64)
+    g_rel = (grid_ns - t_ns[0]).astype(np.float64)
+    w = np.column_stack([np.interp(g_rel, t_rel, wrench_sensor[:, i]) for i in range(6)])
+    R_flange_sensor = T_flange_sensor[:3, :3]
+    R_world_sensor = R_world_flange @ R_flange_sensor
+    force_gravity_sensor = mass_kg * np.einsum("nji,j->ni", R_world_sensor, GRAVITY_WORLD)
+    torque_gravity_sensor = np.cross(com_sensor_m[None, :], force_gravity_sensor)
+    force_sensor = w[:, :3] - force_bias - force_gravity_sensor
+    torque_sensor = w[:, 3:] - torque_bias - torque_gravity_sensor
+    force_flange = force_sensor @ R_flange_sensor.T
+    torque_flange = torque_sensor @ R_flange_sensor.T + np.cross(
+        T_flange_sensor[:3, 3][None, :], force_flange
+    )
+    out: Array = np.hstack([force_flange, torque_flange])
+    return out

@@ -1,0 +1,54 @@
+"""``cutpipe align``."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from cutpipe.cli.common import ConfigOpt, JsonOpt, OutOpt, emit, progress_bar
+from cutpipe.core.artifacts import Store
+from cutpipe.core.config import load_config
+
+
+def align(
+    demos: Annotated[
+        list[Path],
+        typer.Argument(help="Demo recordings (.mcap, .bag, bag folders) or recording artifacts."),
+    ],
+    calibration: Annotated[
+        Path, typer.Option("--calibration", help="The calibration artifact folder.")
+    ],
+    out: OutOpt,
+    config: ConfigOpt = None,
+    as_json: JsonOpt = False,
+    quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress bar.")] = False,
+) -> None:
+    """Fuse the tool pose, compensate the wrench and DTW-align the demos of one scenario:
+    one `demo` artifact per demo and one `aligned_set`.
+
+    Example:
+
+        cutpipe align sample_data/demos/*.mcap --calibration store/calibration-1234 --out store
+    """
+    from cutpipe.align.run import run_align
+
+    cfg = load_config(config)
+    with progress_bar(quiet) as progress:
+        demo_arts, aligned = run_align(Store(out), demos, calibration, cfg, progress)
+    lines = []
+    for art in demo_arts:
+        r = art.report
+        lines.append(
+            f"demo {r['name']}: {r['samples']} samples, marker in {r['visible_share']:.0%} of "
+            f"frames, {sum(r['rejected'].values())} detections gated out  {art.path}"
+        )
+    rep = aligned.report
+    lines.append(f"aligned {len(rep['demos'])} demos onto {rep['reference']} (M = {rep['M']})")
+    lines += [f"  warning: {w}" for w in rep.get("warnings", [])]
+    summary = {
+        "demos": [{"path": str(a.path), "report": a.report} for a in demo_arts],
+        "aligned_set": aligned.report,
+    }
+    emit(summary, aligned.path, as_json, lines)
