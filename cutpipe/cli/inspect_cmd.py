@@ -13,6 +13,7 @@ from cutpipe.calibrate.summary import summarize as calibration_summary
 from cutpipe.cli.common import JsonOpt
 from cutpipe.core.artifacts import MANIFEST, Artifact, open_artifact
 from cutpipe.ingest.containers import open_recording
+from cutpipe.learn.summary import summarize as skill_summary
 
 
 def _recording_summary(path: Path) -> dict[str, Any]:
@@ -30,6 +31,7 @@ def _recording_summary(path: Path) -> dict[str, Any]:
 #: Kind-specific figures, merged into the summary at the top level.
 SUMMARIES: dict[str, Callable[[Artifact], dict[str, Any]]] = {
     "calibration": calibration_summary,
+    "skill": skill_summary,
 }
 
 

@@ -8,7 +8,16 @@ import sys
 import typer
 
 from cutpipe import __version__
-from cutpipe.cli import calibrate_cmd, ingest_cmd, inspect_cmd, run_cmd, synth
+from cutpipe.cli import (
+    align_cmd,
+    calibrate_cmd,
+    fit_cmd,
+    ingest_cmd,
+    inspect_cmd,
+    rollout_cmd,
+    run_cmd,
+    synth,
+)
 from cutpipe.core.errors import CutpipeError
 
 app = typer.Typer(
@@ -23,6 +32,9 @@ app = typer.Typer(
 )
 app.command("ingest")(ingest_cmd.ingest)
 app.command("calibrate")(calibrate_cmd.calibrate)
+app.command("align")(align_cmd.align)
+app.command("fit")(fit_cmd.fit)
+app.command("rollout")(rollout_cmd.rollout)
 app.command("inspect")(inspect_cmd.inspect)
 app.command("run")(run_cmd.run)
 

@@ -404,8 +404,78 @@ ALIGNED_SET_V1 = KindSpec(
     ),
 )
 
+def _arr(name: str, shape: tuple[int, ...], unit: str, frame: str, doc: str) -> ArraySpec:
+    return ArraySpec(name, "float64", shape, unit, frame, doc)
+
+
+SKILL_V1 = KindSpec(
+    kind="skill",
+    version=1,
+    doc=(
+        "A cutting skill (METHOD.md sections 3-4): the quaternion DMP with the logistic phase, "
+        "the feed-forward wrench over the phase, the admittance parameters, the latent model "
+        "(PCA + GMM) it was learned from and its quality figures. Self-contained: "
+        "cutpipe/skill_runtime.py loads it with numpy and json alone."
+    ),
+    tables=(),
+    npz=(
+        NpzSpec(
+            "skill",
+            (
+                _arr("dmp_weights_pos", (-1, 3), "m", "W", "position forcing weights w_p"),
+                _arr("dmp_weights_rot", (-1, 3), "rad", "W", "orientation forcing weights w_q"),
+                _arr("dmp_centers", (-1,), "", "", "basis centres c_n (phase units)"),
+                _arr("dmp_widths", (-1,), "", "", "basis widths h_n (1 / phase units^2)"),
+                _arr("alpha_s", (), "", "", "phase constant 2 ln(0.01/0.99)"),
+                _arr("dmp_stiffness", (), "", "", "K of both transformation systems"),
+                _arr("dmp_damping", (), "", "", "D of both transformation systems"),
+                _arr("tau_s", (), "s", "", "duration tau of the learned reference"),
+                _arr("dt_s", (), "s", "", "step of the learning grid (default rollout step)"),
+                _arr("x0", (3,), "m", "W", "start position x_0"),
+                _arr("x_goal", (3,), "m", "W", "goal position x_g"),
+                _arr("q0_wxyz", (4,), "", "W", "start orientation q_0"),
+                _arr("q_goal_wxyz", (4,), "", "W", "goal orientation q_g"),
+                _arr("ref_t", (-1,), "s", "", "time of the reference samples"),
+                _arr("ref_s", (-1,), "", "", "phase of the reference samples"),
+                _arr("ref_x", (-1, 3), "m", "W", "GMR reference position X_ref"),
+                _arr("ref_quat_wxyz", (-1, 4), "", "W", "GMR reference orientation Q_ref"),
+                _arr("ref_wrench", (-1, 6), "N, N*m", "E", "feed-forward wrench F_ref"),
+                _arr("admittance_M", (6,), "kg, kg*m^2", "E", "virtual inertia per axis"),
+                _arr("admittance_K", (6,), "N/m, N*m/rad", "E", "stiffness per axis"),
+                _arr("admittance_Gamma", (6,), "", "E", "stiffness factors per axis"),
+                _arr("pca_components", (-1, 12), "", "", "PCA axes (standardised features)"),
+                _arr("pca_mean", (12,), "", "", "PCA mean (standardised features)"),
+                _arr("feature_mean", (12,), "m, rad, N, N*m", "", "feature means"),
+                _arr("feature_scale", (12,), "m, rad, N, N*m", "", "feature scales (1: const)"),
+                _arr("pca_explained_variance_ratio", (-1,), "", "", "per kept component"),
+                _arr("quat_mean_wxyz", (4,), "", "W", "mean orientation of the scenario"),
+                _arr("gmm_weights", (-1,), "", "", "GMM priors pi_k"),
+                _arr("gmm_means", (-1, -1), "s, 1", "", "GMM means over [t, z]"),
+                _arr("gmm_covariances", (-1, -1, -1), "s^2, s, 1", "", "GMM covariances"),
+                *(
+                    _arr(f"quality_{n}", (), u, "", d)
+                    for n, u, d in (
+                        ("explained_ratio", "", "explained variance ratio of the kept dims"),
+                        ("pe_avg_m", "m", "PE_avg: GMR reference vs the demos"),
+                        ("oe_avg_rad", "rad", "OE_avg: GMR reference vs the demos"),
+                        ("pca_recon_m", "m", "PCA encode-decode position error"),
+                        ("pca_recon_rad", "rad", "PCA encode-decode orientation error"),
+                        ("gmr_vs_mean_m", "m", "GMR reference vs the pointwise demo mean"),
+                        ("gmr_vs_mean_rad", "rad", "GMR reference vs the pointwise demo mean"),
+                        ("rollout_rmse_m", "m", "DMP rollout vs the reference, RMSE"),
+                        ("rollout_rmse_rad", "rad", "DMP rollout vs the reference, RMSE"),
+                        ("goal_error_m", "m", "rollout end vs x_g"),
+                    )
+                ),
+            ),
+            doc="The skill; feature order x y z rx ry rz fx fy fz tx ty tz.",
+        ),
+    ),
+)
+
 KINDS: dict[str, KindSpec] = {
-    spec.kind: spec for spec in (RECORDING_V1, CALIBRATION_V1, DEMO_V1, ALIGNED_SET_V1)
+    spec.kind: spec
+    for spec in (RECORDING_V1, CALIBRATION_V1, DEMO_V1, ALIGNED_SET_V1, SKILL_V1)
 }
 
 #: Earlier versions still read (none yet), by kind.

@@ -1,0 +1,114 @@
+"""PCA + GMM-GMR of one aligned set: the reference behaviour X_ref, Q_ref, F_ref (METHOD.md §3)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from cutpipe.core.frames import continuous_quat_signs
+from cutpipe.learn.demos import DemoSet
+from cutpipe.learn.errors import FitError
+from cutpipe.learn.gmr import TimeGMM
+from cutpipe.learn.latent import LatentPCA, choose_latent_dim
+from cutpipe.learn.params import FitParams
+
+__all__ = ["LatentReference", "fit_latent_reference", "min_samples"]
+
+Array = NDArray[np.float64]
+
+
+@dataclass(frozen=True, eq=False)
+class LatentReference:
+    """A fitted latent model and its decoder.
+
+    Attributes
+    ----------
+    pca : LatentPCA
+    gmm : TimeGMM
+    dim_trace : list of dict
+        Encode-decode errors of each latent dimension tried by ``auto`` (else empty).
+    bic_trace : list of dict
+        ``{"k", "bic"}`` of each K tried by ``bic`` (else empty).
+    """
+
+    pca: LatentPCA
+    gmm: TimeGMM
+    dim_trace: list[dict[str, float]]
+    bic_trace: list[dict[str, float]]
+
+    def reference(self, t: Array) -> tuple[Array, Array, Array]:
+        """Decode the GMR at times ``t (n,)`` s: X_ref (n, 3) m, Q_ref (n, 4), F_ref (n, 6).
+
+        Q_ref is renormalised and sign-continuous along ``t``.
+        """
+        x, q, f = self.pca.inverse_transform(self.gmm.predict(t))
+        return x, continuous_quat_signs(q), f
+
+
+def min_samples(n_components: int, latent_dim: int) -> int:
+    """Least samples for K full-covariance components on ``[t, z]`` (d + 1 dims): K (d + 2)."""
+    return n_components * (latent_dim + 2)
+
+
+def fit_latent_reference(
+    demos: DemoSet, params: FitParams, where: str, latent_dim: int | None = None
+) -> LatentReference:
+    """Fit PCA on the concatenated demos, then the GMM on ``[t, z]``.
+
+    Parameters
+    ----------
+    demos : DemoSet
+    params : FitParams
+    where : str
+        The input's name, for messages.
+    latent_dim : int, optional
+        Overrides ``params.latent_dim`` (the quality report's 1-D model).
+
+    Raises
+    ------
+    FitError
+        Too few samples for the requested components (saying how many are needed).
+    """
+    x = demos.x_world.reshape(-1, 3)
+    q = demos.quat_wxyz.reshape(-1, 4)
+    f = demos.wrench_flange.reshape(-1, 6)
+    t = demos.t.reshape(-1)
+    n = len(t)
+    want = params.latent_dim if latent_dim is None else latent_dim
+    dim_trace: list[dict[str, float]] = []
+    if want == "auto":
+        d, dim_trace = choose_latent_dim(x, q, f, params.recon_tol_m, params.recon_tol_rad)
+    else:
+        d = int(want)
+        if d > 12:
+            raise FitError(f"{where}: latent dimension {d} exceeds the 12 features")
+    pca = LatentPCA(d).fit(x, q, f)
+    z = pca.transform(x, q, f)
+    bic_trace: list[dict[str, float]] = []
+    if params.components == "bic":
+        ks = [k for k in range(params.bic_min, params.bic_max + 1) if min_samples(k, d) <= n]
+        if not ks:
+            raise FitError(
+                f"{where}: {n} samples ({demos.n_demos} demos x {demos.n_samples}) are too few "
+                f"for {params.bic_min} GMM components on [t, z] ({d + 1}-D): need at least "
+                f"{min_samples(params.bic_min, d)}"
+            )
+        fits = []
+        for k in ks:
+            g = TimeGMM(k, params.reg_covar, params.random_state).fit(t, z)
+            fits.append(g)
+            bic_trace.append({"k": k, "bic": g.bic_})
+        gmm = fits[int(np.argmin([b["bic"] for b in bic_trace]))]
+    else:
+        k = int(params.components)
+        if n < min_samples(k, d):
+            raise FitError(
+                f"{where}: {n} samples ({demos.n_demos} demos x {demos.n_samples}) are too few "
+                f"for {k} GMM components on [t, z] ({d + 1}-D): need at least "
+                f"{min_samples(k, d)} (K x (latent_dim + 2)); record more demos or lower "
+                "--components / --latent-dim"
+            )
+        gmm = TimeGMM(k, params.reg_covar, params.random_state).fit(t, z)
+    return LatentReference(pca, gmm, dim_trace, bic_trace)

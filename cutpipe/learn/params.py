@@ -1,0 +1,170 @@
+"""``[fit]``: the parameters of the fit stage, validated field by field.
+
+Flat keys set the latent model and the DMP; the admittance parameters of the
+skill (M, K, Γ of METHOD.md §5, one value per end-effector axis x, y, z, rx,
+ry, rz) live in the nested table ``[fit.admittance]``::
+
+    [fit]
+    latent_dim = "auto"      # or an integer >= 1
+    components = 10          # or "bic"
+    [fit.admittance]
+    M = [2.0, 2.0, 2.0, 0.05, 0.05, 0.05]
+    K = 500.0                # a scalar applies to all six axes
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import asdict, dataclass, fields, replace
+from typing import Any
+
+from cutpipe.core.config import Config
+from cutpipe.core.errors import ConfigError
+
+__all__ = ["FitParams", "fit_params"]
+
+Six = tuple[float, float, float, float, float, float]
+
+
+@dataclass(frozen=True)
+class FitParams:
+    """Hyper-parameters of ``cutpipe fit`` (the ``[fit]`` TOML table).
+
+    Attributes
+    ----------
+    latent_dim : "auto" or int
+        PCA dimension; ``"auto"`` takes the smallest that reconstructs the
+        demos within ``recon_tol_m`` and ``recon_tol_rad`` (1 is the paper's).
+    recon_tol_m : float, m
+        Largest mean position error of the PCA encode-decode for ``auto``.
+    recon_tol_rad : float, rad
+        Largest mean orientation error of the PCA encode-decode for ``auto``.
+    components : int or "bic"
+        GMM components K on ``[t, z]`` (10 in the paper), or chosen by BIC.
+    bic_min, bic_max : int
+        Range of K searched by ``"bic"``.
+    reg_covar : float
+        Added to the GMM covariance diagonals (units of ``t`` s² and of ``z``²).
+    random_state : int
+        Seed of the GMM's k-means initialisation.
+    ref_dt_s : float, s
+        Step of the dense reference grid the DMP learns from and rolls out on.
+    n_basis : int
+        Gaussian basis functions per DMP dimension.
+    stiffness, damping : float
+        DMP gains K_p (= K_o) and D_p (= D_o), phase-time units.
+    admittance_M, admittance_K, admittance_Gamma : six floats
+        Virtual inertia (kg, kg·m²), stiffness (N/m, N·m/rad) and stiffness
+        factors (1) per end-effector axis, copied into the skill.
+    """
+
+    latent_dim: str | int = "auto"
+    recon_tol_m: float = 0.001
+    recon_tol_rad: float = 0.005
+    components: str | int = 10
+    bic_min: int = 2
+    bic_max: int = 20
+    reg_covar: float = 1e-6
+    random_state: int = 0
+    ref_dt_s: float = 0.01
+    n_basis: int = 200
+    stiffness: float = 400.0
+    damping: float = 40.0
+    admittance_M: Six = (2.0, 2.0, 2.0, 0.05, 0.05, 0.05)
+    admittance_K: Six = (500.0, 500.0, 500.0, 20.0, 20.0, 20.0)
+    admittance_Gamma: Six = (1.0, 1.0, 1.0, 1.0, 1.0, 1.0)
+
+    def as_dict(self) -> dict[str, Any]:
+        """The parameters as plain JSON data (for manifests and hashing)."""
+        d = asdict(self)
+        return {k: list(v) if isinstance(v, tuple) else v for k, v in d.items()}
+
+
+_FLAT = tuple(f.name for f in fields(FitParams) if not f.name.startswith("admittance_"))
+_INTS = ("bic_min", "bic_max", "random_state", "n_basis")
+
+
+def _fail(where: str, key: str, msg: str) -> ConfigError:
+    return ConfigError(f"{where}: [fit] {key}: {msg}")
+
+
+def _number(where: str, key: str, value: Any, positive: bool = True) -> float:
+    ok = not isinstance(value, bool) and isinstance(value, int | float)
+    if not ok or (positive and not value > 0) or (not positive and value < 0):
+        kind = "a positive number" if positive else "a number >= 0"
+        raise _fail(where, key, f"expected {kind}, got {value!r}")
+    return float(value)
+
+
+def _six(where: str, key: str, value: Any) -> Six:
+    vals = value if isinstance(value, list) else [value] * 6
+    if len(vals) != 6:
+        raise _fail(where, key, f"expected a number or 6 numbers, got {value!r}")
+    out = tuple(_number(where, key, v) for v in vals)
+    return (out[0], out[1], out[2], out[3], out[4], out[5])
+
+
+def _choice(where: str, key: str, value: Any, word: str) -> str | int:
+    if value == word:
+        return word
+    if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+        raise _fail(where, key, f"expected {word!r} or an integer >= 1, got {value!r}")
+    return value
+
+
+def fit_params(
+    config: Config, latent_dim: str | int | None = None, components: str | int | None = None
+) -> FitParams:
+    """Validate ``config``'s ``[fit]`` table, then apply command-line overrides.
+
+    Raises
+    ------
+    ConfigError
+        On an unknown key or a wrong value, naming ``[fit] key``.
+    """
+    raw: Mapping[str, Any] = config.stages.get("fit", {})
+    where = config.source or "config"
+    values: dict[str, Any] = {}
+    for key, value in raw.items():
+        if key == "admittance":
+            if not isinstance(value, dict):
+                raise _fail(where, key, "expected a table [fit.admittance]")
+            for k, v in value.items():
+                if k not in ("M", "K", "Gamma"):
+                    raise _fail(where, f"admittance.{k}", "unknown key; known keys: M, K, Gamma")
+                values[f"admittance_{k}"] = _six(where, f"admittance.{k}", v)
+        elif key not in _FLAT:
+            known = ", ".join((*_FLAT, "admittance"))
+            raise _fail(where, key, f"unknown key; known keys: {known}")
+        elif key == "latent_dim":
+            values[key] = _choice(where, key, value, "auto")
+        elif key == "components":
+            values[key] = _choice(where, key, value, "bic")
+        elif key in _INTS:
+            if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+                raise _fail(where, key, f"expected an integer >= 0, got {value!r}")
+            values[key] = value
+        else:
+            values[key] = _number(where, key, value)
+    params = FitParams(**values)
+    if params.n_basis < 2 or params.bic_min < 1 or params.bic_max < params.bic_min:
+        raise _fail(where, "n_basis/bic_min/bic_max", "need n_basis >= 2, 1 <= bic_min <= bic_max")
+    if latent_dim is not None:
+        params = replace(params, latent_dim=_parse_cli(latent_dim, "auto", "--latent-dim"))
+    if components is not None:
+        params = replace(params, components=_parse_cli(components, "bic", "--components"))
+    return params
+
+
+def _parse_cli(value: str | int, word: str, option: str) -> str | int:
+    if value == word:
+        return word
+    try:
+        n = int(value)
+    except ValueError:
+        raise ConfigError(
+            f"{option}: expected {word!r} or an integer >= 1, got {value!r}"
+        ) from None
+    if n < 1:
+        raise ConfigError(f"{option}: expected {word!r} or an integer >= 1, got {value!r}")
+    return n

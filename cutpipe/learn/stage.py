@@ -1,0 +1,120 @@
+"""The ``fit`` stage: an ``aligned_set`` artifact in, a ``skill`` artifact out.
+
+Pure apart from reading its input artifact: no writing, no printing.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from cutpipe.core.artifacts import Artifact, ArtifactData
+from cutpipe.learn.demos import demo_set_from_table
+from cutpipe.learn.dmp import PhaseDMP, phase
+from cutpipe.learn.model import fit_latent_reference
+from cutpipe.learn.params import FitParams
+from cutpipe.learn.quality import latent_quality
+from cutpipe.learn.quat import quat_angle
+from cutpipe.learn.skill import skill_arrays
+
+__all__ = ["calibration_hash", "fit"]
+
+_SCALARS = (
+    "explained_ratio",
+    "pe_avg_m",
+    "oe_avg_rad",
+    "pca_recon_m",
+    "pca_recon_rad",
+    "gmr_vs_mean_m",
+    "gmr_vs_mean_rad",
+)
+
+
+def calibration_hash(aligned: Artifact) -> str | None:
+    """The calibration content hash the aligned set's manifest names, if any."""
+    ref = aligned.manifest.get("inputs", {}).get("calibration")
+    if isinstance(ref, dict) and isinstance(ref.get("content_hash"), str):
+        return str(ref["content_hash"])
+    return None
+
+
+def fit(aligned: Artifact, params: FitParams) -> ArtifactData:
+    """Learn a skill from the aligned demos of one scenario.
+
+    Parameters
+    ----------
+    aligned : Artifact
+        Of kind ``aligned_set`` (cutpipe's or another program's).
+    params : FitParams
+
+    Returns
+    -------
+    ArtifactData
+        Kind ``skill``: npz ``skill``; the report holds ``quality`` (chosen
+        latent dim), ``quality_1d`` (the paper's setting), the DMP figures,
+        ``provenance`` and ``warnings``.
+
+    Raises
+    ------
+    FitError
+        Bad input (NaNs, too few samples, inconsistent demos), with the file.
+    """
+    where = str(aligned.path)
+    demos = demo_set_from_table(aligned.table("aligned"), where)
+    warnings: list[str] = []
+    if demos.n_demos == 1:
+        warnings.append(
+            f"a single demo ({demos.names[0]}): the reference is that demo, smoothed; "
+            "PE_avg and GMR-vs-mean measure model loss only"
+        )
+    model = fit_latent_reference(demos, params, where)
+    quality = latent_quality(model, demos)
+    if model.pca.n_components == 1:
+        quality_1d = quality
+    else:
+        quality_1d = latent_quality(fit_latent_reference(demos, params, where, 1), demos)
+    if quality["constant_features"]:
+        warnings.append(
+            "constant features (not scaled): " + ", ".join(quality["constant_features"])
+        )
+
+    tc = demos.t_common
+    n = max(3, int(round((tc[-1] - tc[0]) / params.ref_dt_s)) + 1)
+    t_ref = np.linspace(tc[0], tc[-1], n)
+    x_ref, q_ref, f_ref = model.reference(t_ref)
+    dmp = PhaseDMP(params.n_basis, params.stiffness, params.damping).fit(t_ref, x_ref, q_ref)
+    _, x_roll, q_roll, s = dmp.rollout()
+    rmse_m = float(np.sqrt(np.mean(np.sum((x_roll - x_ref) ** 2, axis=1))))
+    rmse_rad = float(np.sqrt(np.mean(quat_angle(q_roll, q_ref) ** 2)))
+    goal_m = float(np.linalg.norm(x_roll[-1] - dmp.x_goal_))
+    scalars: dict[str, float] = {k: float(quality[k]) for k in _SCALARS}
+    scalars.update(rollout_rmse_m=rmse_m, rollout_rmse_rad=rmse_rad, goal_error_m=goal_m)
+    ref = {"t": t_ref - t_ref[0], "s": phase(t_ref - t_ref[0], dmp.tau_), "x": x_ref}
+    ref.update(q=q_ref, f=f_ref)
+    arrays = skill_arrays(dmp, model, ref, params, scalars)
+    report: dict[str, Any] = {
+        "demos": list(demos.names),
+        "n_demos": demos.n_demos,
+        "n_samples_per_demo": demos.n_samples,
+        "quality": quality,
+        "quality_1d": quality_1d,
+        "latent_dim_trace": model.dim_trace,
+        "bic_trace": model.bic_trace,
+        "gmm_converged": model.gmm.converged_,
+        "dmp": {
+            "n_basis": params.n_basis,
+            "tau_s": dmp.tau_,
+            "dt_s": dmp.dt_,
+            "rollout_rmse_m": rmse_m,
+            "rollout_rmse_rad": rmse_rad,
+            "goal_error_m": goal_m,
+        },
+        "feature_order": ["x", "y", "z", "rx", "ry", "rz", "fx", "fy", "fz", "tx", "ty", "tz"],
+        "provenance": {
+            "aligned_set": aligned.content_hash,
+            "calibration": calibration_hash(aligned),
+        },
+        "warnings": warnings,
+    }
+    return ArtifactData("skill", {}, {"skill": arrays}, report)

@@ -1,0 +1,146 @@
+"""The fit stage end to end: foreign inputs, bad inputs, reruns, the skill file and its runtime."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pyarrow.parquet as pq
+import pytest
+from typer.testing import CliRunner
+
+from cutpipe import skill_runtime
+from cutpipe.core.artifacts import Artifact, Store
+from cutpipe.core.config import Config, config_from_dict
+from cutpipe.core.errors import ConfigError, SchemaVersionError
+from cutpipe.learn.errors import FitError
+from cutpipe.learn.params import fit_params
+from cutpipe.learn.run import run_fit
+from cutpipe.learn.skill import load_skill
+from cutpipe.learn.summary import SUMMARY_KEYS, summarize
+from tests.learn.synthetic import write_aligned
+
+
+def test_skill_meets_the_quality_targets_and_reports_table_1(skill4: Artifact) -> None:
+    s = summarize(skill4)
+    assert set(SUMMARY_KEYS) <= set(s)
+    assert s["pca_recon_m"] <= 1e-3 and s["rollout_rmse_m"] < 0.15e-3
+    assert s["goal_error_m"] < 0.01e-3 and np.rad2deg(s["rollout_rmse_rad"]) < 0.05
+    one = s["quality_1d"]
+    assert one["latent_dim"] == 1 and 0.2 < one["explained_ratio"] < 0.5
+    assert one["pe_avg_m"] > s["pe_avg_m"]  # the paper's 1-D latent loses the cut's shape
+    assert s["gmr_vs_mean_m"] < 5e-3  # K = 10 linear pieces: see the report for K = 20
+    assert skill4.report["provenance"]["calibration"] == "c" * 64
+    assert "calibration" in skill4.manifest["inputs"]
+
+
+def test_a_set_written_by_another_program_fits_the_same(
+    tmp_path: Path, arrays4: dict, skill4: Artifact, store: Store
+) -> None:
+    foreign = write_aligned(tmp_path / "other", arrays4, foreign=True)
+    art, _ = run_fit(store, foreign.path, Config())
+    a, b = art.arrays("skill"), skill4.arrays("skill")
+    assert abs(summarize(art)["pe_avg_m"] - summarize(skill4)["pe_avg_m"]) < 1e-6
+    np.testing.assert_allclose(a["ref_x"], b["ref_x"], atol=1e-6)  # float32 columns
+
+
+def test_rerun_is_byte_identical(tmp_path: Path, aligned4: Artifact, skill4: Artifact) -> None:
+    art, skipped = run_fit(Store(tmp_path / "again"), aligned4.path, Config())
+    assert not skipped
+    assert (art.path / "skill.npz").read_bytes() == (skill4.path / "skill.npz").read_bytes()
+    assert run_fit(Store(tmp_path / "again"), aligned4.path, Config())[1]
+
+
+def test_runtime_rollout_equals_cutpipes(skill4: Artifact) -> None:
+    arrays = skill_runtime.load(skill4.path)
+    for kw in ({}, {"tau": 5.0, "x_goal": arrays["x_goal"] + 0.01}):
+        t, x, q, s, w = skill_runtime.rollout(arrays, **kw)
+        r = load_skill(skill4).rollout(tau=kw.get("tau"), x_goal=kw.get("x_goal"))
+        np.testing.assert_allclose(x, r.x_world, atol=1e-10)
+        np.testing.assert_allclose(q, r.quat_wxyz, atol=1e-10)
+        np.testing.assert_allclose(w, r.wrench, atol=1e-10)
+    assert len(Path(skill_runtime.__file__).read_text().splitlines()) < 100
+
+
+def test_runtime_refuses_another_schema_version(tmp_path: Path, skill4: Artifact) -> None:
+    folder = tmp_path / "v2"
+    folder.mkdir()
+    m = dict(skill4.manifest, schema_version=2)
+    (folder / "manifest.json").write_text(json.dumps(m))
+    with pytest.raises(ValueError, match="not a skill v1"):
+        skill_runtime.load(folder)
+
+
+def _broken(arrays4: dict, **changes: object) -> dict:
+    out = {k: np.array(v, copy=True) for k, v in arrays4.items()}
+    out.update(changes)  # type: ignore[arg-type]
+    return out
+
+
+def test_nan_is_refused_naming_the_column(tmp_path: Path, arrays4: dict, store: Store) -> None:
+    fz = arrays4["fz"].copy()
+    fz[300] = np.nan
+    art = write_aligned(tmp_path / "nan", _broken(arrays4, fz=fz))
+    with pytest.raises(FitError, match=r"column 'fz' .* 1 NaN or infinite values .*demo_01"):
+        run_fit(store, art.path, Config())
+    assert not store.root.exists() or not any(store.root.iterdir())
+
+
+def test_too_few_samples_say_how_many_are_needed(tmp_path: Path, arrays4: dict) -> None:
+    keep = (arrays4["demo"] == "demo_00") & (arrays4["k"] < 12)
+    art = write_aligned(tmp_path / "few", {k: v[keep] for k, v in arrays4.items()})
+    with pytest.raises(
+        FitError, match=r"12 samples \(1 demos x 12\) are too few .* need at least 30"
+    ):
+        run_fit(Store(tmp_path / "s"), art.path, Config(), latent_dim=1)
+
+
+def test_unknown_schema_version_is_refused(tmp_path: Path, aligned4: Artifact) -> None:
+    import shutil
+
+    folder = tmp_path / "newer"
+    shutil.copytree(aligned4.path, folder)
+    m = json.loads((folder / "manifest.json").read_text())
+    (folder / "manifest.json").write_text(json.dumps({**m, "schema_version": 9}))
+    with pytest.raises(SchemaVersionError, match="version 9 is newer"):
+        run_fit(Store(tmp_path / "s"), folder, Config())
+
+
+def test_single_demo_fits_with_a_warning(tmp_path: Path, arrays4: dict) -> None:
+    keep = arrays4["demo"] == "demo_02"
+    art = write_aligned(tmp_path / "one", {k: v[keep] for k, v in arrays4.items()})
+    skill, _ = run_fit(Store(tmp_path / "s"), art.path, Config())
+    assert any("single demo" in w for w in summarize(skill)["warnings"])
+
+
+def test_fit_config_is_validated_key_by_key() -> None:
+    cfg = config_from_dict({"fit": {"components": "bic", "admittance": {"K": 300.0}}})
+    p = fit_params(cfg, latent_dim="3")
+    assert p.components == "bic" and p.latent_dim == 3 and p.admittance_K == (300.0,) * 6
+    with pytest.raises(ConfigError, match=r"\[fit\] n_basi: unknown key"):
+        fit_params(config_from_dict({"fit": {"n_basi": 3}}))
+    with pytest.raises(ConfigError, match=r"\[fit\] admittance.M: expected a number or 6"):
+        fit_params(config_from_dict({"fit": {"admittance": {"M": [1, 2]}}}))
+    with pytest.raises(ConfigError, match="--latent-dim"):
+        fit_params(Config(), latent_dim="two")
+
+
+def test_cli_fit_then_rollout_writes_the_columns(tmp_path: Path, aligned4: Artifact) -> None:
+    import typer
+
+    from cutpipe.cli.fit_cmd import fit
+    from cutpipe.cli.rollout_cmd import COLUMNS, rollout
+
+    app = typer.Typer()
+    app.command("fit")(fit)
+    app.command("rollout")(rollout)
+    r = CliRunner().invoke(app, ["fit", str(aligned4.path), "--out", str(tmp_path), "-q", "--json"])
+    assert r.exit_code == 0, r.output
+    path = json.loads(r.output)["path"]
+    out = tmp_path / "r.parquet"
+    r = CliRunner().invoke(app, ["rollout", path, "--tau", "4", "--out", str(out)])
+    assert r.exit_code == 0, r.output
+    table = pq.read_table(out)
+    assert tuple(table.column_names) == COLUMNS
+    assert table.column("t").to_numpy()[-1] == pytest.approx(4.0)
