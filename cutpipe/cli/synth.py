@@ -2,16 +2,13 @@
 
 from __future__ import annotations
 
-from collections.abc import Iterator
-from contextlib import contextmanager
 from enum import StrEnum
 from pathlib import Path
-from typing import Annotated, Any
+from typing import Annotated
 
 import typer
-from rich.console import Console
-from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 
+from cutpipe.cli.common import progress_bar
 from cutpipe.synth import CalibrationParams, DemoParams, generate_calibration, generate_demos
 from cutpipe.synth.truth import truth_paths
 
@@ -46,39 +43,6 @@ QualityOpt = Annotated[
     int, typer.Option("--jpeg-quality", help="JPEG quality of the images.", min=1, max=100)
 ]
 QuietOpt = Annotated[bool, typer.Option("--quiet", "-q", help="No progress bar.")]
-
-
-class _Bar:
-    """Adapts a rich progress bar to :class:`cutpipe.synth.Progress` (one task per recording)."""
-
-    def __init__(self, bar: Progress | None) -> None:
-        self.bar = bar
-        self.task: Any = None
-
-    def start(self, label: str, total: int) -> None:
-        if self.bar is not None:
-            self.task = self.bar.add_task(f"rendering {label}", total=total)
-
-    def advance(self, n: int) -> None:
-        if self.bar is not None and self.task is not None:
-            self.bar.advance(self.task, n)
-
-
-@contextmanager
-def progress_bar(quiet: bool) -> Iterator[_Bar]:
-    """A rich progress bar on stderr while images are rendered (none with ``quiet``)."""
-    if quiet:
-        yield _Bar(None)
-        return
-    bar = Progress(
-        TextColumn("{task.description}"),
-        BarColumn(),
-        MofNCompleteColumn(),
-        TimeRemainingColumn(),
-        console=Console(stderr=True),
-    )
-    with bar:
-        yield _Bar(bar)
 
 
 def _echo_paths(paths: list[Path]) -> None:
