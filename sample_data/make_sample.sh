@@ -4,9 +4,10 @@
 set -euo pipefail
 CUTPIPE="${CUTPIPE:-cutpipe}"
 OUT="${1:-sample_data}"
-# Sizes: 10 Hz cameras, 0.75 resolution scale (960x540), JPEG quality 60 keep everything < 25 MB.
+# Sizes: 0.75 resolution scale (960x540), JPEG quality 60; cameras at 10 Hz in the calibration
+# (static poses) and 30 Hz in the demos (the hand tremor needs it); everything <= 28 MB.
 "$CUTPIPE" synth calibration --out "$OUT/calibration" --seed 7 --format mcap \
     --poses 18 --camera-rate 10 --scale 0.75 --jpeg-quality 60
 "$CUTPIPE" synth demos --out "$OUT/demos" --seed 7 --format mcap \
-    --count 4 --camera-rate 10 --scale 0.75 --jpeg-quality 60
+    --count 4 --camera-rate 30 --scale 0.75 --jpeg-quality 60
 du -sh "$OUT/calibration" "$OUT/demos"

@@ -1,21 +1,33 @@
 """Dynamic time warping of the demos of a scenario onto the axis of a reference demo.
 
 Multi-dimensional DTW (``dtaidistance.dtw_ndim``, its C path) on standardised
-features. Standardisation is per *group* of columns (position, orientation,
-force, torque): each demo's mean is removed (offsets between demos are not
-timing), and each group is divided by its RMS pooled over all demos, so that
-within a group the geometry is kept (a near-constant axis is not blown up to
-unit variance, which would let tremor drive the warp) while metres and
-newtons weigh the same.
+features. Each *group* of columns (position, orientation, force, torque) is
+divided by its RMS about the demo means, pooled over all demos, so that within
+a group the geometry is kept (a near-constant axis is not blown up to unit
+variance, which would let tremor drive the warp) while metres and newtons
+weigh the same.
+
+Offsets. Demos of one scenario are made at slightly different places and tool
+tilts; such a constant offset is not timing and must not drive the warp. The
+per-demo mean is a poor estimate of it: a demo that dwells longer at the start
+has its mean pulled there, which shifts the whole series and biases every
+correspondence. So the offset of position and orientation is estimated *along
+the warping path* — the mean of ``demo[j] − reference[i]`` over the matched
+pairs — and the path is recomputed, until the offset settles (at most
+``offset_iterations`` times). The
+force and torque are compensated already and are compared as they are.
 
 Reference: the *medoid*, the demo with the least summed DTW distance to the
 others. It is a real demonstration — a trajectory a person actually made,
 with its real timing — whereas a DBA barycentre is a synthetic average whose
 time axis drifts with the iterations and whose sharp events (contact onset)
-are smeared; the medoid also needs no iterations and gives a deterministic
-result. Each demo is warped onto the reference axis: reference sample ``i``
-takes the demo at the mean of the indices ``j`` the path matches to ``i``,
-interpolated linearly (quaternions: normalised after interpolation).
+are smeared; the medoid also needs no iterations and is deterministic.
+
+Correspondence. The path is a staircase: where the demo is faster than the
+reference several reference samples share one demo index. The fractional
+index ``j(i)`` is the mean ``j`` per ``i``, smoothed with a short centred
+moving average (``smooth_samples``), kept monotone and end to end; each demo
+is then sampled at ``j(i)`` (linear interpolation; quaternions renormalised).
 """
 
 from __future__ import annotations
@@ -27,11 +39,15 @@ import numpy as np
 from dtaidistance import dtw_ndim
 from numpy.typing import NDArray
 
-__all__ = ["FEATURE_GROUPS", "WarpResult", "dtw_align", "standardised_features", "warp_series"]
+__all__ = ["FEATURE_GROUPS", "WarpResult", "correspondence", "dtw_align", "warp_series"]
 
 Array = NDArray[np.float64]
 
 FEATURE_GROUPS = (("x", "y", "z"), ("qw", "qx", "qy", "qz"), ("fx", "fy", "fz"), ("tx", "ty", "tz"))
+#: Groups whose per-demo constant offset is removed (place and tilt of the hand).
+OFFSET_GROUPS = ("x", "y", "z", "qw", "qx", "qy", "qz")
+#: Offset change (in units of the group RMS) below which the re-estimation stops.
+OFFSET_TOL = 1e-3
 
 
 @dataclass(frozen=True, eq=False)
@@ -57,21 +73,7 @@ class WarpResult:
     j_of_i: list[Array]
 
 
-def standardised_features(
-    series: Sequence[dict[str, Array]], features: Sequence[str]
-) -> list[Array]:
-    """Per-demo mean removed, per-group pooled RMS divided out.
-
-    Parameters
-    ----------
-    series : list of dict of column name to array (n_l,)
-    features : column names
-
-    Returns
-    -------
-    list of array, shape (n_l, len(features)), C-contiguous float64
-    """
-    centred = [np.column_stack([s[f] - np.mean(s[f]) for f in features]) for s in series]
+def _scales(centred: Sequence[Array], features: Sequence[str]) -> Array:
     pooled = np.vstack(centred)
     scale = np.ones(len(features))
     for group in FEATURE_GROUPS:
@@ -79,37 +81,97 @@ def standardised_features(
         if cols:
             rms = float(np.sqrt(np.mean(pooled[:, cols] ** 2)))
             scale[cols] = rms if rms > 0 else 1.0
-    return [np.ascontiguousarray(c / scale) for c in centred]
+    return scale
 
 
-def dtw_align(feats: Sequence[Array]) -> WarpResult:
+def _path(ref: Array, demo: Array) -> NDArray[np.int64]:
+    return np.asarray(dtw_ndim.warping_path(ref, demo, use_c=True), dtype=np.int64)
+
+
+def correspondence(path: NDArray[np.int64], M: int, n: int, smooth_samples: int) -> Array:
+    """The fractional demo index of every reference index from a warping path.
+
+    Parameters
+    ----------
+    path : array, shape (n_path, 2), int
+        ``(i, j)`` pairs, monotone, end to end.
+    M, n : int
+        Lengths of the reference and of the demo.
+    smooth_samples : int
+        Width of the centred moving average; ``1`` keeps the staircase.
+
+    Returns
+    -------
+    j_of_i : array, shape (M,)
+        Non-decreasing, ``j_of_i[0] = 0`` and ``j_of_i[-1] = n - 1``.
+    """
+    sums = np.bincount(path[:, 0], weights=path[:, 1].astype(np.float64), minlength=M)
+    j: Array = sums / np.bincount(path[:, 0], minlength=M)
+    w = int(smooth_samples)
+    if w > 1 and M > w:
+        padded = np.concatenate([np.full(w, j[0]), j, np.full(w, j[-1])])
+        j = np.convolve(padded, np.ones(w) / w, mode="same")[w:-w]
+    j = np.clip(np.maximum.accumulate(j), 0.0, n - 1.0)
+    j[0], j[-1] = 0.0, n - 1.0
+    return j
+
+
+def dtw_align(
+    series: Sequence[dict[str, Array]],
+    features: Sequence[str],
+    offset_iterations: int = 20,
+    smooth_samples: int = 9,
+) -> WarpResult:
     """Medoid reference and the warping path of every demo against it.
 
     Parameters
     ----------
-    feats : list of array, shape (n_l, d)
-        Standardised features (at least one demo).
+    series : list of dict of column name to array (n_l,)
+        The demos (at least one), columns of the demo table.
+    features : sequence of str
+        The columns compared.
+    offset_iterations : int
+        Most re-estimations of each demo's position/orientation offset along its
+        path (it stops earlier once the offset moves by less than ``OFFSET_TOL``).
+    smooth_samples : int
+        See :func:`correspondence`.
     """
-    n = len(feats)
+    raw = [np.column_stack([s[f] for f in features]).astype(np.float64) for s in series]
+    off_cols = np.array([f in OFFSET_GROUPS for f in features])
+    offsets = [np.where(off_cols, r.mean(axis=0), 0.0) for r in raw]
+    scale = _scales([r - np.mean(r, axis=0) for r in raw], features)
+
+    def feats(k: int) -> Array:
+        return np.ascontiguousarray((raw[k] - offsets[k]) / scale)
+
+    n = len(raw)
     if n == 1:
         D = np.zeros((1, 1))
     else:
-        D = np.asarray(dtw_ndim.distance_matrix(list(feats), use_c=True), dtype=np.float64)
+        D = np.asarray(
+            dtw_ndim.distance_matrix([feats(k) for k in range(n)], use_c=True), dtype=np.float64
+        )
         D = np.where(np.isfinite(D), D, 0.0)
         D = np.maximum(D, D.T)
     ref = int(np.argmin(D.sum(axis=1)))
+    M = len(raw[ref])
     paths: list[NDArray[np.int64]] = []
     j_of_i: list[Array] = []
-    M = len(feats[ref])
     for k in range(n):
         if k == ref:
             path = np.column_stack([np.arange(M), np.arange(M)]).astype(np.int64)
         else:
-            path = np.asarray(dtw_ndim.warping_path(feats[ref], feats[k], use_c=True), np.int64)
+            path = _path(feats(ref), feats(k))
+            for _ in range(offset_iterations):
+                diff = raw[k][path[:, 1]] - (raw[ref][path[:, 0]] - offsets[ref])
+                new = np.where(off_cols, diff.mean(axis=0), 0.0)
+                change = float(np.max(np.abs(new - offsets[k]) / scale))
+                offsets[k] = new
+                if change < OFFSET_TOL:
+                    break
+                path = _path(feats(ref), feats(k))
         paths.append(path)
-        sums = np.bincount(path[:, 0], weights=path[:, 1].astype(np.float64), minlength=M)
-        counts = np.bincount(path[:, 0], minlength=M)
-        j_of_i.append(sums / counts)
+        j_of_i.append(correspondence(path, M, len(raw[k]), smooth_samples))
     return WarpResult(ref, D, paths, j_of_i)
 
 

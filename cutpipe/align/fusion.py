@@ -22,7 +22,10 @@ Measurements are the per-camera flange poses, asynchronous, each with its own
 covariance from the PnP geometry (:mod:`cutpipe.align.measurements`). A
 detection whose innovation has a squared Mahalanobis distance above
 ``gate_chi2`` (6 degrees of freedom) is rejected: that catches the IPPE
-ambiguity flips, which are degrees away from the prediction. After the
+ambiguity flips, which are degrees away from the prediction. A flip is a
+single frame; when ``MAX_REJECTED_RUN`` detections in a row fail the gate it is
+the prediction that is lost (a fast move during an occlusion), not the camera,
+and the next detection is taken to re-acquire the track. After the
 forward pass a Rauch–Tung–Striebel smoother runs over the whole recording on
 the same error-state linearisation (the difference between smoothed and
 predicted nominal states is taken with ``log`` on SO(3)).
@@ -40,6 +43,9 @@ from scipy.spatial.transform import Rotation
 __all__ = ["FusedPoses", "Measurement", "fuse_poses"]
 
 Array = NDArray[np.float64]
+
+#: Consecutive gated-out detections after which the next one is accepted (re-acquisition).
+MAX_REJECTED_RUN = 3
 
 
 @dataclass(frozen=True, eq=False)
@@ -174,6 +180,7 @@ def fuse_poses(
     Fs = np.zeros((n_ev, 12, 12))
     accepted = np.zeros(n, dtype=bool)
     t_prev = ev_t[0]
+    run = 0  # detections rejected in a row
     for k in range(n_ev):
         dt = (ev_t[k] - t_prev) * 1e-9
         t_prev = ev_t[k]
@@ -187,11 +194,14 @@ def fuse_poses(
         if j >= 0:
             y = np.r_[meas.p_world[j] - nominal[0:3], _so3_log(meas.R_world_flange[j] @ R.T)]
             S = kf.H @ kf.P @ kf.H.T + meas.cov[j]
-            if k == 0 or float(y @ np.linalg.solve(S, y)) <= gate_chi2:
+            if k == 0 or run >= MAX_REJECTED_RUN or float(y @ np.linalg.solve(S, y)) <= gate_chi2:
                 kf.update(y, R=meas.cov[j])
                 nominal, R = _inject(nominal, R, kf.x)
                 kf.x = np.zeros(12)
                 accepted[j] = True
+                run = 0
+            else:
+                run += 1
         xs_f[k], Rs_f[k], Ps_f[k] = nominal, R, kf.P
 
     # Rauch–Tung–Striebel, backward, on the error state.

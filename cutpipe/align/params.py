@@ -57,15 +57,15 @@ class AlignParams:
     min_visible_share: float = 0.5
     max_gap_s: float = 0.5
     corner_noise_px: float = 0.0
-    accel_noise: float = 0.02
-    ang_accel_noise: float = 2.0
+    accel_noise: float = 0.01
+    ang_accel_noise: float = 1.0
     gate_chi2: float = 30.0
     wrench_cutoff_hz: float = 80.0
     wrench_filter_order: int = 4
     trim_speed_m_s: float = 0.03
     trim_force_n: float = 0.3
     trim_margin_s: float = 0.1
-    dtw_features: tuple[str, ...] = ("x", "y", "z", "fx", "fy", "fz")
+    dtw_features: tuple[str, ...] = ("x", "y", "z")
 
     def as_dict(self) -> dict[str, Any]:
         """JSON-ready parameters (for the manifest and the cache key)."""

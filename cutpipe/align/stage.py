@@ -17,7 +17,7 @@ import numpy as np
 import pyarrow as pa
 from numpy.typing import NDArray
 
-from cutpipe.align.dtw import dtw_align, standardised_features, warp_series
+from cutpipe.align.dtw import dtw_align, warp_series
 from cutpipe.align.errors import AlignError
 from cutpipe.align.fusion import Measurement, fuse_poses
 from cutpipe.align.measurements import camera_streams
@@ -239,8 +239,7 @@ def align_set(demos: Sequence[Artifact], params: AlignParams) -> ArtifactData:
     if len(set(names)) != len(names):
         names = [f"{n}#{i}" for i, n in enumerate(names)]
     series = [_columns(d.table("demo"), ("t", *POSE, *WRENCH)) for d in demos]
-    feats = standardised_features(series, params.dtw_features)
-    res = dtw_align(feats)
+    res = dtw_align(series, params.dtw_features)
     ref = series[res.reference]
     q_ref = np.array([ref[c][0] for c in ("qw", "qx", "qy", "qz")])
     M = len(ref["t"])
