@@ -108,7 +108,11 @@ def _cells(dictionary: str, marker_id: int) -> NDArray[np.uint8]:
 
 
 def detect_marker(
-    gray: NDArray[np.uint8], camera: CameraModel, spec: MarkerSpec
+    gray: NDArray[np.uint8],
+    camera: CameraModel,
+    spec: MarkerSpec,
+    *,
+    near_px: Array | None = None,
 ) -> MarkerObservation:
     """Detect marker ``spec.marker_id`` in a gray image and estimate ``T_cam_marker``.
 
@@ -119,23 +123,28 @@ def detect_marker(
         Intrinsics and distortion of the camera that took ``gray``.
     spec : MarkerSpec
         Dictionary, id and side (m) of the marker.
+    near_px : array, shape (4, 2), pixels, optional
+        Where the marker was in a recent image of the same camera (its
+        ``corners_px``). The detector then looks first in a window around it,
+        at a fraction of the cost of the whole image, and falls back to the
+        whole image when the window does not hold the marker.
 
     Returns
     -------
     MarkerObservation
         ``detected=False`` and status ``no_marker`` when the id is not in the image.
     """
-    corners_list, ids, _ = _detector(spec.dictionary).detectMarkers(gray)
-    if ids is None:
+    coarse = None
+    window = _window(gray.shape, near_px)
+    if window is not None:
+        x0, y0, x1, y1 = window
+        coarse = _coarse_corners(gray[y0:y1, x0:x1], spec, max(gray.shape))
+        if coarse is not None:
+            coarse += (x0, y0)
+    if coarse is None:
+        coarse = _coarse_corners(gray, spec, max(gray.shape))
+    if coarse is None:
         return MarkerObservation.missing()
-    found = [
-        c.reshape(4, 2).astype(np.float64)
-        for c, i in zip(corners_list, ids.ravel(), strict=True)
-        if int(i) == spec.marker_id
-    ]
-    if not found:
-        return MarkerObservation.missing()
-    coarse = max(found, key=lambda c: abs(float(cv2.contourArea(c.astype(np.float32)))))
     refined_n = refine_corners(gray, camera, coarse, _cells(spec.dictionary, spec.marker_id))
     if refined_n is not None:
         refined_px = distort(camera, refined_n)
@@ -153,6 +162,48 @@ def detect_marker(
         )
         refined_n = undistort(camera, refined_px)
     return _pose(camera, spec, refined_n, refined_px)
+
+
+def _window(shape: tuple[int, ...], near_px: Array | None) -> tuple[int, int, int, int] | None:
+    """Pixel window (x0, y0, x1, y1) around ``near_px``, or None to search the whole image.
+
+    The margin, one marker size and at least 32 px on every side, holds the
+    motion between frames and the adaptive threshold's largest window, so the
+    detector sees the same pixels around the marker as in the whole image.
+    """
+    if near_px is None or not np.all(np.isfinite(near_px)):
+        return None
+    h, w = shape[0], shape[1]
+    lo, hi = near_px.min(axis=0), near_px.max(axis=0)
+    m = max(float(np.max(hi - lo)), 32.0)
+    x0, y0 = max(int(lo[0] - m), 0), max(int(lo[1] - m), 0)
+    x1, y1 = min(int(hi[0] + m) + 1, w), min(int(hi[1] + m) + 1, h)
+    if x1 - x0 < 16 or y1 - y0 < 16 or (x1 - x0) * (y1 - y0) > 0.5 * w * h:
+        return None
+    return x0, y0, x1, y1
+
+
+def _coarse_corners(gray: NDArray[np.uint8], spec: MarkerSpec, full_px: int) -> Array | None:
+    """``detectMarkers`` corners (4, 2) of the marker, the largest if seen twice, or None.
+
+    ``gray`` may be a window of an image whose larger side is ``full_px``;
+    markers the detector would reject as too small in the whole image (its
+    ``minMarkerPerimeterRate``) are rejected in the window too.
+    """
+    detector = _detector(spec.dictionary)
+    corners_list, ids, _ = detector.detectMarkers(gray)
+    if ids is None:
+        return None
+    min_perimeter = detector.getDetectorParameters().minMarkerPerimeterRate * full_px
+    found = [
+        c.reshape(4, 2).astype(np.float64)
+        for c, i in zip(corners_list, ids.ravel(), strict=True)
+        if int(i) == spec.marker_id
+        and cv2.arcLength(c.reshape(4, 1, 2).astype(np.float32), True) >= min_perimeter
+    ]
+    if not found:
+        return None
+    return max(found, key=lambda c: abs(float(cv2.contourArea(c.astype(np.float32)))))
 
 
 def _pose(

@@ -4,6 +4,12 @@ Images stream in (an iterable of :class:`ImageJob`), are grouped in batches and
 sent to a ``ProcessPoolExecutor``; at most a few batches per worker are in
 flight at any time, so memory stays small for a recording of any length. The
 results come back in input order, one small :class:`DetectionRow` per image.
+
+Within a batch each camera's images are consecutive in time, so the marker
+found in one image of a camera tells where to look first in its next image
+(:func:`~cutpipe.ingest.aruco.detect_marker` ``near_px``); the first image of
+each camera in a batch is searched whole. Batches are cut the same way inline
+and in the pool, so both give the same rows.
 """
 
 from __future__ import annotations
@@ -28,7 +34,7 @@ from cutpipe.ingest.images import decode_gray
 __all__ = ["DetectionRow", "detect_jobs", "detect_one"]
 
 #: Images per batch sent to a worker.
-BATCH_SIZE = 16
+BATCH_SIZE = 32
 #: Batches in flight per worker.
 IN_FLIGHT_PER_WORKER = 3
 
@@ -74,12 +80,21 @@ class DetectionRow:
         )
 
 
-def detect_one(job: ImageJob, camera: CameraModel, spec: MarkerSpec) -> DetectionRow:
-    """Decode and detect one image; status ``undecodable`` when the bytes do not decode."""
+def detect_one(
+    job: ImageJob,
+    camera: CameraModel,
+    spec: MarkerSpec,
+    near_px: NDArray[np.float64] | None = None,
+) -> DetectionRow:
+    """Decode and detect one image; status ``undecodable`` when the bytes do not decode.
+
+    ``near_px`` (4, 2), pixels: the marker's corners in a recent image of the
+    same camera, where to look first (see :func:`detect_marker`).
+    """
     gray = decode_gray(job)
     if gray is None:
         return DetectionRow.of(job, MarkerObservation.missing("undecodable"))
-    return DetectionRow.of(job, detect_marker(gray, camera, spec))
+    return DetectionRow.of(job, detect_marker(gray, camera, spec, near_px=near_px))
 
 
 def _camera_of(job: ImageJob, cameras: Mapping[str, CameraModel]) -> CameraModel:
@@ -105,9 +120,17 @@ def _init_worker() -> None:
 
 
 def _run_batch(
-    jobs: list[ImageJob], cameras: dict[str, CameraModel], spec: MarkerSpec
+    jobs: list[ImageJob], cameras: Mapping[str, CameraModel], spec: MarkerSpec
 ) -> list[DetectionRow]:
-    return [detect_one(j, cameras[j.camera], spec) for j in jobs]
+    """Rows of one batch, each camera's last marker guiding the search in its next image."""
+    last: dict[str, NDArray[np.float64]] = {}
+    rows = []
+    for j in jobs:
+        row = detect_one(j, cameras[j.camera], spec, last.get(j.camera))
+        if row.detected:
+            last[j.camera] = row.corners_px
+        rows.append(row)
+    return rows
 
 
 def _batches(jobs: Iterable[ImageJob], size: int) -> Iterator[list[ImageJob]]:
@@ -153,7 +176,8 @@ def detect_jobs(
     if n_workers <= 1:
         for batch in _batches(jobs, BATCH_SIZE):
             for j in batch:
-                out.append(detect_one(j, _camera_of(j, cams), spec))
+                _camera_of(j, cams)
+            out.extend(_run_batch(batch, cams, spec))
             if on_done is not None:
                 on_done(len(batch))
         return out

@@ -8,6 +8,7 @@ import pytest
 
 from cutpipe.core.camera import MarkerSpec
 from cutpipe.core.frames import matrix_from_quat
+from cutpipe.ingest import aruco
 from cutpipe.ingest.aruco import MarkerObservation, detect_marker, marker_object_points
 from cutpipe.synth.render import render_marker_image
 from tests.ingest.reference_render import random_marker_pose, reference_camera, render_reference
@@ -104,3 +105,59 @@ def test_detect_marker_ignores_other_ids() -> None:
     img = render_marker_image(CAM, T, MarkerSpec(marker_id=7), np.random.default_rng(0))
     assert not detect_marker(img, CAM, SPEC).detected
     assert detect_marker(img, CAM, MarkerSpec(marker_id=7)).detected
+
+
+def _moving_poses(distance: float, n: int, rng: np.random.Generator) -> list[np.ndarray]:
+    """Poses of a marker drifting across the image, ~1-6 px per frame, as at 30 Hz."""
+    T0 = random_marker_pose(CAM, SPEC, distance, rng)
+    step = rng.normal(0.0, 0.004 * distance, 3) * [1, 1, 0.3]
+    out = []
+    for k in range(n):
+        T = T0.copy()
+        T[:3, 3] = T0[:3, 3] + k * step
+        out.append(T)
+    return out
+
+
+@pytest.mark.parametrize("distance", [0.5, 1.0, 1.5])
+def test_tracked_search_finds_every_marker_the_whole_image_search_finds(
+    distance: float, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    windows: list[tuple[int, ...]] = []
+    coarse = aruco._coarse_corners
+
+    def spy(gray: np.ndarray, spec: MarkerSpec, full_px: int) -> np.ndarray | None:
+        windows.append(gray.shape)
+        return coarse(gray, spec, full_px)
+
+    monkeypatch.setattr(aruco, "_coarse_corners", spy)
+    rng = np.random.default_rng(int(distance * 100))
+    near, found_whole, found_tracked = None, 0, 0
+    for T in _moving_poses(distance, 8, rng) + _moving_poses(distance, 8, rng):
+        img = _render("cutpipe", T, rng)
+        whole = detect_marker(img, CAM, SPEC)
+        tracked = detect_marker(img, CAM, SPEC, near_px=near)
+        found_whole += whole.detected
+        found_tracked += tracked.detected
+        if tracked.detected:
+            np.testing.assert_array_equal(tracked.corners_px, whole.corners_px)
+            np.testing.assert_array_equal(tracked.p_cam_marker, whole.p_cam_marker)
+            near = tracked.corners_px
+    assert found_tracked == found_whole == 16
+    # Every tracked search after the first tries a window first; the jump to the
+    # second sequence may need the whole image, anything else should not.
+    assert sum(w != (CAM.height, CAM.width) for w in windows) == 15
+    assert len(windows) <= 16 + 1 + 15 + 1
+
+
+def test_tracked_search_falls_back_to_the_whole_image_when_the_marker_moved_away() -> None:
+    rng = np.random.default_rng(5)
+    T = random_marker_pose(CAM, SPEC, 1.5, rng)
+    img = _render("reference", T, rng)
+    far = np.array([[10.0, 10.0], [40.0, 10.0], [40.0, 40.0], [10.0, 40.0]])
+    if np.all(T[:2, 3] < 0):  # keep the stale window away from the marker
+        far += [CAM.width - 60, CAM.height - 60]
+    tracked = detect_marker(img, CAM, SPEC, near_px=far)
+    whole = detect_marker(img, CAM, SPEC)
+    assert tracked.detected and whole.detected
+    np.testing.assert_array_equal(tracked.p_cam_marker, whole.p_cam_marker)

@@ -126,3 +126,23 @@ def test_detect_jobs_raises_ingest_error_from_workers() -> None:
     bad = [ImageJob("cam1", 1, "yuv422", b"\x00" * 8, width=2, height=2, step=4)]
     with pytest.raises(IngestError, match="yuv422"):
         detect_jobs(bad, {"cam1": CAM}, SPEC, workers=2)
+
+
+def test_detect_jobs_tracks_per_camera_within_batches() -> None:
+    # Two cameras interleaved, the marker moving: every marker found, same rows
+    # inline and in the pool, and the same poses as one image at a time.
+    from cutpipe.ingest.aruco import detect_marker
+
+    jobs = []
+    for i in range(40):
+        z = 0.45 + 0.002 * (i // 2)
+        jobs.append(ImageJob(f"cam{1 + i % 2}", i, "png", encode_image(_gray(i // 2, z), "png")))
+    cams = {"cam1": CAM, "cam2": CAM}
+    inline = detect_jobs(jobs, cams, SPEC, workers=1)
+    par = detect_jobs(jobs, cams, SPEC, workers=2)
+    assert all(r.status == "ok" for r in inline)
+    for j, a, b in zip(jobs, inline, par, strict=True):
+        np.testing.assert_array_equal(a.p_cam_marker, b.p_cam_marker)
+        gray = decode_gray(j)
+        assert gray is not None
+        np.testing.assert_array_equal(a.p_cam_marker, detect_marker(gray, CAM, SPEC).p_cam_marker)
