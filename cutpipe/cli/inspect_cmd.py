@@ -14,6 +14,7 @@ from cutpipe.cli.common import JsonOpt
 from cutpipe.core.artifacts import MANIFEST, Artifact, open_artifact
 from cutpipe.ingest.containers import open_recording
 from cutpipe.learn.summary import summarize as skill_summary
+from cutpipe.sim.summary import summarize as simulation_summary
 
 
 def _recording_summary(path: Path) -> dict[str, Any]:
@@ -32,6 +33,7 @@ def _recording_summary(path: Path) -> dict[str, Any]:
 SUMMARIES: dict[str, Callable[[Artifact], dict[str, Any]]] = {
     "calibration": calibration_summary,
     "skill": skill_summary,
+    "simulation": simulation_summary,
 }
 
 

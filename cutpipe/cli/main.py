@@ -16,6 +16,7 @@ from cutpipe.cli import (
     inspect_cmd,
     rollout_cmd,
     run_cmd,
+    simulate_cmd,
     synth,
 )
 from cutpipe.core.errors import CutpipeError
@@ -35,6 +36,7 @@ app.command("calibrate")(calibrate_cmd.calibrate)
 app.command("align")(align_cmd.align)
 app.command("fit")(fit_cmd.fit)
 app.command("rollout")(rollout_cmd.rollout)
+app.command("simulate")(simulate_cmd.simulate)
 app.command("inspect")(inspect_cmd.inspect)
 app.command("run")(run_cmd.run)
 

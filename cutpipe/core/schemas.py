@@ -404,6 +404,7 @@ ALIGNED_SET_V1 = KindSpec(
     ),
 )
 
+
 def _arr(name: str, shape: tuple[int, ...], unit: str, frame: str, doc: str) -> ArraySpec:
     return ArraySpec(name, "float64", shape, unit, frame, doc)
 
@@ -474,12 +475,95 @@ SKILL_V1 = KindSpec(
 )
 
 KINDS: dict[str, KindSpec] = {
-    spec.kind: spec
-    for spec in (RECORDING_V1, CALIBRATION_V1, DEMO_V1, ALIGNED_SET_V1, SKILL_V1)
+    spec.kind: spec for spec in (RECORDING_V1, CALIBRATION_V1, DEMO_V1, ALIGNED_SET_V1, SKILL_V1)
 }
 
 #: Earlier versions still read (none yet), by kind.
 READABLE_VERSIONS: dict[str, tuple[int, ...]] = {k: (v.version,) for k, v in KINDS.items()}
+
+
+def _table2_fields() -> tuple[Field, ...]:
+    out = []
+    for a in ("fx", "fy", "fz", "tx", "ty", "tz"):
+        unit = "N" if a[0] == "f" else "N*m"
+        for stat in ("max", "min", "mean"):
+            out.append(Field(f"{a}_{stat}", F64, unit, "E", f"{stat} of measured {a} over the run"))
+    return tuple(out)
+
+
+_RUN_KEYS = (
+    Field("controller", STR, "", "", "ivac or position"),
+    Field("offset_m", F64, "m", "W", "plate height offset of the run"),
+)
+
+SIMULATION_V1 = KindSpec(
+    kind="simulation",
+    version=1,
+    doc=(
+        "A skill executed on a simulated 6-joint arm (METHOD.md section 5, IVAC at 50 Hz, and "
+        "the position baseline) cutting a simulated block on a rigid plate, one run per "
+        "controller and plate offset: traces, per-run figures (the paper's Table 2 and the cut "
+        "quality of Wu & Billard) and the kerf each run left."
+    ),
+    tables=(
+        TableSpec(
+            "runs",
+            (
+                *_RUN_KEYS,
+                Field("status", STR, "", "", "ok, or stopped (protective stop on the force limit)"),
+                Field("stop_reason", STR, "", "", "why the run stopped, empty when ok"),
+                Field("steps", I64, "", "", "control steps recorded"),
+                Field("success", pa.bool_(), "", "", "cut length 100 % and no stop"),
+                Field("cut_length_pct", F64, "%", "", "expected length cut through"),
+                Field("cut_depth_pct", F64, "%", "", "shallowest cut over the expected length"),
+                Field("peak_contact_force_n", F64, "N", "W", "largest |contact force|"),
+                Field("peak_plate_force_n", F64, "N", "W", "largest plate normal force"),
+                Field("joint_limit_hits", I64, "", "", "steps with a joint rate or angle clipped"),
+                Field("pos_err_max_m", F64, "m", "W", "largest |x_flange - x_d|"),
+                Field("pos_err_rms_m", F64, "m", "W", "RMS |x_flange - x_d|"),
+                Field("rot_err_max_rad", F64, "rad", "W", "largest orientation error to q_d"),
+                Field("ik_err_max_m", F64, "m", "W", "largest |x_r - x_d| of the reference"),
+                *_table2_fields(),
+            ),
+            doc="One row per controller and plate offset.",
+        ),
+        TableSpec(
+            "traces",
+            (
+                *_RUN_KEYS,
+                Field("k", I32, "", "", "control step"),
+                Field("t", F64, "s", "", "time from the start of the skill"),
+                *_pose_fields("W", "T_world_flange of the arm (theta_m)"),
+                *(Field(f"{a}_d", F64, "m", "W", f"desired flange position {a}") for a in "xyz"),
+                Field("pos_err_m", F64, "m", "W", "|x_flange - x_d|"),
+                Field("rot_err_rad", F64, "rad", "W", "orientation error to q_d"),
+                *_wrench_fields("E"),
+                *(
+                    Field(f"ff_{a}", F64, "N" if a[0] == "f" else "N*m", "E", f"feed-forward {a}")
+                    for a in ("fx", "fy", "fz", "tx", "ty", "tz")
+                ),
+                *(Field(f"contact_f{a}", F64, "N", "W", f"contact force {a}") for a in "xyz"),
+                Field("plate_fn", F64, "N", "W", "plate normal force on the edge tip"),
+                Field("edge_in_tissue_m", F64, "m", "", "edge length inside the block"),
+                Field("limit_hit", pa.bool_(), "", "", "a joint rate or angle clipped this step"),
+                *(Field(f"q{i}", F64, "rad", "", f"joint {i} angle theta_m") for i in range(1, 7)),
+            ),
+            doc="Per control step (50 Hz); wrench columns: the measured F_fb at the flange, in E.",
+        ),
+        TableSpec(
+            "kerf",
+            (
+                *_RUN_KEYS,
+                Field("u_m", F64, "m", "", "bin centre along the cut, from the block's centre"),
+                Field("depth_m", F64, "m", "", "cut depth from the block's top"),
+            ),
+            doc="The cut each run left, per kerf bin.",
+        ),
+    ),
+)
+
+KINDS[SIMULATION_V1.kind] = SIMULATION_V1
+READABLE_VERSIONS[SIMULATION_V1.kind] = (SIMULATION_V1.version,)
 
 
 def manifest_json_schema() -> dict[str, Any]:

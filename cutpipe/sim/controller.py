@@ -1,0 +1,241 @@
+"""The 50 Hz loop of METHOD.md §5: inverse velocity, drift compensation, joint admittance.
+
+Per step k (Δt = 1/50 s), with the wrench F_fb measured at the pose the step
+starts from:
+
+1. ``θ̇_opt = J#_M V_d[k]``, ``J#_M = M⁻¹ Jᵀ (J M⁻¹ Jᵀ + λ I)⁻¹`` with J the
+   W-aligned Jacobian and M the joint inertia (crba) at θ_r, λ = 1e-10 (only
+   felt at singularities: for an invertible square J, J#_M = J⁻¹ whatever M).
+2. ``θ̇_r = θ̇_opt + J#_M k_d e``, ``e = log6(X_r⁻¹ X_d[k])`` (a twist in the
+   axes of X_r, turned into W axes at the flange origin); the paper's gain is
+   implicit (1/s), here ``[simulate] drift_gain``.
+3. Joint limits: ``θ̇_r`` clipped to the velocity limits, then so that θ_r
+   stays within the position limits; ``θ_r ← θ_r + θ̇_r Δt``.
+4. IVAC: ``θ̇_m = θ̇_r + (Jᵀ D J)⁻¹ [Jᵀ (F_fb − F_ff) − Jᵀ K J (θ_m − θ_r)]``,
+   J the Jacobian in E at θ_m (the wrench's frame), ``K = Γ K_skill``,
+   ``D = 2 √(K M_c)`` per axis; clipped to the limits like θ̇_r;
+   ``θ_m ← θ_m + θ̇_m Δt``. Position control: ``θ_m = θ_r``.
+5. The arm is rigid and follows θ_m exactly: the knife moves to FK(θ_m) and the
+   contact model gives the next F_fb.
+
+A run stops (protective stop, not an error) when the contact force exceeds
+``force_limit_n``. It diverges (:class:`SimulationError`) on a non-finite value,
+an admittance deviation beyond ``max_deviation_m``, a joint speed held at its
+limit for 5 steps in a row, or when the edge meets the plate and the sampled
+admittance cannot be stable against it: along the plate's normal n (in E),
+``Δt (k_plate + K_n) ≥ 2 D_n`` (the explicit update's step response then grows:
+the knife bounces off the plate with rising impacts).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+from numpy.typing import NDArray
+
+from cutpipe.sim.contact import ContactModel, ContactStep
+from cutpipe.sim.errors import SimulationError
+from cutpipe.sim.robot import Robot
+from cutpipe.sim.setup import Reference
+
+__all__ = ["Admittance", "RunTrace", "run_controller", "weighted_pinv"]
+
+Array = NDArray[np.float64]
+
+_LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+_LOCAL = pin.ReferenceFrame.LOCAL
+_SATURATED_STEPS = 5
+
+
+@dataclass(frozen=True, eq=False)
+class Admittance:
+    """Per-axis (x, y, z, rx, ry, rz of E) stiffness K = Γ K_skill and damping D = 2√(K M_c)."""
+
+    K: Array
+    D: Array
+
+    @classmethod
+    def from_skill(cls, M: Array, K: Array, Gamma: Array) -> Admittance:
+        k = np.asarray(Gamma, dtype=np.float64) * np.asarray(K, dtype=np.float64)
+        return cls(k, 2.0 * np.sqrt(k * np.asarray(M, dtype=np.float64)))
+
+
+@dataclass(frozen=True, eq=False)
+class RunTrace:
+    """One run: n recorded steps (n ≤ N; fewer after a protective stop).
+
+    Attributes
+    ----------
+    q_m : (n, 6) rad; p_m : (n, 3) m; quat_m : (n, 4) wxyz; pos_err_m, rot_err_rad : (n,)
+    wrench : (n, 6) F_fb in E; force_world : (n, 3); plate_fn, length_m : (n,)
+    limit_hit : (n,) bool; ik_err_m : (n,) |X_r − X_d|
+    stop : "" or the reason of a protective stop
+    """
+
+    q_m: Array
+    p_m: Array
+    quat_m: Array
+    pos_err_m: Array
+    rot_err_rad: Array
+    ik_err_m: Array
+    wrench: Array
+    force_world: Array
+    plate_fn: Array
+    length_m: Array
+    limit_hit: NDArray[np.bool_]
+    stop: str
+
+
+def weighted_pinv(J: Array, M: Array, damping: float = 0.0) -> Array:
+    """``J#_M = M⁻¹ Jᵀ (J M⁻¹ Jᵀ + damping I)⁻¹``, shape (n, m): the joint rates of least
+    kinetic energy ``θ̇ᵀ M θ̇`` that give the task velocity (a right inverse of J)."""
+    MiJt = np.linalg.solve(M, J.T)
+    out: Array = MiJt @ np.linalg.inv(J @ MiJt + damping * np.eye(J.shape[0]))
+    return out
+
+
+class _Limits:
+    """Clip joint rates to the velocity limits and to what keeps θ within the position limits."""
+
+    def __init__(self, robot: Robot, dt: float) -> None:
+        self.lo_v, self.hi_v = -robot.vmax, robot.vmax
+        self.lower, self.upper, self.dt = robot.lower, robot.upper, dt
+
+    def __call__(self, q: Array, dq: Array) -> tuple[Array, bool]:
+        lo = np.maximum(self.lo_v, (self.lower - q) / self.dt)
+        hi = np.minimum(self.hi_v, (self.upper - q) / self.dt)
+        v = np.minimum(np.maximum(dq, lo), hi)
+        return v, bool((v != dq).any())
+
+
+def run_controller(
+    robot: Robot,
+    ref: Reference,
+    q0: Array,
+    contact: ContactModel,
+    adm: Admittance | None,
+    drift_gain: float,
+    force_limit: float,
+    max_deviation: float,
+    label: str,
+) -> RunTrace:
+    """Run the loop over the reference; ``adm`` None is the position baseline.
+
+    Raises
+    ------
+    SimulationError
+        On divergence, naming ``label``, the step, the time and the reason.
+    """
+    model, data, fid = robot.model, robot.data, robot.fid
+    base = robot.T_world_base
+    n, dt = len(ref.t), ref.dt
+    poses = [ref.pose(k) for k in range(n)]
+    limit = _Limits(robot, dt)
+    lower_idx = np.tril_indices(robot.nq, -1)
+    qr, qm = q0.copy(), q0.copy()
+    X_m = robot.fk(qm)
+    c = contact.step(X_m.rotation, X_m.translation, dt)
+    fb = c.wrench_flange
+    q_rec, X_rec, ik_rec, c_rec, hit_rec = [qm.copy()], [X_m], [0.0], [c], [False]
+    stop, saturated = "", 0
+    for k in range(n - 1):
+        pin.computeJointJacobians(model, data, qr)
+        pin.updateFramePlacement(model, data, fid)
+        X_r = base * data.oMf[fid]
+        J = pin.getFrameJacobian(model, data, fid, _LWA)
+        M = pin.crba(model, data, qr)
+        M[lower_idx] = M.T[lower_idx]  # pinocchio fills the upper triangle
+        Jsharp = weighted_pinv(J, M, 1e-10)
+        e = pin.log6(X_r.actInv(poses[k])).vector
+        R = X_r.rotation
+        e_w = np.concatenate([R @ e[:3], R @ e[3:]])
+        ik_err = float(np.sqrt(e[:3] @ e[:3]))
+        dqr, hit = limit(qr, Jsharp @ (ref.twist_world[k] + drift_gain * e_w))
+        why = ""
+        if adm is None:
+            qm = qr + dqr * dt
+            qr = qm.copy()
+        else:
+            pin.computeJointJacobians(model, data, qm)
+            Je = pin.getFrameJacobian(model, data, fid, _LOCAL)
+            dev = Je @ (qm - qr)
+            rhs = Je.T @ (fb - ref.wrench_ff[k] - adm.K * dev)
+            dqm = dqr + np.linalg.solve(Je.T @ (adm.D[:, None] * Je), rhs)
+            dqm, hit_m = limit(qm, dqm)
+            saturated = saturated + 1 if hit_m else 0
+            hit = hit or hit_m
+            qr = qr + dqr * dt
+            qm = qm + dqm * dt
+            gap = float(np.sqrt(dev[:3] @ dev[:3]))
+            if gap > max_deviation:
+                why = (
+                    f"admittance deviation {gap * 1e3:.0f} mm exceeds {max_deviation * 1e3:.0f} mm"
+                )
+            elif saturated >= _SATURATED_STEPS:
+                why = (
+                    f"joint speeds at their limits for {saturated} steps in a row "
+                    "(the admittance oscillates: plate too stiff for its damping at 50 Hz?)"
+                )
+        X_m = robot.fk(qm)
+        c = contact.step(X_m.rotation, X_m.translation, dt)
+        fb = c.wrench_flange
+        if not why and not (np.isfinite(qm).all() and np.isfinite(fb).all()):
+            why = "a non-finite joint angle or wrench"
+        if not why and adm is not None and c.plate_fn > 0.0:
+            why = _plate_unstable(adm, X_m.rotation, contact.k, dt)
+        if why:
+            t = ref.t[k + 1]
+            raise SimulationError(f"{label}: diverged at step {k + 1} (t={t:.2f} s): {why}")
+        q_rec.append(qm.copy())
+        X_rec.append(X_m)
+        ik_rec.append(ik_err)
+        c_rec.append(c)
+        hit_rec.append(hit)
+        fmag = float(np.sqrt(c.force_world @ c.force_world))
+        if fmag > force_limit:
+            t = ref.t[k + 1]
+            stop = f"protective stop at step {k + 1} (t={t:.2f} s): contact force {fmag:.0f} N"
+            break
+    return _trace(poses, q_rec, X_rec, ik_rec, c_rec, hit_rec, stop)
+
+
+def _plate_unstable(adm: Admittance, R: Array, k: float, dt: float) -> str:
+    """Why the explicit admittance cannot hold the plate (``Δt (k + K) ≥ 2 D`` along its normal)."""
+    n = R[2]  # the plate's normal (W z) in E axes
+    K, D = float(adm.K[:3] @ n**2), float(adm.D[:3] @ n**2)
+    rho = dt * (k + K) / D
+    if rho < 2.0:
+        return ""
+    return (
+        f"the edge meets the plate (k={k:.0f} N/m) where the 50 Hz admittance (K={K:.0f} N/m, "
+        f"D={D:.0f} N*s/m) is unstable: dt (k + K) / D = {rho:.1f} >= 2"
+    )
+
+
+def _trace(
+    poses: list[pin.SE3],
+    q: list[Array],
+    X: list[pin.SE3],
+    ik: list[float],
+    c: list[ContactStep],
+    hit: list[bool],
+    stop: str,
+) -> RunTrace:
+    err = [Xk.actInv(poses[k]) for k, Xk in enumerate(X)]
+    quat_xyzw = np.array([pin.Quaternion(Xk.rotation).coeffs() for Xk in X])
+    return RunTrace(
+        q_m=np.array(q),
+        p_m=np.array([Xk.translation for Xk in X]),
+        quat_m=quat_xyzw[:, [3, 0, 1, 2]],
+        pos_err_m=np.array([np.linalg.norm(ek.translation) for ek in err]),
+        rot_err_rad=np.array([np.linalg.norm(pin.log3(ek.rotation)) for ek in err]),
+        ik_err_m=np.array(ik),
+        wrench=np.array([ck.wrench_flange for ck in c]),
+        force_world=np.array([ck.force_world for ck in c]),
+        plate_fn=np.array([ck.plate_fn for ck in c]),
+        length_m=np.array([ck.length_m for ck in c]),
+        limit_hit=np.array(hit, dtype=bool),
+        stop=stop,
+    )

@@ -1,0 +1,209 @@
+"""``[simulate]``: the parameters of the simulate stage, validated field by field.
+
+::
+
+    [simulate]
+    robot = "ur5e"
+    mu = 0.5                       # knife-tissue friction (Mu et al.: onion 0.477, potato 0.7)
+    toughness_n_m = 100.0          # fracture toughness, J/m^2 = N/m of edge
+    tissue_size_m = [0.10, 0.05, 0.04]   # length along the cut, width, height
+    plate_stiffness_n_m = 3000.0
+    plate_damping_n_s_m = 20.0
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import asdict, dataclass, fields, replace
+from typing import Any
+
+import numpy as np
+
+from cutpipe.core.config import Config
+from cutpipe.core.errors import ConfigError
+from cutpipe.robots import ROBOTS
+
+__all__ = ["CONTROLLERS", "RATE_HZ", "SimParams", "parse_offsets", "sim_params"]
+
+#: The control rate of the paper's robot (METHOD.md §5), Hz.
+RATE_HZ = 50.0
+
+CONTROLLERS = ("ivac", "position")
+
+Vec3 = tuple[float, float, float]
+
+
+@dataclass(frozen=True)
+class SimParams:
+    """Parameters of ``cutpipe simulate`` (the ``[simulate]`` TOML table and the options).
+
+    Attributes
+    ----------
+    robot : str
+        A shipped robot model (:data:`cutpipe.robots.ROBOTS`).
+    controllers : tuple of str
+        ``ivac`` and/or ``position`` (the same reference without admittance).
+    plate_offsets_m : tuple of float, m
+        Plate heights relative to the nominal plate (the skill's deepest edge point).
+    base_xyz_m : (x, y, z) or None, m
+        Robot base position in W; None: at the origin of W (the demos' robot
+        base), or shifted towards the workspace when that is out of reach.
+    mu : float
+        Knife-tissue friction coefficient.
+    toughness_n_m : float, N/m (J/m²)
+        Fracture toughness: force per metre of edge advancing into uncut tissue.
+    tissue_size_m : (length, width, height), m
+        The block along the cutting direction, across it, and its height.
+    plate_stiffness_n_m, plate_damping_n_s_m : float
+        The rigid plate as a spring-damper on the edge's tip. An explicit 50 Hz
+        admittance is stable against it only while ``Δt (k + K) < 2 D`` per
+        axis (3000 N/m with the default K = 500 N/m, M = 2 kg gives 1.1; the
+        run's report gives the bound).
+    plate_mu : float
+        Friction of the edge sliding on the plate.
+    knife_edge_m : ((x, y, z), (x, y, z)), m in E
+        The edge as a segment in the flange frame (default: the sample set-up's
+        blade along x_E, edge 0.10 m below the flange, through the contact point
+        (0.08, 0, 0.10) of :mod:`cutpipe.synth.scene`, 0.12 m long).
+    drift_gain : float, 1/s
+        Gain of the drift compensation ``J#_M k log6(X_r⁻¹ X_d)``.
+    force_limit_n : float, N
+        Protective stop: a run ends when the contact force exceeds it.
+    max_deviation_m : float, m
+        Divergence: admittance deviation |X_m − X_r| beyond this stops with an error.
+    through_tol_m : float, m
+        A kerf bin within this of the plate counts as cut through.
+    kerf_bin_m : float, m
+        Resolution of the kerf profile along the cut.
+    """
+
+    robot: str = "ur5e"
+    controllers: tuple[str, ...] = CONTROLLERS
+    plate_offsets_m: tuple[float, ...] = (-0.03, -0.02, -0.01, 0.0, 0.01, 0.02, 0.03)
+    base_xyz_m: Vec3 | None = None
+    mu: float = 0.5
+    toughness_n_m: float = 100.0
+    tissue_size_m: Vec3 = (0.10, 0.05, 0.04)
+    plate_stiffness_n_m: float = 3000.0
+    plate_damping_n_s_m: float = 20.0
+    plate_mu: float = 0.3
+    knife_edge_m: tuple[Vec3, Vec3] = ((0.02, 0.0, 0.10), (0.14, 0.0, 0.10))
+    drift_gain: float = 10.0
+    force_limit_n: float = 300.0
+    max_deviation_m: float = 0.10
+    through_tol_m: float = 0.002
+    kerf_bin_m: float = 1e-4
+
+    def as_dict(self) -> dict[str, Any]:
+        """The parameters as plain JSON data (for manifests and hashing)."""
+        plain: dict[str, Any] = _lists(asdict(self))
+        return plain
+
+
+def _lists(obj: Any) -> Any:
+    if isinstance(obj, dict):
+        return {k: _lists(v) for k, v in obj.items()}
+    if isinstance(obj, list | tuple):
+        return [_lists(v) for v in obj]
+    return obj
+
+
+_KEYS = tuple(f.name for f in fields(SimParams) if f.name not in ("controllers", "plate_offsets_m"))
+
+
+def _fail(where: str, key: str, msg: str) -> ConfigError:
+    return ConfigError(f"{where}: [simulate] {key}: {msg}")
+
+
+def _num(where: str, key: str, v: Any, minimum: float | None = 0.0) -> float:
+    ok = not isinstance(v, bool) and isinstance(v, int | float) and np.isfinite(v)
+    if not ok or (minimum is not None and not v > minimum):
+        want = "a positive number" if minimum == 0.0 else "a finite number"
+        raise _fail(where, key, f"expected {want}, got {v!r}")
+    return float(v)
+
+
+def _vec(where: str, key: str, v: Any, positive: bool) -> Vec3:
+    if not isinstance(v, list) or len(v) != 3:
+        raise _fail(where, key, f"expected 3 numbers, got {v!r}")
+    x = [_num(where, key, e, 0.0 if positive else None) for e in v]
+    return (x[0], x[1], x[2])
+
+
+def _value(where: str, key: str, v: Any) -> Any:
+    if key == "robot":
+        if v not in ROBOTS:
+            raise _fail(where, key, f"unknown robot {v!r}; shipped: {', '.join(ROBOTS)}")
+        return v
+    if key == "base_xyz_m":
+        return None if v == "auto" else _vec(where, key, v, positive=False)
+    if key == "tissue_size_m":
+        return _vec(where, key, v, positive=True)
+    if key == "knife_edge_m":
+        if not isinstance(v, list) or len(v) != 2:
+            raise _fail(where, key, f"expected two points [[x, y, z], [x, y, z]], got {v!r}")
+        a, b = (_vec(where, key, p, positive=False) for p in v)
+        if np.linalg.norm(np.subtract(a, b)) < 1e-3:
+            raise _fail(where, key, "the edge's end points are less than 1 mm apart")
+        return (a, b)
+    return _num(where, key, v, 0.0)
+
+
+def parse_offsets(text: str) -> tuple[float, ...]:
+    """``start:stop:step`` (stop included) or a single value, metres.
+
+    Raises
+    ------
+    ConfigError
+        On a malformed range, naming ``--plate-offset``.
+    """
+    bad = ConfigError(
+        f"--plate-offset: expected start:stop:step in m (e.g. -0.03:0.03:0.01), got {text!r}"
+    )
+    try:
+        parts = [float(p) for p in text.split(":")]
+    except ValueError:
+        raise bad from None
+    if len(parts) == 1:
+        parts = [parts[0], parts[0], 1.0]
+    if len(parts) != 3 or not all(np.isfinite(parts)) or parts[2] <= 0 or parts[1] < parts[0]:
+        raise bad
+    n = int(np.floor((parts[1] - parts[0]) / parts[2] + 1e-9)) + 1
+    if n > 1000:
+        raise ConfigError(f"--plate-offset: {n} offsets is too many (at most 1000)")
+    return tuple(round(parts[0] + i * parts[2], 9) for i in range(n))
+
+
+def sim_params(
+    config: Config,
+    robot: str | None = None,
+    offsets: str | None = None,
+    controller: str | None = None,
+) -> SimParams:
+    """Validate ``config``'s ``[simulate]`` table, then apply the command-line options.
+
+    Raises
+    ------
+    ConfigError
+        On an unknown key or a wrong value, naming ``[simulate] key`` or the option.
+    """
+    raw: Mapping[str, Any] = config.stages.get("simulate", {})
+    where = config.source or "config"
+    values: dict[str, Any] = {}
+    for key, v in raw.items():
+        if key not in _KEYS:
+            raise _fail(where, key, f"unknown key; known keys: {', '.join(_KEYS)}")
+        values[key] = _value(where, key, v)
+    params = SimParams(**values)
+    if robot is not None:
+        if robot not in ROBOTS:
+            raise ConfigError(f"--robot: unknown robot {robot!r}; shipped: {', '.join(ROBOTS)}")
+        params = replace(params, robot=robot)
+    if offsets is not None:
+        params = replace(params, plate_offsets_m=parse_offsets(offsets))
+    if controller is not None:
+        if controller not in (*CONTROLLERS, "both"):
+            raise ConfigError(f"--controller: expected ivac, position or both, got {controller!r}")
+        chosen = CONTROLLERS if controller == "both" else (controller,)
+        params = replace(params, controllers=chosen)
+    return params

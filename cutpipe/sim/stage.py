@@ -1,0 +1,184 @@
+"""The ``simulate`` stage: a ``skill`` artifact in, a ``simulation`` artifact out.
+
+Pure apart from reading its input artifact. One run per controller and plate
+offset, each from the same start (IK of the skill's start pose) on a fresh block.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+import pyarrow as pa
+
+from cutpipe.core.artifacts import Artifact, ArtifactData
+from cutpipe.sim.contact import ContactModel, TissueBox
+from cutpipe.sim.controller import Admittance, RunTrace, run_controller
+from cutpipe.sim.errors import SimulationError
+from cutpipe.sim.metrics import AXES, run_figures
+from cutpipe.sim.params import RATE_HZ, SimParams
+from cutpipe.sim.setup import Reference, nominal_box, place_robot, reference_from_skill
+
+__all__ = ["simulate"]
+
+
+def _contact(params: SimParams, box0: TissueBox, offset: float) -> ContactModel:
+    box = TissueBox(box0.centre_xy, box0.u_axis, box0.size, box0.z_plate + offset)
+    return ContactModel(
+        np.array(params.knife_edge_m),
+        box,
+        params.toughness_n_m,
+        params.mu,
+        params.plate_stiffness_n_m,
+        params.plate_damping_n_s_m,
+        params.plate_mu,
+        params.kerf_bin_m,
+    )
+
+
+def _expected_cut(ref: Reference, params: SimParams, box0: TissueBox) -> np.ndarray:
+    """Kerf bins the reference itself cuts through at offset 0."""
+    cm = _contact(params, box0, 0.0)
+    for k in range(len(ref.t)):
+        cm.step(ref.R_world_flange[k], ref.p_world[k], ref.dt)
+    return cm.through_cut(params.through_tol_m)
+
+
+def _check_start(ref: Reference, params: SimParams, box0: TissueBox, where: str) -> None:
+    edge = np.array(params.knife_edge_m) @ ref.R_world_flange[0].T + ref.p_world[0]
+    z_edge = float(edge[:, 2].min())
+    for off in params.plate_offsets_m:
+        z_plate = box0.z_plate + off
+        if z_plate >= z_edge:
+            raise SimulationError(
+                f"{where}: plate offset {off:+.3f} m puts the plate at z={z_plate:.3f} m, above "
+                f"the knife's edge at the skill's start pose (z={z_edge:.3f} m)"
+            )
+        if z_plate + box0.size[2] >= z_edge:
+            raise SimulationError(
+                f"{where}: plate offset {off:+.3f} m puts the tissue top at "
+                f"z={z_plate + box0.size[2]:.3f} m, above the knife's edge at the skill's start "
+                f"pose (z={z_edge:.3f} m): the knife would start inside the tissue"
+            )
+
+
+def _columns(ctrl: str, off: float, ref: Reference, tr: RunTrace) -> dict[str, Any]:
+    n = len(tr.q_m)
+    cols: dict[str, Any] = {
+        "controller": [ctrl] * n,
+        "offset_m": np.full(n, off),
+        "k": np.arange(n, dtype=np.int32),
+        "t": ref.t[:n],
+    }
+    cols.update({a: tr.p_m[:, i] for i, a in enumerate("xyz")})
+    cols.update({a: tr.quat_m[:, i] for i, a in enumerate(("qw", "qx", "qy", "qz"))})
+    cols.update({f"{a}_d": ref.p_world[:n, i] for i, a in enumerate("xyz")})
+    cols.update(pos_err_m=tr.pos_err_m, rot_err_rad=tr.rot_err_rad)
+    cols.update({a: tr.wrench[:, i] for i, a in enumerate(AXES)})
+    cols.update({f"ff_{a}": ref.wrench_ff[:n, i] for i, a in enumerate(AXES)})
+    cols.update({f"contact_f{a}": tr.force_world[:, i] for i, a in enumerate("xyz")})
+    cols.update(plate_fn=tr.plate_fn, edge_in_tissue_m=tr.length_m, limit_hit=tr.limit_hit)
+    cols.update({f"q{i + 1}": tr.q_m[:, i] for i in range(tr.q_m.shape[1])})
+    return cols
+
+
+def _concat(parts: list[dict[str, Any]]) -> pa.Table:
+    keys = parts[0].keys()
+    return pa.table({k: np.concatenate([np.asarray(p[k]) for p in parts]) for k in keys})
+
+
+def simulate(
+    skill: Artifact,
+    params: SimParams,
+    on_run: Callable[[str, float], None] | None = None,
+) -> ArtifactData:
+    """Execute a skill on the simulated arm for every controller and plate offset.
+
+    Parameters
+    ----------
+    skill : Artifact
+        Of kind ``skill``.
+    params : SimParams
+    on_run : callable, optional
+        Called with (controller, offset) after each run (progress).
+
+    Returns
+    -------
+    ArtifactData
+        Kind ``simulation``: tables ``runs``, ``traces``, ``kerf``; the report
+        holds the scene (robot, base, start angles, plate, block, edge), the
+        stability bound of the plate and every run's figures.
+
+    Raises
+    ------
+    SimulationError
+        An unreachable workspace, a plate above the start, a diverging run.
+    """
+    where = str(skill.path)
+    ref = reference_from_skill(skill)
+    box0 = nominal_box(ref, params)
+    _check_start(ref, params, box0, where)
+    robot, q0 = place_robot(ref, params, where)
+    a = skill.arrays("skill")
+    adm = Admittance.from_skill(a["admittance_M"], a["admittance_K"], a["admittance_Gamma"])
+    expected = _expected_cut(ref, params, box0)
+    k_max = float(np.min(2.0 * adm.D[:3] * RATE_HZ - adm.K[:3]))
+    warnings = []
+    if "ivac" in params.controllers and params.plate_stiffness_n_m >= k_max:
+        warnings.append(
+            f"plate stiffness {params.plate_stiffness_n_m:.0f} N/m is above the "
+            f"{k_max:.0f} N/m a 50 Hz admittance with these gains can hold stably"
+        )
+    runs, traces, kerfs = [], [], []
+    for ctrl in params.controllers:
+        for off in params.plate_offsets_m:
+            cm = _contact(params, box0, off)
+            label = f"{where}: {ctrl} controller, plate offset {off:+.3f} m"
+            tr = run_controller(
+                robot,
+                ref,
+                q0,
+                cm,
+                adm if ctrl == "ivac" else None,
+                params.drift_gain,
+                params.force_limit_n,
+                params.max_deviation_m,
+                label,
+            )
+            fig = run_figures(tr, cm, expected, params.through_tol_m)
+            runs.append({"controller": ctrl, "offset_m": off, **fig})
+            traces.append(_columns(ctrl, off, ref, tr))
+            u = -0.5 * box0.size[0] + (np.arange(cm.n_bins) + 0.5) * cm.du
+            kerfs.append(
+                {
+                    "controller": [ctrl] * cm.n_bins,
+                    "offset_m": np.full(cm.n_bins, off),
+                    "u_m": u,
+                    "depth_m": cm.box.z_top - cm.z_cut,
+                }
+            )
+            if on_run is not None:
+                on_run(ctrl, off)
+    runs_table = pa.table({k: [r[k] for r in runs] for k in runs[0]})
+    report: dict[str, Any] = {
+        "robot": robot.name,
+        "rate_hz": RATE_HZ,
+        "n_steps": len(ref.t),
+        "base_xyz_m": robot.T_world_base.translation.tolist(),
+        "q0_rad": q0.tolist(),
+        "plate_z0_m": box0.z_plate,
+        "tissue": {
+            "centre_xy_m": box0.centre_xy.tolist(),
+            "u_axis": box0.u_axis.tolist(),
+            "size_m": list(box0.size),
+        },
+        "knife_edge_m": [list(p) for p in params.knife_edge_m],
+        "expected_cut_length_m": float(expected.sum()) * params.kerf_bin_m,
+        "plate_stiffness_max_n_m": k_max,
+        "admittance": {"K": adm.K.tolist(), "D": adm.D.tolist()},
+        "runs": runs,
+        "warnings": warnings,
+    }
+    tables = {"runs": runs_table, "traces": _concat(traces), "kerf": _concat(kerfs)}
+    return ArtifactData("simulation", tables, {}, report)

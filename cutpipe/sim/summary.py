@@ -1,0 +1,86 @@
+"""The summary of a simulation artifact that ``cutpipe inspect SIM --json`` prints."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from cutpipe.core.artifacts import Artifact
+from cutpipe.core.errors import ArtifactError
+from cutpipe.sim.metrics import AXES
+
+__all__ = ["RUN_KEYS", "summarize"]
+
+#: Per-run figures of the summary (besides controller and offset_m).
+RUN_KEYS = (
+    "status",
+    "success",
+    "cut_length_pct",
+    "cut_depth_pct",
+    "peak_contact_force_n",
+    "peak_plate_force_n",
+    "joint_limit_hits",
+    "pos_err_max_m",
+    "pos_err_rms_m",
+    "rot_err_max_rad",
+    "stop_reason",
+)
+
+
+def _growth(offsets: list[float], peaks: list[float]) -> float | None:
+    """Least-squares slope of the peak force over the offsets >= 0, N/m."""
+    pts = [(o, p) for o, p in zip(offsets, peaks, strict=True) if o >= 0.0]
+    if len(pts) < 2:
+        return None
+    o, p = np.array(pts).T
+    return float(np.polyfit(o, p, 1)[0])
+
+
+def summarize(art: Artifact) -> dict[str, Any]:
+    """Scene and per-run figures of a simulation (N, N·m, m, rad, %).
+
+    Returns
+    -------
+    dict
+        ``robot``, ``rate_hz``, ``plate_z0_m``, ``plate_stiffness_max_n_m``,
+        ``controllers``, ``plate_offsets_m``; ``runs`` (one dict per controller
+        and offset: :data:`RUN_KEYS`); ``table2`` (controller → axis →
+        ``max``/``min``/``mean`` lists over the offsets: the paper's Table 2);
+        ``peak_force_n`` (controller → list over the offsets) and
+        ``peak_force_growth_n_per_m`` (its slope over the offsets >= 0);
+        ``warnings``.
+    """
+    if art.kind != "simulation":
+        raise ArtifactError(f"{art.path}: expected a simulation artifact, got {art.kind}")
+    rep = art.report
+    runs = rep["runs"]
+    ctrls = list(dict.fromkeys(r["controller"] for r in runs))
+    offsets = sorted({float(r["offset_m"]) for r in runs})
+    by = {(r["controller"], float(r["offset_m"])): r for r in runs}
+    table2: dict[str, Any] = {}
+    peaks: dict[str, list[float]] = {}
+    growth: dict[str, float | None] = {}
+    for c in ctrls:
+        rows = [by[(c, o)] for o in offsets if (c, o) in by]
+        table2[c] = {
+            a: {s: [r[f"{a}_{s}"] for r in rows] for s in ("max", "min", "mean")} for a in AXES
+        }
+        peaks[c] = [r["peak_contact_force_n"] for r in rows]
+        growth[c] = _growth([r["offset_m"] for r in rows], peaks[c])
+    return {
+        "robot": rep["robot"],
+        "rate_hz": rep["rate_hz"],
+        "plate_z0_m": rep["plate_z0_m"],
+        "plate_stiffness_max_n_m": rep["plate_stiffness_max_n_m"],
+        "controllers": ctrls,
+        "plate_offsets_m": offsets,
+        "runs": [
+            {"controller": r["controller"], "offset_m": r["offset_m"]} | {k: r[k] for k in RUN_KEYS}
+            for r in runs
+        ],
+        "table2": table2,
+        "peak_force_n": peaks,
+        "peak_force_growth_n_per_m": growth,
+        "warnings": rep.get("warnings", []),
+    }

@@ -1,0 +1,104 @@
+"""The simulate stage on a fitted synthetic skill: artifact, figures, refusals."""
+
+from __future__ import annotations
+
+import json
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from cutpipe.core.artifacts import Artifact, Store, open_artifact
+from cutpipe.core.config import Config, config_from_dict
+from cutpipe.core.errors import ConfigError, SchemaVersionError
+from cutpipe.sim.errors import SimulationError
+from cutpipe.sim.params import parse_offsets, sim_params
+from cutpipe.sim.run import run_simulate
+from cutpipe.sim.summary import summarize
+
+
+@pytest.fixture(scope="module")
+def sim(tmp_path_factory: pytest.TempPathFactory, sim_skill: Artifact) -> Artifact:
+    store = Store(tmp_path_factory.mktemp("sim"))
+    art, skipped = run_simulate(store, sim_skill.path, Config(), offsets="-0.01:0.02:0.01")
+    assert not skipped
+    return art
+
+
+def test_simulation_artifact_has_every_run_and_no_nan(sim: Artifact) -> None:
+    runs = sim.table("runs").to_pylist()
+    assert {(r["controller"], r["offset_m"]) for r in runs} == {
+        (c, o) for c in ("ivac", "position") for o in (-0.01, 0.0, 0.01, 0.02)
+    }
+    traces = sim.table("traces")
+    for name in traces.column_names:
+        col = traces.column(name).to_numpy(zero_copy_only=False)
+        if col.dtype.kind == "f":
+            assert np.isfinite(col).all(), name
+    assert sim.table("kerf").num_rows > 0
+
+
+def test_ivac_bounds_the_peak_force_where_the_position_baseline_grows(sim: Artifact) -> None:
+    s = summarize(sim)
+    peaks = s["peak_force_n"]
+    assert peaks["position"][-1] > 2.0 * peaks["ivac"][-1]
+    g = s["peak_force_growth_n_per_m"]
+    assert g["position"] > 2.0 * g["ivac"]
+    by = {(r["controller"], r["offset_m"]): r for r in s["runs"]}
+    assert by[("position", 0.0)]["cut_length_pct"] == pytest.approx(100.0)
+    assert by[("position", -0.01)]["cut_length_pct"] < 100.0  # plate too low: not through
+    assert set(s["table2"]["ivac"]) == {"fx", "fy", "fz", "tx", "ty", "tz"}
+
+
+def test_rerun_reuses_the_simulation(sim: Artifact, sim_skill: Artifact) -> None:
+    art, skipped = run_simulate(
+        Store(sim.path.parent), sim_skill.path, Config(), offsets="-0.01:0.02:0.01"
+    )
+    assert skipped and art.path == sim.path
+
+
+def test_simulate_refuses_a_plate_above_the_start_pose(tmp_path: Path, sim_skill: Artifact) -> None:
+    with pytest.raises(SimulationError, match=r"plate offset \+0\.300 m puts the plate at z="):
+        run_simulate(Store(tmp_path), sim_skill.path, Config(), offsets="0.3")
+    assert not any(tmp_path.iterdir())
+
+
+def test_simulate_refuses_an_unreachable_workspace(tmp_path: Path, sim_skill: Artifact) -> None:
+    cfg = config_from_dict({"simulate": {"base_xyz_m": [3.0, 0.0, 0.0]}}, "far.toml")
+    with pytest.raises(SimulationError, match=r"cannot follow the skill: the start pose .* out of"):
+        run_simulate(Store(tmp_path), sim_skill.path, cfg, offsets="0")
+
+
+def test_simulate_refuses_a_skill_of_another_schema_version(
+    tmp_path: Path, sim_skill: Artifact
+) -> None:
+    copy = tmp_path / "skill"
+    shutil.copytree(sim_skill.path, copy)
+    m = json.loads((copy / "manifest.json").read_text())
+    m["schema_version"] = 2
+    (copy / "manifest.json").write_text(json.dumps(m))
+    with pytest.raises(SchemaVersionError, match="newer than this cutpipe reads"):
+        run_simulate(Store(tmp_path / "store"), copy, Config(), offsets="0")
+
+
+def test_plate_offsets_parse_as_an_inclusive_range() -> None:
+    assert parse_offsets("-0.03:0.03:0.01") == (-0.03, -0.02, -0.01, 0.0, 0.01, 0.02, 0.03)
+    assert parse_offsets("0.01") == (0.01,)
+    with pytest.raises(ConfigError, match="--plate-offset: expected start:stop:step"):
+        parse_offsets("0.03:-0.03:0.01")
+
+
+def test_simulate_table_is_validated_field_by_field() -> None:
+    with pytest.raises(ConfigError, match=r"bad.toml: \[simulate\] mu: expected a positive"):
+        sim_params(config_from_dict({"simulate": {"mu": -1}}, "bad.toml"))
+    with pytest.raises(ConfigError, match=r"\[simulate\] plate: unknown key"):
+        sim_params(config_from_dict({"simulate": {"plate": 1}}, "bad.toml"))
+    with pytest.raises(ConfigError, match="--robot: unknown robot 'kuka'"):
+        sim_params(Config(), robot="kuka")
+    assert sim_params(Config(), controller="ivac").controllers == ("ivac",)
+
+
+def test_opened_simulation_passes_its_schema(sim: Artifact) -> None:
+    art = open_artifact(sim.path, "simulation")
+    assert art.table("runs").num_rows == 8
