@@ -21,7 +21,7 @@ import json
 import os
 import shutil
 import uuid
-from collections.abc import Callable, Collection, Mapping
+from collections.abc import Callable, Collection, Iterator, Mapping
 from dataclasses import dataclass, field
 from datetime import UTC, datetime
 from pathlib import Path
@@ -271,6 +271,12 @@ class Store:
     def __init__(self, root: Path) -> None:
         self.root = Path(root)
 
+    def artifact_paths(self) -> list[Path]:
+        """The artifact folders of the store, sorted (hidden temporary and lock folders aside)."""
+        if not self.root.is_dir():
+            return []
+        return sorted(p for p in self.root.iterdir() if p.is_dir() and not p.name.startswith("."))
+
     def path_for(self, kind: str, key: str) -> Path:
         return self.root / f"{kind}-{key[:16]}"
 
@@ -302,10 +308,32 @@ class Store:
         found = self.lookup(kind, key)
         if found is not None:
             return found, True
-        data = compute()
-        if data.kind != kind:
-            raise TypeError(f"stage returned a {data.kind} artifact, expected {kind}")
-        return self.write(data, key=key, params=params, inputs=inputs), False
+        # One job computes a key at a time: a second job (make -j) waits, then reuses it.
+        with self._key_lock(kind, key):
+            found = self.lookup(kind, key)
+            if found is not None:
+                return found, True
+            data = compute()
+            if data.kind != kind:
+                raise TypeError(f"stage returned a {data.kind} artifact, expected {kind}")
+            return self.write(data, key=key, params=params, inputs=inputs), False
+
+    @contextlib.contextmanager
+    def _key_lock(self, kind: str, key: str) -> Iterator[None]:
+        """An advisory lock per key (``fcntl.flock``; none where fcntl is missing)."""
+        try:
+            import fcntl
+        except ImportError:  # pragma: no cover - not POSIX
+            yield
+            return
+        locks = self.root / ".locks"
+        locks.mkdir(parents=True, exist_ok=True)
+        with (locks / f"{kind}-{key[:16]}.lock").open("a") as fh:
+            fcntl.flock(fh.fileno(), fcntl.LOCK_EX)
+            try:
+                yield
+            finally:
+                fcntl.flock(fh.fileno(), fcntl.LOCK_UN)
 
     def write(
         self,

@@ -3,6 +3,7 @@
 import json
 import os
 import threading
+from pathlib import Path
 
 import numpy as np
 import pyarrow as pa
@@ -245,3 +246,33 @@ def test_npz_bytes_are_deterministic_across_writes(tmp_path, npz_kind):
     b = Store(tmp_path / "b").write(d, key="k" * 64, params={}, inputs=INPUTS)
     assert (a.path / "model.npz").read_bytes() == (b.path / "model.npz").read_bytes()
     assert a.content_hash == b.content_hash
+
+
+def _slow_job(root: str, marker: str) -> None:
+    """A process that computes one key slowly and counts that it computed."""
+    import time
+
+    def compute():
+        with open(marker, "a") as fh:
+            fh.write("computed\n")
+        time.sleep(0.5)
+        return data()
+
+    Store(Path(root)).run("recording", {"p": 1}, INPUTS, compute)
+
+
+def test_two_processes_on_one_key_compute_it_once(tmp_path):
+    import multiprocessing as mp
+
+    ctx = mp.get_context("spawn")
+    marker = tmp_path / "count.txt"
+    jobs = [ctx.Process(target=_slow_job, args=(str(tmp_path / "s"), str(marker)))
+            for _ in range(2)]
+    for j in jobs:
+        j.start()
+    for j in jobs:
+        j.join()
+    assert all(j.exitcode == 0 for j in jobs)
+    assert marker.read_text().count("computed") == 1
+    arts = [p for p in (tmp_path / "s").iterdir() if not p.name.startswith(".")]
+    assert len(arts) == 1 and open_artifact(arts[0]).table("wrench").num_rows == 5
