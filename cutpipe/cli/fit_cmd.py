@@ -30,7 +30,11 @@ def fit(
     ] = None,
     components: Annotated[
         str | None,
-        typer.Option("--components", help="GMM components on [t, z]: K (default 10) or bic."),
+        typer.Option(
+            "--components",
+            help="GMM components on [t, z]: K (default 10), bic, or auto "
+            "(the smallest K within [fit] gmr_tol_m of the demos' mean).",
+        ),
     ] = None,
     as_json: JsonOpt = False,
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress bar.")] = False,

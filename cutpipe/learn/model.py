@@ -30,7 +30,7 @@ class LatentReference:
     dim_trace : list of dict
         Encode-decode errors of each latent dimension tried by ``auto`` (else empty).
     bic_trace : list of dict
-        ``{"k", "bic"}`` of each K tried by ``bic`` (else empty).
+        ``{"k", "bic", "gmr_vs_mean_m"}`` of each K tried by ``bic`` or ``auto`` (else empty).
     """
 
     pca: LatentPCA
@@ -87,7 +87,7 @@ def fit_latent_reference(
     pca = LatentPCA(d).fit(x, q, f)
     z = pca.transform(x, q, f)
     bic_trace: list[dict[str, float]] = []
-    if params.components == "bic":
+    if params.components in ("bic", "auto"):
         ks = [k for k in range(params.bic_min, params.bic_max + 1) if min_samples(k, d) <= n]
         if not ks:
             raise FitError(
@@ -95,12 +95,7 @@ def fit_latent_reference(
                 f"for {params.bic_min} GMM components on [t, z] ({d + 1}-D): need at least "
                 f"{min_samples(params.bic_min, d)}"
             )
-        fits = []
-        for k in ks:
-            g = TimeGMM(k, params.reg_covar, params.random_state).fit(t, z)
-            fits.append(g)
-            bic_trace.append({"k": k, "bic": g.bic_})
-        gmm = fits[int(np.argmin([b["bic"] for b in bic_trace]))]
+        gmm = _search_k(demos, pca, t, z, ks, params, bic_trace)
     else:
         k = int(params.components)
         if n < min_samples(k, d):
@@ -112,3 +107,35 @@ def fit_latent_reference(
             )
         gmm = TimeGMM(k, params.reg_covar, params.random_state).fit(t, z)
     return LatentReference(pca, gmm, dim_trace, bic_trace)
+
+
+def gmr_vs_mean_m(pca: LatentPCA, gmm: TimeGMM, demos: DemoSet) -> float:
+    """Mean distance (m) of the decoded GMR reference to the pointwise mean of the demos."""
+    x_ref, _, _ = pca.inverse_transform(gmm.predict(demos.t_common))
+    return float(np.mean(np.linalg.norm(x_ref - demos.x_world.mean(axis=0), axis=-1)))
+
+
+def _search_k(
+    demos: DemoSet,
+    pca: LatentPCA,
+    t: Array,
+    z: Array,
+    ks: list[int],
+    params: FitParams,
+    trace: list[dict[str, float]],
+) -> TimeGMM:
+    """The GMM of ``"bic"`` (least BIC over ``ks``) or ``"auto"`` (smallest K within tolerance).
+
+    ``trace`` receives ``{"k", "bic", "gmr_vs_mean_m"}`` for every K fitted; ``"auto"``
+    stops at the first K within ``params.gmr_tol_m`` and otherwise keeps the closest.
+    """
+    fits = []
+    for k in ks:
+        g = TimeGMM(k, params.reg_covar, params.random_state).fit(t, z)
+        err = gmr_vs_mean_m(pca, g, demos)
+        fits.append(g)
+        trace.append({"k": k, "bic": g.bic_, "gmr_vs_mean_m": err})
+        if params.components == "auto" and err <= params.gmr_tol_m:
+            return g
+    key = "bic" if params.components == "bic" else "gmr_vs_mean_m"
+    return fits[int(np.argmin([row[key] for row in trace]))]

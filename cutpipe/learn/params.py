@@ -6,7 +6,7 @@ ry, rz) live in the nested table ``[fit.admittance]``::
 
     [fit]
     latent_dim = "auto"      # or an integer >= 1
-    components = 10          # or "bic"
+    components = 10          # or "bic", or "auto"
     [fit.admittance]
     M = [2.0, 2.0, 2.0, 0.05, 0.05, 0.05]
     K = 500.0                # a scalar applies to all six axes
@@ -39,10 +39,15 @@ class FitParams:
         Largest mean position error of the PCA encode-decode for ``auto``.
     recon_tol_rad : float, rad
         Largest mean orientation error of the PCA encode-decode for ``auto``.
-    components : int or "bic"
-        GMM components K on ``[t, z]`` (10 in the paper), or chosen by BIC.
+    components : int, "bic" or "auto"
+        GMM components K on ``[t, z]`` (10 in the paper); ``"bic"``: the K of
+        least BIC (a density criterion: it does not look at the reference's
+        accuracy); ``"auto"``: the smallest K whose GMR reference lies within
+        ``gmr_tol_m`` of the pointwise mean of the demos (else the closest K).
     bic_min, bic_max : int
-        Range of K searched by ``"bic"``.
+        Range of K searched by ``"bic"`` and ``"auto"``.
+    gmr_tol_m : float, m
+        Largest mean distance of the GMR reference to the demos' pointwise mean, for ``"auto"``.
     reg_covar : float
         Added to the GMM covariance diagonals (units of ``t`` s² and of ``z``²).
     random_state : int
@@ -51,6 +56,8 @@ class FitParams:
         Step of the dense reference grid the DMP learns from and rolls out on.
     n_basis : int
         Gaussian basis functions per DMP dimension.
+    width_factor : float
+        β of the basis widths ``h_n = β / (c_{n+1} − c_n)²``.
     stiffness, damping : float
         DMP gains K_p (= K_o) and D_p (= D_o), phase-time units.
     admittance_M, admittance_K, admittance_Gamma : six floats
@@ -63,11 +70,13 @@ class FitParams:
     recon_tol_rad: float = 0.005
     components: str | int = 10
     bic_min: int = 2
-    bic_max: int = 20
+    bic_max: int = 30
+    gmr_tol_m: float = 0.001
     reg_covar: float = 1e-6
     random_state: int = 0
     ref_dt_s: float = 0.01
     n_basis: int = 200
+    width_factor: float = 3.0
     stiffness: float = 400.0
     damping: float = 40.0
     admittance_M: Six = (2.0, 2.0, 2.0, 0.05, 0.05, 0.05)
@@ -104,11 +113,12 @@ def _six(where: str, key: str, value: Any) -> Six:
     return (out[0], out[1], out[2], out[3], out[4], out[5])
 
 
-def _choice(where: str, key: str, value: Any, word: str) -> str | int:
-    if value == word:
-        return word
+def _choice(where: str, key: str, value: Any, *words: str) -> str | int:
+    if value in words:
+        return str(value)
     if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-        raise _fail(where, key, f"expected {word!r} or an integer >= 1, got {value!r}")
+        names = " or ".join(repr(w) for w in words)
+        raise _fail(where, key, f"expected {names} or an integer >= 1, got {value!r}")
     return value
 
 
@@ -139,7 +149,7 @@ def fit_params(
         elif key == "latent_dim":
             values[key] = _choice(where, key, value, "auto")
         elif key == "components":
-            values[key] = _choice(where, key, value, "bic")
+            values[key] = _choice(where, key, value, "bic", "auto")
         elif key in _INTS:
             if isinstance(value, bool) or not isinstance(value, int) or value < 0:
                 raise _fail(where, key, f"expected an integer >= 0, got {value!r}")
@@ -150,21 +160,20 @@ def fit_params(
     if params.n_basis < 2 or params.bic_min < 1 or params.bic_max < params.bic_min:
         raise _fail(where, "n_basis/bic_min/bic_max", "need n_basis >= 2, 1 <= bic_min <= bic_max")
     if latent_dim is not None:
-        params = replace(params, latent_dim=_parse_cli(latent_dim, "auto", "--latent-dim"))
+        params = replace(params, latent_dim=_parse_cli(latent_dim, ("auto",), "--latent-dim"))
     if components is not None:
-        params = replace(params, components=_parse_cli(components, "bic", "--components"))
+        params = replace(params, components=_parse_cli(components, ("bic", "auto"), "--components"))
     return params
 
 
-def _parse_cli(value: str | int, word: str, option: str) -> str | int:
-    if value == word:
-        return word
+def _parse_cli(value: str | int, words: tuple[str, ...], option: str) -> str | int:
+    if value in words:
+        return str(value)
+    names = " or ".join(repr(w) for w in words)
     try:
         n = int(value)
     except ValueError:
-        raise ConfigError(
-            f"{option}: expected {word!r} or an integer >= 1, got {value!r}"
-        ) from None
+        raise ConfigError(f"{option}: expected {names} or an integer >= 1, got {value!r}") from None
     if n < 1:
-        raise ConfigError(f"{option}: expected {word!r} or an integer >= 1, got {value!r}")
+        raise ConfigError(f"{option}: expected {names} or an integer >= 1, got {value!r}")
     return n

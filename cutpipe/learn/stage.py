@@ -83,7 +83,9 @@ def fit(aligned: Artifact, params: FitParams) -> ArtifactData:
     n = max(3, int(round((tc[-1] - tc[0]) / params.ref_dt_s)) + 1)
     t_ref = np.linspace(tc[0], tc[-1], n)
     x_ref, q_ref, f_ref = model.reference(t_ref)
-    dmp = PhaseDMP(params.n_basis, params.stiffness, params.damping).fit(t_ref, x_ref, q_ref)
+    dmp = PhaseDMP(params.n_basis, params.stiffness, params.damping, params.width_factor).fit(
+        t_ref, x_ref, q_ref
+    )
     _, x_roll, q_roll, s = dmp.rollout()
     rmse_m = float(np.sqrt(np.mean(np.sum((x_roll - x_ref) ** 2, axis=1))))
     rmse_rad = float(np.sqrt(np.mean(quat_angle(q_roll, q_ref) ** 2)))

@@ -76,3 +76,18 @@ def test_dmp_matches_movement_primitives_on_the_same_trajectory(skill4: Artifact
     # ... and the skill's 200 weights meet the 0.15 mm target.
     _, x200, _, _ = PhaseDMP(n_basis=200).fit(t, x, q).rollout()
     assert np.sqrt(np.mean(np.sum((x200 - x) ** 2, axis=1))) < 0.15e-3
+
+
+def test_rollout_meets_targets_on_a_reference_that_starts_in_motion(skill4: Artifact) -> None:
+    # Aligned sets are trimmed where the tool starts moving (the sample's reference starts at
+    # 41 mm/s): the DMP starts at rest, so its first step asks for an impulse the basis must
+    # absorb. β = 3 keeps that within the targets; β = 4 did not on the sample set.
+    t, x, q = _reference(skill4)
+    speed = np.linalg.norm(np.diff(x, axis=0), axis=1) / np.diff(t)
+    i0 = int(np.argmax(speed > 0.04))
+    t, x, q = t[i0:] - t[i0], x[i0:], q[i0:]
+    dmp = PhaseDMP(n_basis=200, width_factor=3.0).fit(t, x, q)
+    _, xr, qr, _ = dmp.rollout()
+    assert np.sqrt(np.mean(np.sum((xr - x) ** 2, axis=1))) < 0.15e-3
+    assert np.rad2deg(np.sqrt(np.mean(quat_angle(qr, q) ** 2))) < 0.05
+    assert np.linalg.norm(xr[-1] - x[-1]) < 0.01e-3

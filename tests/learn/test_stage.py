@@ -84,7 +84,9 @@ def test_nan_is_refused_naming_the_column(tmp_path: Path, arrays4: dict, store: 
     art = write_aligned(tmp_path / "nan", _broken(arrays4, fz=fz))
     with pytest.raises(FitError, match=r"column 'fz' .* 1 NaN or infinite values .*demo_01"):
         run_fit(store, art.path, Config())
-    assert not store.root.exists() or not any(store.root.iterdir())
+    assert not store.root.exists() or not any(
+        p for p in store.root.iterdir() if not p.name.startswith(".")
+    )  # nothing partial; the store's own .locks may exist
 
 
 def test_too_few_samples_say_how_many_are_needed(tmp_path: Path, arrays4: dict) -> None:
@@ -144,3 +146,21 @@ def test_cli_fit_then_rollout_writes_the_columns(tmp_path: Path, aligned4: Artif
     table = pq.read_table(out)
     assert tuple(table.column_names) == COLUMNS
     assert table.column("t").to_numpy()[-1] == pytest.approx(4.0)
+
+
+def test_auto_components_bring_the_reference_within_a_millimetre_of_the_mean(
+    aligned4: Artifact, skill4: Artifact, store: Store
+) -> None:
+    # K = 10 (the paper's) misses the 1 mm target on the generator's demos: EM places its
+    # components where the joint density needs them (the contact phase), not where the mean
+    # curves (the fast free-space approach and retreat). "auto" searches K for the target.
+    k10 = summarize(skill4)["gmr_vs_mean_m"]
+    assert 1e-3 < k10 < 5e-3
+    cfg = config_from_dict({"fit": {"components": "auto"}})
+    art, _ = run_fit(store, aligned4.path, cfg)
+    s = summarize(art)
+    assert s["gmr_vs_mean_m"] <= 1e-3 and 10 < s["n_components"] <= 20
+    trace = art.report["bic_trace"]
+    assert [r["k"] for r in trace] == list(range(2, s["n_components"] + 1))
+    assert all(r["gmr_vs_mean_m"] > 1e-3 for r in trace[:-1])
+    assert s["rollout_rmse_m"] < 0.15e-3 and s["goal_error_m"] < 0.01e-3
