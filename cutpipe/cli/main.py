@@ -14,10 +14,12 @@ from cutpipe.cli import (
     fit_cmd,
     ingest_cmd,
     inspect_cmd,
+    report_cmd,
     rollout_cmd,
     run_cmd,
     simulate_cmd,
     synth,
+    view_cmd,
 )
 from cutpipe.core.errors import CutpipeError
 
@@ -37,6 +39,8 @@ app.command("align")(align_cmd.align)
 app.command("fit")(fit_cmd.fit)
 app.command("rollout")(rollout_cmd.rollout)
 app.command("simulate")(simulate_cmd.simulate)
+app.command("view")(view_cmd.view)
+app.command("report")(report_cmd.report)
 app.command("inspect")(inspect_cmd.inspect)
 app.command("run")(run_cmd.run)
 

@@ -1,21 +1,47 @@
-"""``cutpipe run``: the whole pipeline of a pipeline file."""
+"""``cutpipe run``: the whole pipeline of a pipeline file, recordings to skills."""
 
 from __future__ import annotations
 
 import json
+import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Annotated, Any
 
 import typer
 
+from cutpipe.align.run import run_align
 from cutpipe.calibrate.run import run_calibrate
 from cutpipe.cli.common import JsonOpt, progress_bar
 from cutpipe.core.artifacts import Artifact, Store
-from cutpipe.core.config import load_config
-from cutpipe.pipeline import load_pipeline
+from cutpipe.core.errors import ConfigError
+from cutpipe.learn.run import run_fit
+from cutpipe.pipeline import Pipeline, load_pipeline
 from cutpipe.runner import run_ingest
 
 DEFAULT_PIPELINE = Path("sample_data/pipeline.toml")
+
+
+def _names(store: Store) -> set[str]:
+    return {p.name for p in store.artifact_paths()}
+
+
+def _make_escape(p: Path | str) -> str:
+    return str(p).replace(" ", "\\ ").replace("$", "$$")
+
+
+def write_stamp(stamp: Path, pipe: Pipeline, rows: list[dict[str, Any]]) -> None:
+    """Touch ``stamp`` and write ``stamp.d``: a make rule naming every input of the pipeline.
+
+    Every input also gets an empty rule, so make does not stop when one is removed.
+    """
+    stamp.parent.mkdir(parents=True, exist_ok=True)
+    deps = [_make_escape(p) for p in pipe.inputs()]
+    text = f"{_make_escape(stamp)}: " + " \\\n  ".join(deps) + "\n\n"
+    text += "".join(f"{d}:\n" for d in deps)
+    dep = stamp.with_name(stamp.name + ".d")
+    dep.write_text(text)
+    stamp.write_text(json.dumps(rows, indent=1) + "\n")
 
 
 def run(
@@ -25,52 +51,111 @@ def run(
     out: Annotated[
         Path | None, typer.Option("--out", "-o", help="Store folder (default: the file's).")
     ] = None,
+    stamp: Annotated[
+        Path | None,
+        typer.Option(
+            "--stamp", help="On success write this file, and FILE.d naming every input (make)."
+        ),
+    ] = None,
     as_json: JsonOpt = False,
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress bars.")] = False,
 ) -> None:
     """Run every stage of a pipeline file, skipping what the store already has.
 
-    This version runs the stages that exist: ingest of the calibration session
-    and of every demo, and the calibration.
+    Ingest of the calibration session and of every demo, the calibration, then
+    for each scenario the alignment of its demos and the fit of its skill.
+    A stage whose artifact exists for the same inputs and parameters is
+    reused ("cached"); a summary table ends the run.
 
     Example:
 
         cutpipe run sample_data/pipeline.toml --out out/store
     """
+    t_start = time.perf_counter()
     pipe = load_pipeline(pipeline)
-    cfg = load_config(pipe.config)
+    cfg = pipe.base_config()
     store = Store(out or pipe.store)
     rows: list[dict[str, Any]] = []
 
-    def record(
-        stage: str, role: str, scenario: str, source: Path, art: Artifact, skipped: bool
-    ) -> None:
+    def step(
+        stage: str, scenario: str, source: Path, fn: Callable[[Any], tuple[Artifact, bool]]
+    ) -> Artifact:
+        t0 = time.perf_counter()
+        with progress_bar(quiet) as progress:
+            art, skipped = fn(progress)
         rows.append(
             {
                 "stage": stage,
-                "role": role,
                 "scenario": scenario,
                 "input": str(source),
                 "artifact": str(art.path),
                 "skipped": skipped,
+                "seconds": round(time.perf_counter() - t0, 3),
             }
         )
+        return art
 
-    for role, scenario, rec in pipe.recordings():
-        with progress_bar(quiet) as progress:
-            art, skipped = run_ingest(store, rec, cfg, progress)
-        record("ingest", role, scenario, rec, art, skipped)
-        if role == "calibration":
-            with progress_bar(quiet) as progress:
-                cal, skipped = run_calibrate(store, art.path, cfg, None, progress)
-            record("calibrate", role, scenario, rec, cal, skipped)
+    recordings: dict[Path, Artifact] = {}
+    for _role, scenario, rec in pipe.recordings():
+        if rec not in recordings:
+
+            def ingest(p: Any, rec: Path = rec) -> tuple[Artifact, bool]:
+                return run_ingest(store, rec, cfg, p)
+
+            recordings[rec] = step("ingest", scenario, rec, ingest)
+    calibration = None
+    if pipe.calibration is not None:
+        rec_art = recordings[pipe.calibration]
+        calibration = step(
+            "calibrate",
+            "",
+            pipe.calibration,
+            lambda p: run_calibrate(store, rec_art.path, cfg, None, p),
+        )
+    if pipe.scenarios and calibration is None:
+        raise ConfigError(f"{pipe.source}: scenarios need a 'calibration' recording to align")
+    cal_path = calibration.path if calibration is not None else Path()
+    for sc in pipe.scenarios:
+        sc_cfg = pipe.config_for(sc)
+        demo_paths = [recordings[d].path for d in sc.demos]
+
+        def align(p: Any, sc_cfg: Any = sc_cfg, demo_paths: Any = demo_paths) -> Any:
+            # run_align does not say whether it reused its artifacts: compare the store.
+            before = _names(store)
+            demos, aligned = run_align(store, demo_paths, cal_path, sc_cfg, p)
+            return aligned, all(a.path.name in before for a in (*demos, aligned))
+
+        aligned = step("align", sc.name, Path(sc.name), align)
+
+        def fit(p: Any, a: Artifact = aligned, c: Any = sc_cfg) -> tuple[Artifact, bool]:
+            return run_fit(store, a.path, c, progress=p)
+
+        step("fit", sc.name, aligned.path, fit)
+    total = round(time.perf_counter() - t_start, 3)
+    if stamp is not None:
+        write_stamp(stamp, pipe, rows)
+    skills = [r["artifact"] for r in rows if r["stage"] == "fit"]
     if as_json:
-        typer.echo(json.dumps({"store": str(store.root), "runs": rows}, indent=2))
+        doc = {"store": str(store.root), "runs": rows, "skills": skills, "seconds": total}
+        typer.echo(json.dumps(doc, indent=2))
         return
-    width = max(len(Path(r["input"]).name) for r in rows) if rows else 0
-    typer.echo(f"{'stage':8} {'input':{width}}  {'status':7} artifact")
-    for r in rows:
-        status = "cached" if r["skipped"] else "done"
-        typer.echo(f"{r['stage']:8} {Path(r['input']).name:{width}}  {status:7} {r['artifact']}")
+    _table(rows, total)
+    if skills:
+        typer.echo(f"open the result in rerun:  cutpipe view {skills[-1]} --spawn")
     typer.echo(f"outputs in {store.root}")
     typer.echo(str(store.root))
+
+
+def _table(rows: list[dict[str, Any]], total: float) -> None:
+    width = max((len(Path(r["input"]).name) for r in rows), default=5)
+    sw = max((len(r["scenario"]) for r in rows), default=8)
+    typer.echo(f"{'stage':9} {'scenario':{sw}} {'input':{width}}  {'status':7} {'s':>7}  artifact")
+    for r in rows:
+        status = "cached" if r["skipped"] else "done"
+        name = Path(r["input"]).name
+        typer.echo(
+            f"{r['stage']:9} {r['scenario']:{sw}} {name:{width}}  {status:7} "
+            f"{r['seconds']:7.2f}  {r['artifact']}"
+        )
+    done = sum(not r["skipped"] for r in rows)
+    typer.echo(f"{len(rows)} stages: {done} done, {len(rows) - done} cached, {total:.1f} s")
