@@ -2,10 +2,19 @@
 
 Multi-dimensional DTW (``dtaidistance.dtw_ndim``, its C path) on standardised
 features. Each *group* of columns (position, orientation, force, torque) is
-divided by its RMS about the demo means, pooled over all demos, so that within
-a group the geometry is kept (a near-constant axis is not blown up to unit
-variance, which would let tremor drive the warp) while metres and newtons
-weigh the same.
+divided by one scale, its RMS about the demo means pooled over all demos, so
+that within a group the geometry is kept (a near-constant axis is not blown up
+to unit variance, which would let tremor drive the warp) while metres and
+newtons weigh the same. The scale never falls below the group's noise floor
+(:data:`SCALE_FLOOR`): a group that hardly varies in this scenario (a tool held
+at one tilt, a cut without torque) keeps its physical size instead of having
+its noise standardised up to the weight of a real motion.
+
+Quaternion signs. ``q`` and ``-q`` are one rotation, and each demo table is
+only sign-continuous *within* itself: two demos may sit in opposite
+hemispheres, and compared as they are their quaternion components run in
+opposite directions. Every demo's quaternion columns are therefore flipped, as
+a whole, into the hemisphere of the first demo before anything is compared.
 
 Offsets. Demos of one scenario are made at slightly different places and tool
 tilts; such a constant offset is not timing and must not drive the warp. The
@@ -48,6 +57,11 @@ FEATURE_GROUPS = (("x", "y", "z"), ("qw", "qx", "qy", "qz"), ("fx", "fy", "fz"),
 OFFSET_GROUPS = ("x", "y", "z", "qw", "qx", "qy", "qz")
 #: Offset change (in units of the group RMS) below which the re-estimation stops.
 OFFSET_TOL = 1e-3
+#: Smallest scale of each group (position, orientation, force, torque), in its own
+#: unit: a few times the tremor and noise of a fused demo table (1 mm; 0.01 of a
+#: quaternion component, about 1.1°; 0.2 N; 0.02 N·m). Variation below it is noise.
+SCALE_FLOOR = (1e-3, 1e-2, 0.2, 0.02)
+QUAT = ("qw", "qx", "qy", "qz")
 
 
 @dataclass(frozen=True, eq=False)
@@ -74,14 +88,28 @@ class WarpResult:
 
 
 def _scales(centred: Sequence[Array], features: Sequence[str]) -> Array:
+    """One scale per feature group: its pooled RMS, never below the group's floor."""
     pooled = np.vstack(centred)
     scale = np.ones(len(features))
-    for group in FEATURE_GROUPS:
+    for group, floor in zip(FEATURE_GROUPS, SCALE_FLOOR, strict=True):
         cols = [i for i, f in enumerate(features) if f in group]
         if cols:
             rms = float(np.sqrt(np.mean(pooled[:, cols] ** 2)))
-            scale[cols] = rms if rms > 0 else 1.0
+            scale[cols] = max(rms, floor)
     return scale
+
+
+def _same_hemisphere(series: Sequence[dict[str, Array]]) -> list[dict[str, Array]]:
+    """The demos with their quaternion columns flipped towards the first demo's."""
+    if not series or not all(q in series[0] for q in QUAT):
+        return list(series)
+    mean = [np.mean(np.column_stack([s[q] for q in QUAT]), axis=0) for s in series]
+    out = []
+    for s, m in zip(series, mean, strict=True):
+        if float(np.dot(m, mean[0])) < 0:
+            s = {k: (-v if k in QUAT else v) for k, v in s.items()}
+        out.append(s)
+    return out
 
 
 def _path(ref: Array, demo: Array) -> NDArray[np.int64]:
@@ -127,7 +155,9 @@ def dtw_align(
     Parameters
     ----------
     series : list of dict of column name to array (n_l,)
-        The demos (at least one), columns of the demo table.
+        The demos (at least one), columns of the demo table; when they carry
+        all of ``qw, qx, qy, qz`` the quaternions are brought into one
+        hemisphere first (see the module doc).
     features : sequence of str
         The columns compared.
     offset_iterations : int
@@ -136,6 +166,7 @@ def dtw_align(
     smooth_samples : int
         See :func:`correspondence`.
     """
+    series = _same_hemisphere(series)
     raw = [np.column_stack([s[f] for f in features]).astype(np.float64) for s in series]
     off_cols = np.array([f in OFFSET_GROUPS for f in features])
     offsets = [np.where(off_cols, r.mean(axis=0), 0.0) for r in raw]

@@ -15,6 +15,8 @@ from cutpipe.synth import DemoParams, generate_demos
 
 #: 30 Hz cameras (the generator's default), shorter cuts and smaller images for speed.
 FAST = DemoParams(duration_s=3.0, pad_s=0.4, scale=0.75, wrench_rate_hz=500.0)
+#: Smaller still (20 Hz cameras, half-size images): DTW, foreign containers, wrench frames.
+SMALL = DemoParams(duration_s=4.0, pad_s=0.4, scale=0.5, camera_rate_hz=20.0, wrench_rate_hz=250.0)
 
 
 @dataclass

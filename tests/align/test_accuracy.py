@@ -4,18 +4,14 @@ from __future__ import annotations
 
 from collections.abc import Callable
 
-import numpy as np
 import pytest
 
 from cutpipe.align import AlignParams, align_demo
-from cutpipe.align.fusion import Measurement, fuse_poses
-from cutpipe.align.measurements import camera_streams
-from cutpipe.core.frames import quat_from_matrix
 from tests.align.conftest import FAST, Demos
 from tests.align.truth import (
     calibration_from_truth,
     camera_rmse,
-    pose_rmse,
+    fused_at_camera_frames,
     table_pose_rmse,
     wrench_rmse,
 )
@@ -48,48 +44,10 @@ def test_fused_pose_beats_the_naive_average(aligned, k) -> None:  # type: ignore
     assert pos_mm < 0.5 * naive["naive_average"]
 
 
-def _fused_at_camera_frames(d: Demos, k: int) -> dict[str, tuple[float, float, float]]:
-    """Per camera: (raw RMSE at its frames, fused RMSE at the same instants, fused on a
-    grid with that camera alone), mm."""
-    rec, art = d.recordings[k], d.artifacts[k]
-    cal = calibration_from_truth(rec)
-    streams = camera_streams(
-        art.table("marker_observations"), art.table("camera_info"),
-        {c: cal[f"T_world_{c}"] for c in ("cam1", "cam2")}, cal["T_marker_flange"], 0.06,
-    )  # fmt: skip
-    p = AlignParams()
-
-    def meas(ss: list) -> Measurement:  # type: ignore[type-arg]
-        t = np.concatenate([s.t_ns for s in ss])
-        o = np.argsort(t, kind="stable")
-        sig = [1.1 * np.sqrt(np.mean(s.reproj_px**2)) for s in ss]
-        return Measurement(
-            t[o], np.concatenate([np.full(len(s.t_ns), i) for i, s in enumerate(ss)])[o],
-            np.concatenate([s.T_world_flange[:, :3, 3] for s in ss])[o],
-            np.concatenate([s.T_world_flange[:, :3, :3] for s in ss])[o],
-            np.concatenate([s.cov_unit * g**2 for s, g in zip(ss, sig, strict=True)])[o],
-        )  # fmt: skip
-
-    both = meas(streams)
-    lo, hi = max(s.t_ns[0] for s in streams), min(s.t_ns[-1] for s in streams)
-    grid = np.arange(lo, hi, 20_000_000, dtype=np.int64)
-    out = {}
-    for s in streams:
-        m = (s.t_ns >= lo) & (s.t_ns <= hi)
-        T = s.T_world_flange[m]
-        raw = pose_rmse(s.t_ns[m], T[:, :3, 3], quat_from_matrix(T[:, :3, :3]), rec)[0]
-        f = fuse_poses(both, s.t_ns[m], p.accel_noise, p.ang_accel_noise, p.gate_chi2)
-        fused = pose_rmse(f.t_ns, f.p_world, quat_from_matrix(f.R_world_flange), rec)[0]
-        a = fuse_poses(meas([s]), grid, p.accel_noise, p.ang_accel_noise, p.gate_chi2)
-        alone = pose_rmse(a.t_ns, a.p_world, quat_from_matrix(a.R_world_flange), rec)[0]
-        out[s.camera] = (raw, fused, alone)
-    return out
-
-
 @pytest.mark.parametrize("k", [0, 1])
 def test_fused_pose_is_not_worse_than_the_best_camera(aligned, k) -> None:  # type: ignore[no-untyped-def]
     d, _, data = aligned[k]
-    figures = _fused_at_camera_frames(d, k)
+    figures = fused_at_camera_frames(d.recordings[k], d.artifacts[k], d.config.marker.size_m)
     best = min(figures, key=lambda c: figures[c][0])
     raw, fused, alone = figures[best]
     # At the best camera's own frames the fusion is well below its raw error ...

@@ -13,7 +13,8 @@ from cutpipe.align import AlignError, run_align
 from cutpipe.core.artifacts import ArtifactData, Store
 from cutpipe.core.config import config_from_dict
 from cutpipe.core.errors import CutpipeError
-from tests.align.conftest import FAST, Demos
+from tests.align.conftest import FAST, SMALL, Demos
+from tests.align.foreign import rewrite_demo
 from tests.align.truth import calibration_from_truth
 from tests.cli.conftest import cli  # noqa: F401
 
@@ -91,6 +92,38 @@ def test_align_set_refuses_different_wrench_frames(setup) -> None:  # type: igno
             for n, f in (("a", "ft_sensor"), ("b", "sensor_link"))]  # fmt: skip
     with pytest.raises(AlignError, match="different frames: a: ft_sensor, b: sensor_link"):
         align_set(fake, AlignParams())  # type: ignore[arg-type]
+
+
+def test_align_refuses_demos_with_different_wrench_frames(  # type: ignore[no-untyped-def]
+    demos_of, tmp_path
+) -> None:
+    d = demos_of(3, 3, SMALL)
+    other = rewrite_demo(d.recordings[1], tmp_path / "rec", "mcap-ros2", wrench_frame_id="ati_link")
+    store = Store(tmp_path / "cal")
+    data = ArtifactData(
+        "calibration", {}, {"calibration": calibration_from_truth(d.recordings[1])}, {}
+    )
+    cal, _ = store.run("calibration", {"truth": 3}, {}, lambda: data)
+    out = Store(tmp_path / "out")
+    with pytest.raises(AlignError, match=r"different frames: .*: ft_sensor, .*: ati_link"):
+        run_align(out, [d.artifacts[0].path, other], cal.path, _cfg())
+    assert _outputs(out.root) == []
+
+
+def test_cli_align_of_a_single_demo_warns_and_writes_an_aligned_set(  # type: ignore[no-untyped-def]
+    setup,
+    tmp_path,
+    cli,  # noqa: F811
+) -> None:
+    d, cal = setup
+    r = cli("align", d.artifacts[0].path, "--calibration", cal, "--out", tmp_path, "--quiet")
+    assert r.code == 0, r.err
+    lines = (r.out + r.err).splitlines()
+    assert any(ln.strip().startswith("warning:") and "DTW needs two" in ln for ln in lines)
+    assert sorted(_outputs(tmp_path)) == ["aligned_set", "demo"]
+    last = Path(r.out.strip().splitlines()[-1].split()[-1])
+    aligned = json.loads((last / "manifest.json").read_text())
+    assert aligned["kind"] == "aligned_set" and aligned["report"]["M"] > 0
 
 
 def test_cli_align_reports_the_refusal(setup, tmp_path, cli) -> None:  # type: ignore[no-untyped-def]  # noqa: F811

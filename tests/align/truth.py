@@ -9,7 +9,12 @@ from typing import Any
 import numpy as np
 import pyarrow as pa
 
-from cutpipe.core.frames import rotation_from_quat, transform_from_pq
+from cutpipe.align import AlignParams
+from cutpipe.align.fusion import Measurement, fuse_poses
+from cutpipe.align.measurements import camera_streams
+from cutpipe.align.stage import SIGMA_PER_REPROJ
+from cutpipe.core.artifacts import Artifact
+from cutpipe.core.frames import quat_from_matrix, rotation_from_quat, transform_from_pq
 from cutpipe.synth import truth_paths
 
 CAL_KEYS = (
@@ -116,3 +121,47 @@ def correspondence_error(
     ok = (phi_ref > 0.01) & (phi_ref < 0.99)
     j_true = np.interp(phi_ref, phi + np.arange(len(phi)) * 1e-12, np.arange(len(phi)))
     return np.abs(j_of_i - j_true)[ok]
+
+
+def _measurements(streams: list[Any]) -> Measurement:
+    t = np.concatenate([s.t_ns for s in streams])
+    o = np.argsort(t, kind="stable")
+    sig = [SIGMA_PER_REPROJ * np.sqrt(np.mean(s.reproj_px**2)) for s in streams]
+    return Measurement(
+        t[o], np.concatenate([np.full(len(s.t_ns), i) for i, s in enumerate(streams)])[o],
+        np.concatenate([s.T_world_flange[:, :3, 3] for s in streams])[o],
+        np.concatenate([s.T_world_flange[:, :3, :3] for s in streams])[o],
+        np.concatenate([s.cov_unit * g**2 for s, g in zip(streams, sig, strict=True)])[o],
+    )  # fmt: skip
+
+
+def fused_at_camera_frames(
+    recording: Path, artifact: Artifact, marker_size_m: float, params: AlignParams | None = None
+) -> dict[str, tuple[float, float, float]]:
+    """Per camera, position RMSE (mm) against the truth (true calibration).
+
+    Returns ``camera -> (raw, fused, alone)``: the camera's own detections at
+    its frames, the fusion of both cameras at the same instants, and the
+    fusion of that camera alone on a 50 Hz grid.
+    """
+    p = params or AlignParams()
+    cal = calibration_from_truth(recording)
+    streams = camera_streams(
+        artifact.table("marker_observations"), artifact.table("camera_info"),
+        {c: cal[f"T_world_{c}"] for c in ("cam1", "cam2")}, cal["T_marker_flange"],
+        marker_size_m,
+    )  # fmt: skip
+    both = _measurements(streams)
+    lo, hi = max(s.t_ns[0] for s in streams), min(s.t_ns[-1] for s in streams)
+    grid = np.arange(lo, hi, 20_000_000, dtype=np.int64)
+    out = {}
+    for s in streams:
+        m = (s.t_ns >= lo) & (s.t_ns <= hi)
+        T = s.T_world_flange[m]
+        raw = pose_rmse(s.t_ns[m], T[:, :3, 3], quat_from_matrix(T[:, :3, :3]), recording)[0]
+        f = fuse_poses(both, s.t_ns[m], p.accel_noise, p.ang_accel_noise, p.gate_chi2)
+        fused = pose_rmse(f.t_ns, f.p_world, quat_from_matrix(f.R_world_flange), recording)[0]
+        a = fuse_poses(_measurements([s]), grid, p.accel_noise, p.ang_accel_noise, p.gate_chi2)
+        alone = pose_rmse(a.t_ns, a.p_world, quat_from_matrix(a.R_world_flange), recording)[0]
+        out[s.camera] = (raw, fused, alone)
+    return out
