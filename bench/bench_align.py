@@ -37,7 +37,7 @@ from cutpipe.align.dtw import dtw_align  # noqa: E402
 from cutpipe.align.stage import POSE, WRENCH, _columns  # noqa: E402
 from cutpipe.core.artifacts import Store  # noqa: E402
 from cutpipe.core.config import load_config  # noqa: E402
-from cutpipe.runner import run_ingest  # noqa: E402
+from cutpipe.ingest.run import run_ingest  # noqa: E402
 from cutpipe.synth import generate_demos  # noqa: E402
 from tests.align.truth import (  # noqa: E402
     calibration_from_truth,

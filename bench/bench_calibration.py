@@ -77,7 +77,7 @@ def numeric_session(store: Store, seed: int, n: int) -> tuple[Artifact, dict[str
 def synth_session(
     store: Store, seed: int, n: int, scale: float, rate: float, tmp: Path
 ) -> tuple[Artifact, dict[str, Any], float]:
-    from cutpipe.runner import run_ingest
+    from cutpipe.ingest.run import run_ingest
     from cutpipe.synth.calibration import CalibrationParams, generate_calibration
 
     p = CalibrationParams(n_poses=n, scale=scale, camera_rate_hz=rate, wrench_rate_hz=250.0)

@@ -33,7 +33,7 @@ def load_calibration(path: Path) -> tuple[dict[str, np.ndarray], Artifact]:
 def _recording(store: Store, source: Path, config: Config, progress: Progress) -> Artifact:
     if source.is_dir() and (source / MANIFEST).is_file():
         return open_artifact(source, "recording")
-    from cutpipe.runner import run_ingest
+    from cutpipe.ingest.run import run_ingest
 
     return run_ingest(store, source, config, progress)[0]
 

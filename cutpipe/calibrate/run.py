@@ -57,7 +57,7 @@ def run_calibrate(
     if source.is_dir() and (source / MANIFEST).is_file():
         recording = open_artifact(source, "recording")
     else:
-        from cutpipe.runner import run_ingest
+        from cutpipe.ingest.run import run_ingest
 
         recording, _ = run_ingest(store, source, config, progress)
     prog = progress or Progress()

@@ -10,7 +10,7 @@ import typer
 from cutpipe.cli.common import ConfigOpt, JsonOpt, OutOpt, emit, progress_bar
 from cutpipe.core.artifacts import Store
 from cutpipe.core.config import load_config
-from cutpipe.runner import run_ingest
+from cutpipe.ingest.run import run_ingest
 
 
 def ingest(

@@ -15,9 +15,9 @@ from cutpipe.calibrate.run import run_calibrate
 from cutpipe.cli.common import JsonOpt, progress_bar
 from cutpipe.core.artifacts import Artifact, Store
 from cutpipe.core.errors import ConfigError
+from cutpipe.ingest.run import run_ingest
 from cutpipe.learn.run import run_fit
 from cutpipe.pipeline import Pipeline, load_pipeline
-from cutpipe.runner import run_ingest
 
 DEFAULT_PIPELINE = Path("sample_data/pipeline.toml")
 

@@ -10,7 +10,7 @@ import pytest
 
 from cutpipe.core.artifacts import Artifact, Store
 from cutpipe.core.config import Config, config_from_dict
-from cutpipe.runner import run_ingest
+from cutpipe.ingest.run import run_ingest
 from cutpipe.synth import DemoParams, generate_demos
 
 #: 30 Hz cameras (the generator's default), shorter cuts and smaller images for speed.

@@ -20,7 +20,7 @@ from cutpipe.align import run_align
 from cutpipe.calibrate.run import run_calibrate
 from cutpipe.core.artifacts import Store, open_artifact
 from cutpipe.core.config import config_from_dict
-from cutpipe.runner import run_ingest
+from cutpipe.ingest.run import run_ingest
 from cutpipe.synth import CalibrationParams, generate_calibration
 from tests.align.conftest import FAST, Demos
 from tests.align.truth import table_pose_rmse, wrench_rmse

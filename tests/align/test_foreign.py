@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from cutpipe.align import AlignParams, align_demo
-from cutpipe.runner import run_ingest
+from cutpipe.ingest.run import run_ingest
 from tests.align.conftest import SMALL, Demos
 from tests.align.foreign import rewrite_demo
 from tests.align.truth import calibration_from_truth

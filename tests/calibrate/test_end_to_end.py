@@ -9,14 +9,12 @@ from typing import Any
 import numpy as np
 import pytest
 
+import cutpipe.synth.calibration as synth
 from cutpipe.calibrate.run import run_calibrate
 from cutpipe.calibrate.summary import summarize
 from cutpipe.core.artifacts import Store
 from cutpipe.core.config import config_from_dict
 from tests.calibrate.conftest import pose_error
-
-synth = pytest.importorskip("cutpipe.synth.calibration")
-pytest.importorskip("cutpipe.runner")
 
 
 @pytest.fixture(scope="module")

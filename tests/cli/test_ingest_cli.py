@@ -40,8 +40,12 @@ def good_messages(n: int = 50) -> list[dict]:
 
 
 def snapshot(store: Path) -> dict[str, bytes]:
+    """Every file of the store's artifacts (the per-key lock files aside)."""
+    files = (p for p in sorted(store.rglob("*")) if p.is_file())
     return {
-        str(p.relative_to(store)): p.read_bytes() for p in sorted(store.rglob("*")) if p.is_file()
+        str(p.relative_to(store)): p.read_bytes()
+        for p in files
+        if p.relative_to(store).parts[0] != ".locks"
     }
 
 

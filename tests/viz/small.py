@@ -11,9 +11,9 @@ from cutpipe.align.run import run_align
 from cutpipe.calibrate.run import run_calibrate
 from cutpipe.core.artifacts import Artifact, Store
 from cutpipe.core.config import Config
+from cutpipe.ingest.run import run_ingest
 from cutpipe.learn.run import run_fit
 from cutpipe.pipeline import load_pipeline
-from cutpipe.runner import run_ingest
 from cutpipe.synth import CalibrationParams, DemoParams, generate_calibration, generate_demos
 
 SEED = 3

@@ -1,9 +1,9 @@
-"""Runners: read inputs, call a stage, write its artifact into the store.
+"""The runner of the ingest stage: hash the recording, reuse or compute, write.
 
-Every stage is run the same way: hash the inputs, derive the key from kind,
-parameters and input hashes, reuse the artifact of that key if the store has
-it, otherwise compute and write atomically. The CLI and ``cutpipe run`` call
-these; stages never call back up here.
+Every stage package has one such ``run.py``: hash the inputs, derive the key
+from kind, parameters and input hashes, reuse the artifact of that key if the
+store has it, otherwise compute (the pure ``stage.py``) and write atomically.
+The CLI and ``cutpipe run`` call runners; stages never call back up here.
 """
 
 from __future__ import annotations
