@@ -13,6 +13,7 @@ from cutpipe.align.params import align_params
 from cutpipe.align.stage import align_demo, align_set, check_recording
 from cutpipe.core.artifacts import MANIFEST, Artifact, InputRef, Store, open_artifact
 from cutpipe.core.config import Config
+from cutpipe.ingest.run import run_ingest
 from cutpipe.ingest.stage import Progress
 
 __all__ = ["ALIGN_VERSION", "load_calibration", "run_align"]
@@ -33,7 +34,6 @@ def load_calibration(path: Path) -> tuple[dict[str, np.ndarray], Artifact]:
 def _recording(store: Store, source: Path, config: Config, progress: Progress) -> Artifact:
     if source.is_dir() and (source / MANIFEST).is_file():
         return open_artifact(source, "recording")
-    from cutpipe.ingest.run import run_ingest
 
     return run_ingest(store, source, config, progress)[0]
 

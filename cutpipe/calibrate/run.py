@@ -10,6 +10,7 @@ from cutpipe.calibrate.stage import ONLY, calibrate
 from cutpipe.core.artifacts import MANIFEST, Artifact, InputRef, Store, open_artifact
 from cutpipe.core.config import Config
 from cutpipe.core.errors import CalibrationError
+from cutpipe.ingest.run import run_ingest
 from cutpipe.ingest.stage import Progress
 
 __all__ = ["CALIBRATE_VERSION", "calibrate_stage_params", "run_calibrate"]
@@ -57,8 +58,6 @@ def run_calibrate(
     if source.is_dir() and (source / MANIFEST).is_file():
         recording = open_artifact(source, "recording")
     else:
-        from cutpipe.ingest.run import run_ingest
-
         recording, _ = run_ingest(store, source, config, progress)
     prog = progress or Progress()
     ref = InputRef(str(source), recording.content_hash)
