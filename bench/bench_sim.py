@@ -57,7 +57,7 @@ def main(skill_dir: Path) -> None:
             )
             wall += time.perf_counter() - t0
             steps += len(tr.q_m)
-            rows[(ctrl, off)] = run_figures(tr, cm, expected, p.through_tol_m)
+            rows[(ctrl, off)] = run_figures(tr, cm, expected, p.through_tol_m, ref.dt)
         rate = steps / wall
         print(
             f"{ctrl:8s}: {steps} steps in {wall:.2f} s = {rate:.0f} steps/s "
@@ -78,6 +78,9 @@ def main(skill_dir: Path) -> None:
             "cut_depth_pct",
             "joint_limit_hits",
             "pos_err_max_m",
+            "chatter_per_s",
+            "plate_chatter_per_s",
+            "stability_index_max",
         ):
             vals = "".join(f"{float(rows[(ctrl, o)][key]):11.3f}" for o in offs)
             print(f"  {key:<40s}{vals}")

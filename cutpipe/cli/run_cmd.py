@@ -18,6 +18,7 @@ from cutpipe.core.errors import ConfigError
 from cutpipe.ingest.run import run_ingest
 from cutpipe.learn.run import run_fit
 from cutpipe.pipeline import Pipeline, load_pipeline
+from cutpipe.sim.run import run_simulate
 
 DEFAULT_PIPELINE = Path("sample_data/pipeline.toml")
 
@@ -63,7 +64,8 @@ def run(
     """Run every stage of a pipeline file, skipping what the store already has.
 
     Ingest of the calibration session and of every demo, the calibration, then
-    for each scenario the alignment of its demos and the fit of its skill.
+    for each scenario the alignment of its demos, the fit of its skill and the
+    skill's check in simulation (IVAC and the position baseline).
     A stage whose artifact exists for the same inputs and parameters is
     reused ("cached"); a summary table ends the run.
 
@@ -130,7 +132,12 @@ def run(
         def fit(p: Any, a: Artifact = aligned, c: Any = sc_cfg) -> tuple[Artifact, bool]:
             return run_fit(store, a.path, c, progress=p)
 
-        step("fit", sc.name, aligned.path, fit)
+        skill = step("fit", sc.name, aligned.path, fit)
+
+        def simulate(p: Any, s: Artifact = skill, c: Any = sc_cfg) -> tuple[Artifact, bool]:
+            return run_simulate(store, s.path, c, progress=p)
+
+        step("simulate", sc.name, skill.path, simulate)
     total = round(time.perf_counter() - t_start, 3)
     if stamp is not None:
         write_stamp(stamp, pipe, rows)

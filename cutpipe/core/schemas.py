@@ -523,6 +523,11 @@ SIMULATION_V1 = KindSpec(
                 Field("pos_err_rms_m", F64, "m", "W", "RMS |x_flange - x_d|"),
                 Field("rot_err_max_rad", F64, "rad", "W", "largest orientation error to q_d"),
                 Field("ik_err_max_m", F64, "m", "W", "largest |x_r - x_d| of the reference"),
+                Field(
+                    "chatter_per_s", F64, "1/s", "", "sign changes of the fz step per s in contact"
+                ),
+                Field("plate_chatter_per_s", F64, "1/s", "", "the same while on the plate"),
+                Field("stability_index_max", F64, "", "", "largest discrete stability index (< 2)"),
                 *_table2_fields(),
             ),
             doc="One row per controller and plate offset.",

@@ -21,10 +21,8 @@ starts from:
 A run stops (protective stop, not an error) when the contact force exceeds
 ``force_limit_n``. It diverges (:class:`SimulationError`) on a non-finite value,
 an admittance deviation beyond ``max_deviation_m``, a joint speed held at its
-limit for 5 steps in a row, or when the edge meets the plate and the sampled
-admittance cannot be stable against it: along the plate's normal n (in E),
-``Δt (k_plate + K_n) ≥ 2 D_n`` (the explicit update's step response then grows:
-the knife bounces off the plate with rising impacts).
+limit for 5 steps in a row, or when the contact's springs (tissue, pre-slip,
+plate) are too stiff for the sampled admittance (:func:`contact_rho`).
 """
 
 from __future__ import annotations
@@ -40,7 +38,7 @@ from cutpipe.sim.errors import SimulationError
 from cutpipe.sim.robot import Robot
 from cutpipe.sim.setup import Reference
 
-__all__ = ["Admittance", "RunTrace", "run_controller", "weighted_pinv"]
+__all__ = ["Admittance", "RunTrace", "contact_rho", "run_controller", "weighted_pinv"]
 
 Array = NDArray[np.float64]
 
@@ -71,6 +69,8 @@ class RunTrace:
     q_m : (n, 6) rad; p_m : (n, 3) m; quat_m : (n, 4) wxyz; pos_err_m, rot_err_rad : (n,)
     wrench : (n, 6) F_fb in E; force_world : (n, 3); plate_fn, length_m : (n,)
     limit_hit : (n,) bool; ik_err_m : (n,) |X_r − X_d|
+    rho : (n,) the stability index against the step's contact (:func:`contact_rho`;
+        0 without contact or admittance)
     stop : "" or the reason of a protective stop
     """
 
@@ -85,6 +85,7 @@ class RunTrace:
     plate_fn: Array
     length_m: Array
     limit_hit: NDArray[np.bool_]
+    rho: Array
     stop: str
 
 
@@ -139,6 +140,7 @@ def run_controller(
     c = contact.step(X_m.rotation, X_m.translation, dt)
     fb = c.wrench_flange
     q_rec, X_rec, ik_rec, c_rec, hit_rec = [qm.copy()], [X_m], [0.0], [c], [False]
+    rho_rec = [0.0]
     stop, saturated = "", 0
     for k in range(n - 1):
         pin.computeJointJacobians(model, data, qr)
@@ -183,8 +185,10 @@ def run_controller(
         fb = c.wrench_flange
         if not why and not (np.isfinite(qm).all() and np.isfinite(fb).all()):
             why = "a non-finite joint angle or wrench"
-        if not why and adm is not None and c.plate_fn > 0.0:
-            why = _plate_unstable(adm, X_m.rotation, contact.k, dt)
+        rho = 0.0
+        if not why and adm is not None and len(c.springs):
+            rho = contact_rho(adm, X_m, c.springs, dt)
+            why = _unstable(rho, c.springs)
         if why:
             t = ref.t[k + 1]
             raise SimulationError(f"{label}: diverged at step {k + 1} (t={t:.2f} s): {why}")
@@ -193,24 +197,57 @@ def run_controller(
         ik_rec.append(ik_err)
         c_rec.append(c)
         hit_rec.append(hit)
+        rho_rec.append(rho)
         fmag = float(np.sqrt(c.force_world @ c.force_world))
         if fmag > force_limit:
             t = ref.t[k + 1]
             stop = f"protective stop at step {k + 1} (t={t:.2f} s): contact force {fmag:.0f} N"
             break
-    return _trace(poses, q_rec, X_rec, ik_rec, c_rec, hit_rec, stop)
+    return _trace(poses, q_rec, X_rec, ik_rec, c_rec, hit_rec, rho_rec, stop)
 
 
-def _plate_unstable(adm: Admittance, R: Array, k: float, dt: float) -> str:
-    """Why the explicit admittance cannot hold the plate (``Δt (k + K) ≥ 2 D`` along its normal)."""
-    n = R[2]  # the plate's normal (W z) in E axes
-    K, D = float(adm.K[:3] @ n**2), float(adm.D[:3] @ n**2)
-    rho = dt * (k + K) / D
+def contact_rho(adm: Admittance, X: pin.SE3, springs: Array, dt: float) -> float:
+    """The explicit admittance's stability index against the contact's springs (stable: < 2).
+
+    Along one spring of stiffness k and damping c at a point of the tool, the
+    sampled update ``x ← x + Δt D⁻¹ (F − K x)`` with ``F = −k x − c (x − x_prev) / Δt``
+    is stable while ``Δt (k + K) m + 2 c m < 2`` (Jury), m the mobility of the
+    point along the spring, ``m = nᵀ D_t⁻¹ n + (r × n)ᵀ D_r⁻¹ (r × n)`` (n and
+    the lever r in E): a force at the edge's end rotates the tool too, so the
+    rotational damping adds to the translational one. For several springs,
+    ``Δt λ_max(D^-½ K_env D^-½) + 2 λ_max(D^-½ C_env D^-½) + Δt max_i K_i / D_i``.
+
+    Parameters
+    ----------
+    adm : Admittance
+    X : pin.SE3
+        The flange pose in W.
+    springs : array, shape (m, 8)
+        k, c, point (W), unit direction (W), as :class:`ContactStep` lists them.
+    dt : float
+    """
+    R, p = X.rotation, X.translation
+    n = springs[:, 5:8] @ R  # directions in E (rows)
+    r = (springs[:, 2:5] - p) @ R
+    a = np.hstack([n, np.cross(r, n)]) / np.sqrt(adm.D)  # D^-1/2 a_i, rows
+    gram = a @ a.T
+    rho = dt * float(np.max(adm.K / adm.D))
+    for col, scale in ((0, dt), (1, 2.0)):
+        w = np.sqrt(springs[:, col])
+        if w.any():
+            rho += scale * float(np.linalg.eigvalsh(w[:, None] * gram * w[None, :])[-1])
+    return rho
+
+
+def _unstable(rho: float, springs: Array) -> str:
+    """Why the sampled admittance cannot hold the contact (index ``rho``), or ""."""
     if rho < 2.0:
         return ""
+    ks = ", ".join(f"{k:.0f}" for k in springs[:, 0])
     return (
-        f"the edge meets the plate (k={k:.0f} N/m) where the 50 Hz admittance (K={K:.0f} N/m, "
-        f"D={D:.0f} N*s/m) is unstable: dt (k + K) / D = {rho:.1f} >= 2"
+        f"the contact's springs (k = {ks} N/m, plate damping {springs[:, 1].max():.0f} N*s/m) "
+        f"are too stiff for the 50 Hz admittance: stability index {rho:.2f} >= 2 "
+        "(dt (k + K) m + 2 c m, m the contact point's mobility under the damping D)"
     )
 
 
@@ -221,6 +258,7 @@ def _trace(
     ik: list[float],
     c: list[ContactStep],
     hit: list[bool],
+    rho: list[float],
     stop: str,
 ) -> RunTrace:
     err = [Xk.actInv(poses[k]) for k, Xk in enumerate(X)]
@@ -237,5 +275,6 @@ def _trace(
         plate_fn=np.array([ck.plate_fn for ck in c]),
         length_m=np.array([ck.length_m for ck in c]),
         limit_hit=np.array(hit, dtype=bool),
+        rho=np.array(rho),
         stop=stop,
     )

@@ -4,12 +4,22 @@
   at the flange origin: fx fy fz N, tx ty tz N·m) over the run.
 - Cut quality against the reference: the *expected* cut is the set of kerf
   bins the skill's own reference (followed exactly, plate at offset 0) cuts
-  through, to within ``through_tol_m`` of the plate. Cut length % = share of
-  those bins cut through in the run; cut depth % = the shallowest cut over
-  them relative to the block's height (Wu & Billard use the shallowest cut);
-  success = cut length 100 % and no protective stop.
+  through: where its edge comes within half of ``through_tol_m`` of the plate
+  (the ligament under the crack front at most δ_y + tol, :mod:`cutpipe.sim.contact`);
+  a run cuts a bin through within the whole ``through_tol_m`` (the other
+  half is left to the tracking error).
+  Cut length % = share of those bins cut through in the run; cut depth % =
+  the shallowest cut over them relative to a through cut (Wu & Billard use
+  the shallowest cut); success = cut length 100 % and no protective stop.
 - Peak contact force: the largest |F| of the contact (tissue + plate) in W;
   the plate's normal force separately.
+- Chatter: sign changes of the step-to-step change of fz (increments above
+  :data:`CHATTER_EPS_N`; smaller ones are skipped) per second of contact,
+  over the whole contact and over the steps on the plate; a smooth force
+  changes sign only at its extremes, a sampled loop ringing at its Nyquist
+  rate (25 Hz) gives up to 49 per second. With it, the largest stability
+  index of the admittance against the contact (:func:`contact_rho`; < 1: no
+  step-to-step ringing, < 2: stable; 0 for the position baseline).
 """
 
 from __future__ import annotations
@@ -22,9 +32,28 @@ from numpy.typing import NDArray
 from cutpipe.sim.contact import ContactModel
 from cutpipe.sim.controller import RunTrace
 
-__all__ = ["AXES", "run_figures"]
+__all__ = ["AXES", "CHATTER_EPS_N", "chatter_rate", "run_figures"]
 
 AXES = ("fx", "fy", "fz", "tx", "ty", "tz")
+
+#: Increments of fz up to this (N) do not count as a change of direction.
+CHATTER_EPS_N = 0.02
+
+
+def chatter_rate(f: NDArray[np.float64], on: NDArray[np.bool_], dt: float) -> float:
+    """Sign changes of ``Δf`` per second over the steps where ``on`` (see the module docstring)."""
+    d = np.diff(f)
+    both = on[1:] & on[:-1]
+    changes, last = 0, 0.0
+    for dk, ok in zip(d, both, strict=True):
+        if not ok:
+            last = 0.0
+        elif abs(dk) > CHATTER_EPS_N:
+            sign = 1.0 if dk > 0.0 else -1.0
+            changes += int(last != 0.0 and sign != last)
+            last = sign
+    seconds = float(on.sum()) * dt
+    return changes / seconds if seconds > 0.0 else 0.0
 
 
 def run_figures(
@@ -32,6 +61,7 @@ def run_figures(
     contact: ContactModel,
     expected: NDArray[np.bool_],
     through_tol: float,
+    dt: float,
 ) -> dict[str, Any]:
     """Figures of one run as plain JSON numbers (see the module docstring)."""
     out: dict[str, Any] = {}
@@ -44,14 +74,14 @@ def run_figures(
         )
     through = contact.through_cut(through_tol)
     n_exp = int(expected.sum())
-    height = contact.box.size[2]
-    depth = contact.box.z_top - contact.z_cut
+    depth = contact.depth_fraction(through_tol)
     if n_exp:
         length_pct = 100.0 * float(through[expected].sum()) / n_exp
-        depth_pct = 100.0 * min(1.0, float(depth[expected].min() + through_tol) / height)
+        depth_pct = 100.0 * float(depth[expected].min())
     else:
         length_pct, depth_pct = 0.0, 0.0
     fmag = np.linalg.norm(trace.force_world, axis=1)
+    fz = trace.wrench[:, 2]
     out.update(
         steps=len(trace.q_m),
         status="stopped" if trace.stop else "ok",
@@ -66,5 +96,8 @@ def run_figures(
         pos_err_rms_m=float(np.sqrt(np.mean(trace.pos_err_m**2))),
         rot_err_max_rad=float(trace.rot_err_rad.max()),
         ik_err_max_m=float(trace.ik_err_m.max()),
+        chatter_per_s=chatter_rate(fz, fmag > 0.0, dt),
+        plate_chatter_per_s=chatter_rate(fz, trace.plate_fn > 0.0, dt),
+        stability_index_max=float(trace.rho.max()),
     )
     return out

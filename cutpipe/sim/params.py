@@ -6,9 +6,11 @@
     robot = "ur5e"
     mu = 0.5                       # knife-tissue friction (Mu et al.: onion 0.477, potato 0.7)
     toughness_n_m = 100.0          # fracture toughness, J/m^2 = N/m of edge
+    tissue_yield_m = 0.004         # indentation at fracture (the press phase)
     tissue_size_m = [0.10, 0.05, 0.04]   # length along the cut, width, height
-    plate_stiffness_n_m = 3000.0
-    plate_damping_n_s_m = 20.0
+    plate_stiffness_n_m = 1200.0
+    plate_damping_n_s_m = 0.0
+    plate_shear_stiffness_n_m = 200.0   # the plate friction's pre-slip spring
 """
 
 from __future__ import annotations
@@ -52,6 +54,10 @@ class SimParams:
         Knife-tissue friction coefficient.
     toughness_n_m : float, N/m (J/m²)
         Fracture toughness: force per metre of edge advancing into uncut tissue.
+    tissue_yield_m : float, m
+        δ_y: how far the edge presses the tissue (elastically) before it
+        fractures, and the pre-slip travel along the edge before it slides;
+        the tissue's stiffness is G / δ_y per metre of edge in contact.
     tissue_size_m : (length, width, height), m
         The block along the cutting direction, across it, and its height.
     plate_stiffness_n_m, plate_damping_n_s_m : float
@@ -61,6 +67,11 @@ class SimParams:
         run's report gives the bound).
     plate_mu : float
         Friction of the edge sliding on the plate.
+    plate_shear_stiffness_n_m : float, N/m
+        The plate friction's pre-slip spring (in series with the slider of
+        strength ``plate_mu F_n``): soft enough for the 50 Hz admittance, at
+        the price of a pre-slip travel ``plate_mu F_n / k_t`` (see
+        :mod:`cutpipe.sim.plate`).
     knife_edge_m : ((x, y, z), (x, y, z)), m in E
         The edge as a segment in the flange frame (default: the sample set-up's
         blade along x_E, edge 0.10 m below the flange, through the contact point
@@ -72,7 +83,9 @@ class SimParams:
     max_deviation_m : float, m
         Divergence: admittance deviation |X_m − X_r| beyond this stops with an error.
     through_tol_m : float, m
-        A kerf bin within this of the plate counts as cut through.
+        A kerf bin counts as cut through where the edge came within this of
+        the plate (its ligament under the crack front at most
+        ``tissue_yield_m + through_tol_m``, see :mod:`cutpipe.sim.contact`).
     kerf_bin_m : float, m
         Resolution of the kerf profile along the cut.
     """
@@ -83,10 +96,12 @@ class SimParams:
     base_xyz_m: Vec3 | None = None
     mu: float = 0.5
     toughness_n_m: float = 100.0
+    tissue_yield_m: float = 0.004
     tissue_size_m: Vec3 = (0.10, 0.05, 0.04)
-    plate_stiffness_n_m: float = 3000.0
-    plate_damping_n_s_m: float = 20.0
+    plate_stiffness_n_m: float = 1200.0
+    plate_damping_n_s_m: float = 0.0
     plate_mu: float = 0.3
+    plate_shear_stiffness_n_m: float = 200.0
     knife_edge_m: tuple[Vec3, Vec3] = ((0.02, 0.0, 0.10), (0.14, 0.0, 0.10))
     drift_gain: float = 10.0
     force_limit_n: float = 300.0

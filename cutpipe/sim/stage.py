@@ -14,7 +14,7 @@ import pyarrow as pa
 
 from cutpipe.core.artifacts import Artifact, ArtifactData
 from cutpipe.sim.contact import ContactModel, TissueBox
-from cutpipe.sim.controller import Admittance, RunTrace, run_controller
+from cutpipe.sim.controller import Admittance, RunTrace, contact_rho, run_controller
 from cutpipe.sim.errors import SimulationError
 from cutpipe.sim.metrics import AXES, run_figures
 from cutpipe.sim.params import RATE_HZ, SimParams
@@ -34,15 +34,40 @@ def _contact(params: SimParams, box0: TissueBox, offset: float) -> ContactModel:
         params.plate_damping_n_s_m,
         params.plate_mu,
         params.kerf_bin_m,
+        params.tissue_yield_m,
+        params.plate_shear_stiffness_n_m,
     )
 
 
 def _expected_cut(ref: Reference, params: SimParams, box0: TissueBox) -> np.ndarray:
-    """Kerf bins the reference itself cuts through at offset 0."""
+    """Kerf bins the reference itself cuts through at offset 0, with half the tolerance.
+
+    The run is judged with the whole ``through_tol_m``: half of it is left to
+    the tracking error, so that a bin at the border of the expected cut does
+    not fail a run on a few micrometres.
+    """
     cm = _contact(params, box0, 0.0)
     for k in range(len(ref.t)):
         cm.step(ref.R_world_flange[k], ref.p_world[k], ref.dt)
-    return cm.through_cut(params.through_tol_m)
+    return cm.through_cut(0.5 * params.through_tol_m)
+
+
+def _plate_limits(ref: Reference, params: SimParams, adm: Admittance) -> tuple[float, float]:
+    """Plate stiffness at the edge's tip for stability index 2 and 1, N/m.
+
+    At the reference's deepest pose (where it meets the plate at offset 0),
+    the plate's spring alone (:func:`contact_rho`).
+    """
+    edges = np.einsum("nij,kj->nki", ref.R_world_flange, np.array(params.knife_edge_m))
+    edges = edges + ref.p_world[:, None]
+    k, i = np.unravel_index(int(np.argmin(edges[..., 2])), edges.shape[:2])
+    X, tip = ref.pose(int(k)), edges[k, i]
+    dt = 1.0 / RATE_HZ
+    row = np.array([[1.0, 0.0, *tip, 0.0, 0.0, 1.0]])
+    rho1 = contact_rho(adm, X, row, dt)
+    rho0 = dt * float(np.max(adm.K / adm.D))
+    slope = rho1 - rho0
+    return (2.0 - rho0) / slope, max(0.0, (1.0 - rho0) / slope)
 
 
 def _check_start(ref: Reference, params: SimParams, box0: TissueBox, where: str) -> None:
@@ -123,7 +148,7 @@ def simulate(
     a = skill.arrays("skill")
     adm = Admittance.from_skill(a["admittance_M"], a["admittance_K"], a["admittance_Gamma"])
     expected = _expected_cut(ref, params, box0)
-    k_max = float(np.min(2.0 * adm.D[:3] * RATE_HZ - adm.K[:3]))
+    k_max, k_ring = _plate_limits(ref, params, adm)
     warnings = []
     if "ivac" in params.controllers and params.plate_stiffness_n_m >= k_max:
         warnings.append(
@@ -146,7 +171,7 @@ def simulate(
                 params.max_deviation_m,
                 label,
             )
-            fig = run_figures(tr, cm, expected, params.through_tol_m)
+            fig = run_figures(tr, cm, expected, params.through_tol_m, ref.dt)
             runs.append({"controller": ctrl, "offset_m": off, **fig})
             traces.append(_columns(ctrl, off, ref, tr))
             u = -0.5 * box0.size[0] + (np.arange(cm.n_bins) + 0.5) * cm.du
@@ -176,6 +201,7 @@ def simulate(
         "knife_edge_m": [list(p) for p in params.knife_edge_m],
         "expected_cut_length_m": float(expected.sum()) * params.kerf_bin_m,
         "plate_stiffness_max_n_m": k_max,
+        "plate_stiffness_no_ringing_n_m": k_ring,
         "admittance": {"K": adm.K.tolist(), "D": adm.D.tolist()},
         "runs": runs,
         "warnings": warnings,

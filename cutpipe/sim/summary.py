@@ -24,6 +24,9 @@ RUN_KEYS = (
     "pos_err_max_m",
     "pos_err_rms_m",
     "rot_err_max_rad",
+    "chatter_per_s",
+    "plate_chatter_per_s",
+    "stability_index_max",
     "stop_reason",
 )
 
@@ -43,7 +46,8 @@ def summarize(art: Artifact) -> dict[str, Any]:
     Returns
     -------
     dict
-        ``robot``, ``rate_hz``, ``plate_z0_m``, ``plate_stiffness_max_n_m``,
+        ``robot``, ``rate_hz``, ``plate_z0_m``, ``plate_stiffness_max_n_m`` and
+        ``plate_stiffness_no_ringing_n_m`` (stability index 2 and 1 at the tip),
         ``controllers``, ``plate_offsets_m``; ``runs`` (one dict per controller
         and offset: :data:`RUN_KEYS`); ``table2`` (controller → axis →
         ``max``/``min``/``mean`` lists over the offsets: the paper's Table 2);
@@ -73,6 +77,7 @@ def summarize(art: Artifact) -> dict[str, Any]:
         "rate_hz": rep["rate_hz"],
         "plate_z0_m": rep["plate_z0_m"],
         "plate_stiffness_max_n_m": rep["plate_stiffness_max_n_m"],
+        "plate_stiffness_no_ringing_n_m": rep.get("plate_stiffness_no_ringing_n_m"),
         "controllers": ctrls,
         "plate_offsets_m": offsets,
         "runs": [

@@ -17,7 +17,7 @@ def log_simulation(rec: rr.RecordingStream, art: Artifact, root: str) -> rrb.Con
     runs = simulation_runs(art)
     controllers = sorted({r.controller for r in runs})
     for r in runs:
-        name = f"{r.offset_m * 1e3:+.0f}mm"
+        name = f"{r.offset_m * 1e3:.0f}mm"  # no "+": rerun would escape it in the path
         send_scalars(rec, f"{root}/{r.controller}/fz/{name}", r.t, r.wrench[:, 2], (r.label,))
         err_mm = 1e3 * ((r.x - r.x_d) ** 2).sum(axis=1) ** 0.5
         send_scalars(rec, f"{root}/{r.controller}/track/{name}", r.t, err_mm, (r.label,))

@@ -39,7 +39,7 @@ def test_a_rerun_of_an_unchanged_pipeline_does_no_work(
 ) -> None:
     first = _run(small_pipeline, tmp_path / "store", "--stamp", str(tmp_path / "s.done"))
     stages = [r["stage"] for r in first["runs"]]
-    assert stages == ["ingest"] * 4 + ["calibrate", "align", "fit"]
+    assert stages == ["ingest"] * 4 + ["calibrate", "align", "fit", "simulate"]
     assert not any(r["skipped"] for r in first["runs"])
     second = _run(small_pipeline, tmp_path / "store")
     assert all(r["skipped"] for r in second["runs"])
@@ -57,7 +57,7 @@ def test_a_scenario_fit_override_refits_only(small_pipeline: Path, tmp_path: Pat
         small_pipeline.read_text().replace('"small"', '"k3"') + "[scenario.fit]\ncomponents = 3\n"
     )
     runs = _run(other, store)["runs"]
-    assert [r["stage"] for r in runs if not r["skipped"]] == ["fit"]
+    assert [r["stage"] for r in runs if not r["skipped"]] == ["fit", "simulate"]
 
 
 def test_two_parallel_jobs_leave_a_consistent_store(small_pipeline: Path, tmp_path: Path) -> None:

@@ -10,12 +10,19 @@ from cutpipe.core.artifacts import Artifact
 from cutpipe.core.schemas import KINDS
 from cutpipe.report import PAGES, write_report
 
-KINDS_BUILT = ("recording", "calibration_recording", "calibration", "demo", "aligned_set", "skill")
+KINDS_BUILT = (
+    "recording",
+    "calibration_recording",
+    "calibration",
+    "demo",
+    "aligned_set",
+    "skill",
+    "simulation",
+)
 
 
 def test_every_kind_has_a_page() -> None:
-    # The kinds of the issue; "simulation" (cutpipe.sim) has no view yet.
-    assert set(PAGES) >= set(KINDS) - {"simulation"}
+    assert set(PAGES) >= set(KINDS)
 
 
 @pytest.mark.parametrize("name", KINDS_BUILT)

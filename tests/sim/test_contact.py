@@ -1,4 +1,9 @@
-"""The contact model against hand-computed cases."""
+"""The contact model against hand-computed cases.
+
+Block 0.10 x 0.05 x 0.04 m on a plate at z = 0; a horizontal edge of length
+L = 0.06 m along x, 0.1 m below the flange; δ_y = 4 mm, so the tissue is a
+spring of G/δ_y per metre of edge up to G per metre.
+"""
 
 from __future__ import annotations
 
@@ -7,19 +12,30 @@ import pytest
 
 from cutpipe.sim.contact import ContactModel, TissueBox, clip_segment
 
-G, MU, K, C = 200.0, 0.5, 3000.0, 50.0
+G, MU, K, C, KT = 200.0, 0.5, 3000.0, 50.0, 400.0
+DY = 0.004
 L = 0.06
 EYE = np.eye(3)
 
 
-def _model(edge: np.ndarray, centre: tuple[float, float] = (0.0, 0.0)) -> ContactModel:
+def _model(
+    edge: np.ndarray, centre: tuple[float, float] = (0.0, 0.0), plate_mu: float = 0.0
+) -> ContactModel:
     box = TissueBox(np.array(centre), np.array([1.0, 0.0]), (0.10, 0.05, 0.04), 0.0)
-    return ContactModel(edge, box, G, MU, K, C, plate_mu=0.0, bin_m=1e-4)
+    return ContactModel(edge, box, G, MU, K, C, plate_mu, 1e-4, DY, KT)
 
 
 def _edge(dy: float = 0.01) -> np.ndarray:
     """A horizontal edge of length L along x_E, 0.1 m below the flange, dy beside it."""
     return np.array([[-L / 2, dy, -0.10], [L / 2, dy, -0.10]])
+
+
+def _pressed(z_flange: float = 0.12) -> ContactModel:
+    """The edge put on the top face, then pressed down to ``z_flange - 0.1``."""
+    cm = _model(_edge())
+    cm.step(EYE, np.array([0.0, 0.0, 0.14]), 0.02)
+    cm.step(EYE, np.array([0.0, 0.0, z_flange]), 0.02)
+    return cm
 
 
 def test_clip_segment_keeps_the_part_inside_the_box() -> None:
@@ -29,36 +45,72 @@ def test_clip_segment_keeps_the_part_inside_the_box() -> None:
     assert clip_segment(np.array([-2.0, 2.0, 0.0]), np.array([2.0, 2.0, 0.0]), lo, hi) is None
 
 
-def test_pressing_an_edge_into_fresh_tissue_meets_toughness_times_length() -> None:
+def test_a_shallow_press_is_elastic() -> None:
     cm = _model(_edge())
     above = cm.step(EYE, np.array([0.0, 0.0, 0.14]), 0.02)  # edge on the top face
     assert np.allclose(above.force_world, 0.0)
-    c = cm.step(EYE, np.array([0.0, 0.0, 0.12]), 0.02)  # 20 mm down into fresh tissue
-    assert c.new_area_m2 == pytest.approx(L * 0.02, rel=1e-3)
+    c = cm.step(EYE, np.array([0.0, 0.0, 0.139]), 0.02)  # 1 mm in: (G / dy) * 1 mm * L
+    assert c.force_world == pytest.approx([0.0, 0.0, G * L * 0.001 / DY], rel=1e-6, abs=1e-9)
+    assert c.new_area_m2 == 0.0
+    assert c.springs[0, 0] == pytest.approx(G / DY * L, rel=1e-3)  # elastic: a spring
+    back = cm.step(EYE, np.array([0.0, 0.0, 0.14]), 0.02)  # and back: no damage left
+    assert np.allclose(back.force_world, 0.0)
+    assert (cm.z_cut == 0.04).all()
+
+
+def test_pressing_an_edge_into_fresh_tissue_meets_toughness_times_length() -> None:
+    cm = _pressed()  # 20 mm down into fresh tissue
+    c = cm.step(EYE, np.array([0.0, 0.0, 0.12]), 0.02)
     assert c.force_world == pytest.approx([0.0, 0.0, G * L], rel=1e-3, abs=1e-9)
     # the force acts on the edge (0.01 m beside and 0.1 m below the flange): tau = r x f
     assert c.wrench_flange[3:] == pytest.approx([0.01 * G * L, 0.0, 0.0], rel=1e-3, abs=1e-9)
     assert c.length_m == pytest.approx(L)
+    cm2 = _model(_edge())
+    cm2.step(EYE, np.array([0.0, 0.0, 0.14]), 0.02)
+    first = cm2.step(EYE, np.array([0.0, 0.0, 0.12]), 0.02)
+    assert first.new_area_m2 == pytest.approx(L * (0.02 - DY), rel=1e-3)  # crack dy above
+    assert not (np.abs(first.springs[:, 7]) > 0.99).any()  # yielding: no normal spring
 
 
-def test_slicing_along_the_edge_meets_toughness_times_depth_plus_friction() -> None:
-    cm = _model(_edge())
-    cm.step(EYE, np.array([0.0, 0.0, 0.14]), 0.02)
-    cm.step(EYE, np.array([0.0, 0.0, 0.12]), 0.02)  # pressed in: depth d = 0.02
-    c = cm.step(EYE, np.array([0.005, 0.0, 0.12]), 0.02)  # 5 mm along the edge
-    d = 0.02
-    assert c.new_area_m2 == pytest.approx(0.005 * d, rel=0.03)
-    assert c.force_world[0] == pytest.approx(-(1.0 + MU) * G * d, rel=0.03)
-    assert c.force_world[1:] == pytest.approx([0.0, 0.0], abs=1e-9)
-
-
-def test_moving_back_in_the_kerf_meets_no_force() -> None:
-    cm = _model(_edge())
-    for x, z in ((0.0, 0.14), (0.0, 0.12), (0.005, 0.12)):
-        cm.step(EYE, np.array([x, 0.0, z]), 0.02)
-    c = cm.step(EYE, np.array([0.0, 0.0, 0.12]), 0.02)
+def test_lifting_unloads_the_tissue_elastically() -> None:
+    cm = _pressed()  # crack front at 0.024, the edge at 0.020
+    c = cm.step(EYE, np.array([0.0, 0.0, 0.122]), 0.02)  # 2 mm up: half the indentation
+    assert c.force_world == pytest.approx([0.0, 0.0, G * L / 2], rel=1e-3, abs=1e-9)
     assert c.new_area_m2 == 0.0
-    assert np.allclose(c.force_world, 0.0)
+    assert cm.step(EYE, np.array([0.0, 0.0, 0.1245]), 0.02).tissue_fn == 0.0
+
+
+def test_slicing_along_the_edge_meets_friction_plus_toughness_times_front_depth() -> None:
+    cm = _pressed()  # edge 20 mm below the top, crack front 16 mm below it
+    c = cm.step(EYE, np.array([0.005, 0.0, 0.12]), 0.02)  # 5 mm along: past the pre-slip
+    d = 0.04 - 0.02 - DY  # the crack front ahead of the leading end, less dy
+    assert c.new_area_m2 == pytest.approx(0.005 * d, rel=0.03)
+    assert c.tissue_fn == pytest.approx(G * L, rel=1e-3)
+    assert c.force_world[0] == pytest.approx(-(MU * G * L + G * d), rel=0.02)
+    assert c.force_world[1] == pytest.approx(0.0, abs=1e-9)
+
+
+def test_a_small_slide_stays_on_the_pre_slip_spring() -> None:
+    cm = _pressed()
+    c = cm.step(EYE, np.array([0.001, 0.0, 0.12]), 0.02)  # 1 mm along: a quarter of dy
+    d = 0.04 - 0.02 - DY
+    assert c.force_world[0] == pytest.approx(-(MU * G * L + G * d) / 4, rel=0.03)
+    along = c.springs[np.abs(c.springs[:, 5]) > 0.99]
+    assert along[0, 0] == pytest.approx((MU * G * L + G * d) / DY, rel=0.03)
+
+
+def test_moving_back_in_the_kerf_meets_only_friction() -> None:
+    cm = _pressed()
+    cm.step(EYE, np.array([0.010, 0.0, 0.12]), 0.02)  # 10 mm along, pre-slip saturated at +dy
+    c = cm.step(EYE, np.array([0.005, 0.0, 0.12]), 0.02)  # 5 mm back: to -1 mm of pre-slip
+    assert c.new_area_m2 == 0.0  # behind the edge the crack front is at the edge's dy
+    assert c.tissue_fn == pytest.approx(G * L, rel=1e-3)  # the kerf floor stays loaded
+    # the trailing end is 5 mm (> dy) inside the kerf: no crack front ahead of it
+    assert c.force_world[0] == pytest.approx(MU * G * L * 0.001 / DY, rel=0.03)
+    # back at the start, the trailing end meets the uncut tissue again: the front adds
+    c = cm.step(EYE, np.array([0.0, 0.0, 0.12]), 0.02)
+    d = 0.04 - 0.02 - DY
+    assert c.force_world[0] == pytest.approx(MU * G * L + G * d, rel=0.03)
 
 
 def test_the_plate_is_a_spring_damper_on_the_edge_tip() -> None:
@@ -74,11 +126,32 @@ def test_the_plate_is_a_spring_damper_on_the_edge_tip() -> None:
     assert cm.step(EYE, p + [0.0, 0.0, 0.01], 0.02).plate_fn == 0.0
 
 
-def test_the_kerf_marks_a_through_cut_down_to_the_plate() -> None:
+def test_plate_friction_is_a_pre_slip_spring_then_coulomb() -> None:
+    tilted = np.array([[-L / 2, 0.0, -0.10], [L / 2, 0.0, -0.09]])
+    cm = _model(tilted, centre=(1.0, 1.0), plate_mu=0.5)
+    p = np.array([L / 2, 0.0, 0.10 - 0.004])  # tip 4 mm in: F_n = 12 N, slider 6 N
+    assert cm.step(EYE, p, 0.02).force_world[:2] == pytest.approx([0.0, 0.0])
+    c = cm.step(EYE, p + [0.002, 0.0, 0.0], 0.02)  # 2 mm along x: -k_t * 2 mm = -0.8 N
+    assert c.force_world == pytest.approx([-KT * 0.002, 0.0, K * 0.004])
+    assert len(c.springs) == 3  # normal and the two tangential springs (sticking)
+    c = cm.step(EYE, p + [0.05, 0.0, 0.0], 0.02)  # 48 mm more: slides at mu F_n
+    assert c.force_world == pytest.approx([-0.5 * K * 0.004, 0.0, K * 0.004])
+    c = cm.step(EYE, p + [0.049, 0.0, 0.0], 0.02)  # 1 mm back: the spring unloads
+    assert c.force_world[0] == pytest.approx(-0.5 * K * 0.004 + KT * 0.001)
+
+
+def test_the_kerf_marks_a_through_cut_where_the_edge_reaches_the_plate() -> None:
     cm = _model(_edge())
     cm.step(EYE, np.array([0.0, 0.0, 0.14]), 0.02)
-    cm.step(EYE, np.array([0.0, 0.0, 0.0995]), 0.02)  # edge 0.5 mm above the plate
-    through = cm.through_cut(0.001)
+    cm.step(EYE, np.array([0.0, 0.0, 0.1005]), 0.02)  # edge 0.5 mm above the plate
+    through = cm.through_cut(0.001)  # ligament 4.5 mm <= dy + 1 mm
     u = -0.05 + (np.arange(cm.n_bins) + 0.5) * cm.du
-    assert through[np.abs(u) < L / 2 - 2e-4].all()
+    inside = np.abs(u) < L / 2 - 2e-4
+    assert through[inside].all()
     assert not through[np.abs(u) > L / 2 + 2e-4].any()
+    assert cm.depth_fraction(0.001)[inside] == pytest.approx(1.0)
+    assert not cm.through_cut(0.0001)[inside].any()  # ligament 4.5 mm > dy + 0.1 mm
+    shallow = _pressed()  # crack front 24 mm above the plate
+    assert not shallow.through_cut(0.001).any()
+    frac = shallow.depth_fraction(0.001)[inside]
+    assert frac == pytest.approx((0.04 - 0.024) / (0.04 - DY - 0.001))

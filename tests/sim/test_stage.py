@@ -41,14 +41,29 @@ def test_simulation_artifact_has_every_run_and_no_nan(sim: Artifact) -> None:
 
 def test_ivac_bounds_the_peak_force_where_the_position_baseline_grows(sim: Artifact) -> None:
     s = summarize(sim)
-    peaks = s["peak_force_n"]
-    assert peaks["position"][-1] > 2.0 * peaks["ivac"][-1]
+    peaks = s["peak_force_n"]  # offsets -0.01, 0, +0.01, +0.02
+    # the rise from offset 0 to +0.02 (the cutting force itself is the same for both)
+    rise = {c: v[-1] - v[1] for c, v in peaks.items()}
+    assert rise["position"] > 2.5 * rise["ivac"]
     g = s["peak_force_growth_n_per_m"]
-    assert g["position"] > 2.0 * g["ivac"]
+    assert g["position"] > 2.5 * g["ivac"]
     by = {(r["controller"], r["offset_m"]): r for r in s["runs"]}
+    plate = by[("position", 0.02)]["peak_plate_force_n"]
+    assert plate == pytest.approx(0.02 * 1200.0, rel=0.05)  # the plate's k times the offset
+    assert by[("ivac", 0.02)]["peak_plate_force_n"] < 0.6 * plate
     assert by[("position", 0.0)]["cut_length_pct"] == pytest.approx(100.0)
     assert by[("position", -0.01)]["cut_length_pct"] < 100.0  # plate too low: not through
     assert set(s["table2"]["ivac"]) == {"fx", "fy", "fz", "tx", "ty", "tz"}
+
+
+def test_ivac_does_not_chatter_on_the_default_tissue_and_plate(sim: Artifact) -> None:
+    """Sign changes of delta-fz per second of contact: up to 49 for a loop ringing at 25 Hz."""
+    ivac = [r for r in summarize(sim)["runs"] if r["controller"] == "ivac"]
+    assert any(r["plate_chatter_per_s"] > 0.0 for r in ivac)  # the plate is met
+    for r in ivac:
+        assert r["chatter_per_s"] < 3.0, r
+        assert r["plate_chatter_per_s"] < 3.0, r
+        assert r["stability_index_max"] < 1.5, r
 
 
 def test_rerun_reuses_the_simulation(sim: Artifact, sim_skill: Artifact) -> None:
@@ -61,7 +76,7 @@ def test_rerun_reuses_the_simulation(sim: Artifact, sim_skill: Artifact) -> None
 def test_simulate_refuses_a_plate_above_the_start_pose(tmp_path: Path, sim_skill: Artifact) -> None:
     with pytest.raises(SimulationError, match=r"plate offset \+0\.300 m puts the plate at z="):
         run_simulate(Store(tmp_path), sim_skill.path, Config(), offsets="0.3")
-    assert not any(tmp_path.iterdir())
+    assert not list(Store(tmp_path).artifact_paths())  # the store's lock file aside
 
 
 def test_simulate_refuses_an_unreachable_workspace(tmp_path: Path, sim_skill: Artifact) -> None:

@@ -13,6 +13,7 @@ from cutpipe.core.artifacts import Artifact, Store
 from cutpipe.core.config import Config
 from cutpipe.ingest.run import run_ingest
 from cutpipe.learn.run import run_fit
+from cutpipe.sim.run import run_simulate
 from cutpipe.pipeline import load_pipeline
 from cutpipe.synth import CalibrationParams, DemoParams, generate_calibration, generate_demos
 
@@ -49,6 +50,7 @@ def build_store(pipeline: Path, store: Store) -> dict[str, Artifact]:
     cal, _ = run_calibrate(store, rec.path, cfg)
     demos, aligned = run_align(store, list(pipe.scenarios[0].demos), cal.path, cfg)
     skill, _ = run_fit(store, aligned.path, cfg)
+    sim, _ = run_simulate(store, skill.path, cfg, offsets="0:0.02:0.02")
     demo_rec, _ = run_ingest(store, pipe.scenarios[0].demos[0], cfg)
     return {
         "recording": demo_rec,
@@ -57,6 +59,7 @@ def build_store(pipeline: Path, store: Store) -> dict[str, Artifact]:
         "demo": demos[0],
         "aligned_set": aligned,
         "skill": skill,
+        "simulation": sim,
     }
 
 

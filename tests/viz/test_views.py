@@ -22,6 +22,7 @@ EXPECTED = {
     "demo": ["/world/flange", "/world/cam1_estimate", "/position/z/cam2", "/wrench/force"],
     "aligned_set": ["/after/z/", "/before/fz/", "/paths/", "/world/"],
     "skill": ["/fig3_gmm/components", "/fig3_gmm/gmr", "/fig6/fz/reference", "/world/dmp_rollout"],
+    "simulation": ["/ivac/fz/0mm", "/position/fz/20mm", "/ivac/track/"],
 }
 
 
@@ -32,8 +33,7 @@ def entities(path: Path) -> list[str]:
 
 
 def test_every_kind_has_a_view() -> None:
-    # The kinds of the issue; "simulation" (cutpipe.sim) has no view yet.
-    assert set(VIEWS) >= set(KINDS) - {"simulation"}
+    assert set(VIEWS) >= set(KINDS)
 
 
 @pytest.mark.parametrize("name", sorted(EXPECTED))
