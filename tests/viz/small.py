@@ -13,8 +13,8 @@ from cutpipe.core.artifacts import Artifact, Store
 from cutpipe.core.config import Config
 from cutpipe.ingest.run import run_ingest
 from cutpipe.learn.run import run_fit
-from cutpipe.sim.run import run_simulate
 from cutpipe.pipeline import load_pipeline
+from cutpipe.sim.run import run_simulate
 from cutpipe.synth import CalibrationParams, DemoParams, generate_calibration, generate_demos
 
 SEED = 3
