@@ -25,8 +25,9 @@ def align(
     as_json: JsonOpt = False,
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress bar.")] = False,
 ) -> None:
-    """Fuse the tool pose, compensate the wrench and DTW-align the demos of one scenario:
-    one `demo` artifact per demo and one `aligned_set`.
+    """Fuse the tool pose, compensate the wrench and DTW-align the demos of one scenario.
+
+    Writes one `demo` artifact per demo and one `aligned_set`.
 
     Example:
 

@@ -32,8 +32,10 @@ def calibrate(
     as_json: JsonOpt = False,
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress bar.")] = False,
 ) -> None:
-    """Calibrate both cameras and the marker (eye-to-hand) and the F/T sensor's bias and
-    tool load (gravity identification) from a calibration session.
+    """Calibrate the cameras, the marker and the F/T sensor from a calibration session.
+
+    Eye-to-hand calibration of both cameras and the marker mount, and the
+    sensor's bias and tool load (gravity identification).
 
     Example:
 

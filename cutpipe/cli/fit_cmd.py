@@ -39,8 +39,10 @@ def fit(
     as_json: JsonOpt = False,
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress bar.")] = False,
 ) -> None:
-    """Learn a skill (PCA latent model, GMM-GMR reference, quaternion DMP, feed-forward
-    wrench, admittance gains) from the aligned demos of one scenario.
+    """Learn a skill from the aligned demos of one scenario.
+
+    PCA latent model, GMM-GMR reference, quaternion DMP, feed-forward wrench
+    and admittance gains, in one `skill` artifact.
 
     Example:
 

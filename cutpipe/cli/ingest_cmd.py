@@ -22,8 +22,10 @@ def ingest(
     as_json: JsonOpt = False,
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress bar.")] = False,
 ) -> None:
-    """Read a recording into a `recording` artifact: wrench, flange pose, joint states,
-    camera intrinsics, and the ArUco marker pose in every image.
+    """Read a recording (MCAP, ROS 1 bag, ROS 2 bag) into a `recording` artifact.
+
+    Wrench, flange pose, joint states, camera intrinsics, and the ArUco
+    marker pose in every image.
 
     Example:
 

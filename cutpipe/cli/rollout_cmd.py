@@ -30,8 +30,9 @@ def rollout(
         typer.Option("--goal", help="Goal position X Y Z in the world, m (default: learned)."),
     ] = None,
 ) -> None:
-    """Roll a skill's DMP out: pose and feed-forward wrench over time, as a Parquet table
-    (t s; x y z m in W; qw qx qy qz; fx fy fz N, tx ty tz N*m in E).
+    """Roll a skill's DMP out into a Parquet table of pose and feed-forward wrench.
+
+    Columns: t s; x y z m in W; qw qx qy qz; fx fy fz N, tx ty tz N*m in E.
 
     Example:
 

@@ -35,9 +35,12 @@ def simulate(
     as_json: JsonOpt = False,
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress bar.")] = False,
 ) -> None:
-    """Execute a skill on a simulated arm cutting a simulated block on a rigid plate, with the
-    inverse-velocity admittance controller (IVAC, 50 Hz) and the position baseline, one run
-    per plate offset: wrench max/min/mean per axis, cut length and depth, peak force.
+    """Check a skill in simulation before it touches a robot.
+
+    A simulated arm cuts a simulated block on a rigid plate, with the
+    inverse-velocity admittance controller (IVAC, 50 Hz) and the position
+    baseline, one run per plate offset: wrench max/min/mean per axis, cut
+    length and depth, peak force.
 
     Example:
 
