@@ -2,7 +2,20 @@
 
 import pytest
 
-COMMANDS = ["ingest", "inspect", "run", "synth calibration", "synth demos"]
+COMMANDS = [
+    "ingest",
+    "calibrate",
+    "align",
+    "fit",
+    "rollout",
+    "simulate",
+    "view",
+    "report",
+    "inspect",
+    "run",
+    "synth calibration",
+    "synth demos",
+]
 
 
 @pytest.mark.parametrize("command", COMMANDS)
