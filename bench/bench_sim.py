@@ -1,6 +1,6 @@
 """Benchmark of ``cutpipe simulate``: loop rate on one core and the Table-2 result.
 
-    .venv/bin/python bench/bench_sim.py SKILL_DIR
+    .venv/bin/python bench/bench_sim.py [SKILL_DIR]     # default: the newest skill in out/store
 
 Prints the simulated control steps per second of each controller (target:
 >= 2500, i.e. 50x real time at 50 Hz) and, per plate offset and controller,
@@ -94,4 +94,10 @@ def main(skill_dir: Path) -> None:
 
 
 if __name__ == "__main__":
-    main(Path(sys.argv[1]))
+    if len(sys.argv) > 1:
+        main(Path(sys.argv[1]))
+    else:  # the sample skill that `make run` leaves in out/store
+        skills = sorted(Path("out/store").glob("skill-*"), key=lambda p: p.stat().st_mtime)
+        if not skills:
+            sys.exit("bench_sim: no skill given and none in out/store: run `make run` first")
+        main(skills[-1])

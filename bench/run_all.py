@@ -1,4 +1,7 @@
-"""Run every benchmark in bench/ in turn (``make bench``); each prints its own figures."""
+"""Run every benchmark in bench/ in turn, with its defaults (``make bench``, after ``make run``).
+
+Each prints its own figures and the baseline it is compared with, measured in the same run.
+"""
 
 from __future__ import annotations
 
@@ -15,7 +18,7 @@ def main() -> int:
     for script in sorted(HERE.glob("bench_*.py")):
         print(f"\n=== {script.name} ===", flush=True)
         t0 = time.perf_counter()
-        code = subprocess.call([sys.executable, str(script), *sys.argv[1:]])
+        code = subprocess.call([sys.executable, str(script)])
         print(f"--- {script.name}: exit {code}, {time.perf_counter() - t0:.1f} s", flush=True)
         if code:
             failed.append(script.name)
