@@ -14,21 +14,11 @@ from cutpipe.learn.demos import demo_set_from_table
 from cutpipe.learn.dmp import PhaseDMP, phase
 from cutpipe.learn.model import fit_latent_reference
 from cutpipe.learn.params import FitParams
-from cutpipe.learn.quality import latent_quality
+from cutpipe.learn.quality import QUALITY_SCALARS, latent_quality
 from cutpipe.learn.quat import quat_angle
 from cutpipe.learn.skill import skill_arrays
 
 __all__ = ["calibration_hash", "fit"]
-
-_SCALARS = (
-    "explained_ratio",
-    "pe_avg_m",
-    "oe_avg_rad",
-    "pca_recon_m",
-    "pca_recon_rad",
-    "gmr_vs_mean_m",
-    "gmr_vs_mean_rad",
-)
 
 
 def calibration_hash(aligned: Artifact) -> str | None:
@@ -90,7 +80,7 @@ def fit(aligned: Artifact, params: FitParams) -> ArtifactData:
     rmse_m = float(np.sqrt(np.mean(np.sum((x_roll - x_ref) ** 2, axis=1))))
     rmse_rad = float(np.sqrt(np.mean(quat_angle(q_roll, q_ref) ** 2)))
     goal_m = float(np.linalg.norm(x_roll[-1] - dmp.x_goal_))
-    scalars: dict[str, float] = {k: float(quality[k]) for k in _SCALARS}
+    scalars: dict[str, float] = {k: float(quality[k]) for k in QUALITY_SCALARS}
     scalars.update(rollout_rmse_m=rmse_m, rollout_rmse_rad=rmse_rad, goal_error_m=goal_m)
     ref = {"t": t_ref - t_ref[0], "s": phase(t_ref - t_ref[0], dmp.tau_), "x": x_ref}
     ref.update(q=q_ref, f=f_ref)

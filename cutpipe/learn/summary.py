@@ -6,19 +6,14 @@ from typing import Any
 
 from cutpipe.core.artifacts import Artifact
 from cutpipe.core.errors import ArtifactError
+from cutpipe.learn.quality import QUALITY_SCALARS
 
 __all__ = ["SUMMARY_KEYS", "summarize"]
 
 #: The keys of the summary, as the issue names them.
 SUMMARY_KEYS = (
     "latent_dim",
-    "explained_ratio",
-    "pe_avg_m",
-    "oe_avg_rad",
-    "pca_recon_m",
-    "pca_recon_rad",
-    "gmr_vs_mean_m",
-    "gmr_vs_mean_rad",
+    *QUALITY_SCALARS,
     "n_components",
     "n_basis",
     "tau_s",
@@ -42,7 +37,7 @@ def summarize(art: Artifact) -> dict[str, Any]:
         raise ArtifactError(f"{art.path}: expected a skill artifact, got {art.kind}")
     report = art.report
     q, dmp = report["quality"], report["dmp"]
-    out: dict[str, Any] = {k: q[k] for k in SUMMARY_KEYS[:9]}
+    out: dict[str, Any] = {k: q[k] for k in ("latent_dim", *QUALITY_SCALARS, "n_components")}
     out.update(
         n_basis=dmp["n_basis"],
         tau_s=dmp["tau_s"],
@@ -50,7 +45,7 @@ def summarize(art: Artifact) -> dict[str, Any]:
         rollout_rmse_rad=dmp["rollout_rmse_rad"],
         goal_error_m=dmp["goal_error_m"],
     )
-    out["quality_1d"] = {k: report["quality_1d"][k] for k in SUMMARY_KEYS[:8]}
+    out["quality_1d"] = {k: report["quality_1d"][k] for k in ("latent_dim", *QUALITY_SCALARS)}
     out["constant_features"] = q["constant_features"]
     out["warnings"] = report.get("warnings", [])
     return out
