@@ -7,6 +7,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Annotated, Any
 
+import pyarrow.parquet as pq
 import typer
 
 from cutpipe.calibrate.summary import summarize as calibration_summary
@@ -29,6 +30,17 @@ def _recording_summary(path: Path) -> dict[str, Any]:
         }
 
 
+def _rows(art: Artifact) -> dict[str, int]:
+    """Rows per table, from the manifest or, for another program's artifact, the files."""
+    if "tables" in art.manifest:
+        return {name: int(t["rows"]) for name, t in art.manifest["tables"].items()}
+    return {
+        t.name: pq.ParquetFile(art.path / f"{t.name}.parquet").metadata.num_rows
+        for t in art.spec.tables
+        if art.has_table(t.name)
+    }
+
+
 #: Kind-specific figures, merged into the summary at the top level.
 SUMMARIES: dict[str, Callable[[Artifact], dict[str, Any]]] = {
     "calibration": calibration_summary,
@@ -45,13 +57,14 @@ def _artifact_summary(path: Path) -> dict[str, Any]:
         "kind": m["kind"],
         "path": str(art.path),
         "schema_version": m["schema_version"],
-        "cutpipe_version": m["cutpipe_version"],
-        "created": m["created"],
-        "key": m["key"],
-        "content_hash": m["content_hash"],
-        "inputs": m["inputs"],
-        "tables": {name: t["rows"] for name, t in m["tables"].items()},
-        "report": m["report"],
+        # an artifact written by another program may carry only kind and schema version
+        "cutpipe_version": m.get("cutpipe_version", "unknown"),
+        "created": m.get("created", "unknown"),
+        "key": m.get("key", ""),
+        "content_hash": art.content_hash,
+        "inputs": m.get("inputs", {}),
+        "tables": _rows(art),
+        "report": m.get("report", {}),
     }
 
 

@@ -262,7 +262,23 @@ def open_artifact(path: Path, kind: str | Collection[str] | None = None) -> Arti
             raise ArtifactError(f"{path}: data file {name} listed in the manifest is missing")
         if hash_path(f) != digest:
             raise ArtifactError(f"{f}: content does not match its manifest hash (modified?)")
+    if "content_hash" not in manifest:
+        # Written by another program that gave only kind and schema version: hash what is here.
+        manifest["content_hash"] = _content_hash(_data_file_hashes(path))
     return Artifact(path, manifest, spec)
+
+
+def _data_file_hashes(folder: Path) -> dict[str, str]:
+    """sha256 of every data file of an artifact folder (``*.parquet``, ``*.npz``), by name."""
+    return {
+        p.name: hash_path(p)
+        for p in sorted(folder.iterdir())
+        if p.is_file() and p.suffix in (".parquet", ".npz")
+    }
+
+
+def _content_hash(files: Mapping[str, str]) -> str:
+    return hashlib.sha256(canonical_json(dict(files)).encode()).hexdigest()
 
 
 class Store:
@@ -363,8 +379,8 @@ class Store:
                 _write_npz(arrays, tmp / f"{name}.npz")
                 check_arrays(arrays, spec, name, f"{data.kind} npz {name!r}")
                 npz[name] = [a.describe() for a in spec.npz_spec(name).arrays if a.name in arrays]
-            files = {p.name: hash_path(p) for p in sorted(tmp.iterdir())}
-            content = hashlib.sha256(canonical_json(files).encode()).hexdigest()
+            files = _data_file_hashes(tmp)
+            content = _content_hash(files)
             manifest = {
                 "kind": data.kind,
                 "schema_version": spec.version,
