@@ -20,8 +20,11 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from cutpipe.core.camera import ImageJob, MarkerSpec  # noqa: E402
-from cutpipe.ingest.aruco import marker_object_points  # noqa: E402
+from cutpipe.core.camera import (  # noqa: E402
+    ImageJob,
+    MarkerSpec,
+    marker_corners,  # noqa: E402
+)
 from cutpipe.ingest.detect_pool import detect_jobs  # noqa: E402
 from cutpipe.synth.render import encode_image, render_marker_image  # noqa: E402
 from tests.ingest.reference_render import random_marker_pose, reference_camera  # noqa: E402
@@ -40,7 +43,7 @@ def main() -> None:
     jobs = [ImageJob("cam1", i, "jpeg", distinct[i % len(distinct)]) for i in range(args.frames)]
     cv2.setNumThreads(1)
     det = cv2.aruco.ArucoDetector(cv2.aruco.getPredefinedDictionary(cv2.aruco.DICT_6X6_250))
-    obj = marker_object_points(spec.size_m)
+    obj = marker_corners(spec.size_m)
     t0 = time.perf_counter()
     for j in jobs:
         gray = cv2.imdecode(np.frombuffer(j.data, np.uint8), cv2.IMREAD_GRAYSCALE)

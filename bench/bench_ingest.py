@@ -30,8 +30,8 @@ from rosbags.highlevel import AnyReader
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from cutpipe.core.artifacts import InputRef, Store  # noqa: E402
+from cutpipe.core.camera import marker_corners  # noqa: E402
 from cutpipe.core.config import Config, TopicMap  # noqa: E402
-from cutpipe.ingest.aruco import marker_object_points  # noqa: E402
 from cutpipe.ingest.detect_pool import usable_cores  # noqa: E402
 from cutpipe.ingest.stage import ingest_params, ingest_recording  # noqa: E402
 from cutpipe.synth import CalibrationParams, generate_calibration  # noqa: E402
@@ -74,7 +74,7 @@ def bare_detection(path: Path) -> tuple[int, float]:
     cfg = Config()
     dictionary = cv2.aruco.getPredefinedDictionary(getattr(cv2.aruco, cfg.marker.dictionary))
     detector = cv2.aruco.ArucoDetector(dictionary, cv2.aruco.DetectorParameters())
-    obj = marker_object_points(cfg.marker.size_m)
+    obj = marker_corners(cfg.marker.size_m)
     t0 = time.perf_counter()
     n = 0
     with AnyReader([path]) as reader:

@@ -21,9 +21,12 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from cutpipe.core.camera import MarkerSpec  # noqa: E402
+from cutpipe.core.camera import (
+    MarkerSpec,  # noqa: E402
+    marker_corners,  # noqa: E402
+)
 from cutpipe.core.frames import matrix_from_quat  # noqa: E402
-from cutpipe.ingest.aruco import detect_marker, marker_object_points  # noqa: E402
+from cutpipe.ingest.aruco import detect_marker  # noqa: E402
 from cutpipe.synth.render import render_marker_image  # noqa: E402
 from tests.ingest.reference_render import (  # noqa: E402
     random_marker_pose,
@@ -33,7 +36,7 @@ from tests.ingest.reference_render import (  # noqa: E402
 
 SPEC = MarkerSpec()
 CAM = reference_camera()
-OBJ = marker_object_points(SPEC.size_m)
+OBJ = marker_corners(SPEC.size_m)
 
 
 def _opencv(method: int) -> cv2.aruco.ArucoDetector:

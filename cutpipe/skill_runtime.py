@@ -3,7 +3,7 @@
     skill = load("out/store/skill-0123abcd")        # the artifact folder
     t, x, q, s, wrench = rollout(skill, tau=10.0, x_goal=[0.5, 0.1, 0.2])
 
-Integration as in cutpipe.learn.dmp (METHOD.md section 4): semi-implicit Euler
+Integration as in cutpipe.learn.dmp (docs/method.md §5): semi-implicit Euler
 on the learned grid; quaternions (w, x, y, z); wrench interpolated over phase.
 """
 

@@ -20,6 +20,7 @@ import numpy as np
 import pyarrow as pa
 from numpy.typing import NDArray
 
+from cutpipe.core.camera import marker_corners
 from cutpipe.core.frames import transform_from_pq
 
 __all__ = ["CameraStream", "camera_streams", "pnp_covariance_cam"]
@@ -80,8 +81,7 @@ def pnp_covariance_cam(T_cam_marker: Array, fx: float, fy: float, size_m: float)
         Covariance of ``(δt, δφ)``, the marker's small motion in the camera
         frame (``p ↦ exp(δφ) p + δt``), m and rad.
     """
-    h = 0.5 * size_m
-    corners = np.array([[-h, h, 0.0], [h, h, 0.0], [h, -h, 0.0], [-h, -h, 0.0]])
+    corners = marker_corners(size_m)
     X = np.einsum("nij,cj->nci", T_cam_marker[:, :3, :3], corners) + T_cam_marker[:, None, :3, 3]
     Z = X[..., 2]
     d_pix = np.zeros((*X.shape[:2], 2, 3))

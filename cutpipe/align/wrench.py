@@ -17,13 +17,11 @@ from numpy.typing import NDArray
 from scipy.signal import butter, sosfiltfilt
 
 from cutpipe.align.errors import AlignError
+from cutpipe.core.constants import GRAVITY_WORLD
 
-__all__ = ["GRAVITY_WORLD", "compensated_wrench_flange", "lowpass_wrench"]
+__all__ = ["compensated_wrench_flange", "lowpass_wrench"]
 
 Array = NDArray[np.float64]
-
-#: Gravity in W, m/s² (DESIGN.md).
-GRAVITY_WORLD = np.array([0.0, 0.0, -9.81])
 
 
 def lowpass_wrench(

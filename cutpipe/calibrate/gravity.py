@@ -17,12 +17,11 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["G_WORLD", "GravityResult", "design_matrix", "identify_gravity", "gravity_spread_deg"]
+from cutpipe.core.constants import GRAVITY_WORLD
+
+__all__ = ["GravityResult", "design_matrix", "identify_gravity", "gravity_spread_deg"]
 
 Array = NDArray[np.float64]
-
-#: Gravity in the world frame, m/s² (DESIGN.md: z up).
-G_WORLD = np.array([0.0, 0.0, -9.81])
 
 
 @dataclass(frozen=True)
@@ -130,7 +129,7 @@ def identify_gravity(R_world_sensor: Array, wrench_sensor: Array) -> GravityResu
     GravityResult
         The caller checks ``cone_deg``, ``condition_number`` and ``n_poses``.
     """
-    g_sensor = np.einsum("nji,j->ni", R_world_sensor, G_WORLD)
+    g_sensor = np.einsum("nji,j->ni", R_world_sensor, GRAVITY_WORLD)
     A = design_matrix(g_sensor)
     b = wrench_sensor.reshape(-1)
     theta, cond = _solve(A, b)

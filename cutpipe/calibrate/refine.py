@@ -21,19 +21,13 @@ from numpy.typing import NDArray
 from scipy.optimize import least_squares
 from scipy.spatial.transform import Rotation
 
-from cutpipe.core.camera import CameraModel
+from cutpipe.core.camera import CameraModel, marker_corners
 from cutpipe.core.frames import invert_transform, transform_from_rt
 
-__all__ = ["CameraDetections", "marker_corners", "project_corners", "refine_hand_eye"]
+__all__ = ["CameraDetections", "project_corners", "refine_hand_eye"]
 
 Array = NDArray[np.float64]
 IntArray = NDArray[np.int64]
-
-
-def marker_corners(size_m: float) -> Array:
-    """Marker corners in the marker frame, detectMarkers order, shape (4, 3), metres."""
-    h = 0.5 * size_m
-    return np.array([[-h, h, 0.0], [h, h, 0.0], [h, -h, 0.0], [-h, -h, 0.0]])
 
 
 @dataclass(frozen=True)

@@ -30,7 +30,10 @@ OutOpt = Annotated[
 ConfigOpt = Annotated[
     Path | None,
     typer.Option(
-        "--config", "-c", help="TOML config (DESIGN.md keys); defaults when omitted.", exists=False
+        "--config",
+        "-c",
+        help="TOML config (keys: README, Configuration); defaults when omitted.",
+        exists=False,
     ),
 ]
 JsonOpt = Annotated[bool, typer.Option("--json", help="Print a JSON summary for scripts.")]

@@ -7,7 +7,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["CAMERAS", "CameraModel", "ImageJob", "MarkerSpec"]
+__all__ = ["CAMERAS", "CameraModel", "ImageJob", "MarkerSpec", "marker_corners"]
 
 #: The camera names of the data contract, in table order.
 CAMERAS: tuple[str, ...] = ("cam1", "cam2")
@@ -15,11 +15,31 @@ CAMERAS: tuple[str, ...] = ("cam1", "cam2")
 
 @dataclass(frozen=True)
 class MarkerSpec:
-    """The ArUco marker on the knife (DESIGN.md: id 123, side 0.060 m)."""
+    """The ArUco marker on the knife (docs/contract.md: id 123, side 0.060 m)."""
 
     dictionary: str = "DICT_6X6_250"
     marker_id: int = 123
     size_m: float = 0.060
+
+
+def marker_corners(size_m: float) -> NDArray[np.float64]:
+    """The one corner model: the black square's corners in the marker frame T, metres.
+
+    OpenCV's ArUco frame (docs/contract.md): origin at the centre of the
+    square, x right, y up in the printed image, z out of the face. Rows in
+    ``detectMarkers`` order: top-left, top-right, bottom-right, bottom-left.
+
+    Parameters
+    ----------
+    size_m : float
+        Side of the black square, m.
+
+    Returns
+    -------
+    corners : array, shape (4, 3), m
+    """
+    h = 0.5 * size_m
+    return np.array([[-h, h, 0.0], [h, h, 0.0], [h, -h, 0.0], [-h, -h, 0.0]])
 
 
 @dataclass(frozen=True, eq=False)

@@ -1,4 +1,4 @@
-"""The TOML configuration of DESIGN.md, validated field by field.
+"""The TOML configuration of docs/contract.md, validated field by field.
 
 A file names only what differs from the defaults. Unknown keys in a known
 table are refused (a misspelt key must not be silently ignored); tables of
@@ -20,7 +20,7 @@ from cutpipe.core.errors import ConfigError
 
 __all__ = ["ROLES", "Config", "IngestParams", "TopicMap", "load_config"]
 
-#: Roles of a recording whose topic ingest looks for (DESIGN.md, Recordings).
+#: Roles of a recording whose topic ingest looks for (docs/contract.md, Recordings).
 ROLES: tuple[str, ...] = ("wrench", "flange_pose", "joint_states", "cam1", "cam2")
 
 #: Stage tables that later stages read; kept verbatim until then.
@@ -29,7 +29,7 @@ STAGE_TABLES = ("calibrate", "align", "fit", "simulate", "view", "report", "run"
 
 @dataclass(frozen=True)
 class TopicMap:
-    """Topic names by role; defaults as in DESIGN.md."""
+    """Topic names by role; defaults as in docs/contract.md."""
 
     cam1_image: str = "/cam1/image_raw/compressed"
     cam1_info: str = "/cam1/camera_info"

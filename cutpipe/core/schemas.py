@@ -413,7 +413,7 @@ SKILL_V1 = KindSpec(
     kind="skill",
     version=1,
     doc=(
-        "A cutting skill (METHOD.md sections 3-4): the quaternion DMP with the logistic phase, "
+        "A cutting skill (docs/method.md §4-5): the quaternion DMP with the logistic phase, "
         "the feed-forward wrench over the phase, the admittance parameters, the latent model "
         "(PCA + GMM) it was learned from and its quality figures. Self-contained: "
         "cutpipe/skill_runtime.py loads it with numpy and json alone."
@@ -500,7 +500,7 @@ SIMULATION_V1 = KindSpec(
     kind="simulation",
     version=1,
     doc=(
-        "A skill executed on a simulated 6-joint arm (METHOD.md section 5, IVAC at 50 Hz, and "
+        "A skill executed on a simulated 6-joint arm (docs/method.md §6, IVAC at 50 Hz, and "
         "the position baseline) cutting a simulated block on a rigid plate, one run per "
         "controller and plate offset: traces, per-run figures (the paper's Table 2 and the cut "
         "quality of Wu & Billard) and the kerf each run left."

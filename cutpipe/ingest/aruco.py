@@ -24,7 +24,7 @@ refined by fitting straight lines to the four outer edges of the black square:
 
 Corners are in ``detectMarkers`` order (top-left, top-right, bottom-right,
 bottom-left of the printed marker), and the pose is OpenCV's ArUco frame
-(DESIGN.md): origin at the centre of the black square, z out of the face,
+(docs/contract.md): origin at the centre of the black square, z out of the face,
 x right, y up.
 """
 
@@ -37,11 +37,11 @@ import cv2
 import numpy as np
 from numpy.typing import NDArray
 
-from cutpipe.core.camera import CameraModel, MarkerSpec
+from cutpipe.core.camera import CameraModel, MarkerSpec, marker_corners
 from cutpipe.core.frames import quat_from_matrix
 from cutpipe.ingest.marker_edges import distort, refine_corners, undistort
 
-__all__ = ["MarkerObservation", "detect_marker", "marker_object_points"]
+__all__ = ["MarkerObservation", "detect_marker"]
 
 Array = NDArray[np.float64]
 
@@ -79,15 +79,6 @@ class MarkerObservation:
         """An observation of an image without the marker."""
         nan = np.full(4, np.nan)
         return cls(False, np.full((4, 2), np.nan), np.full(3, np.nan), nan, float("nan"), status)
-
-
-def marker_object_points(size_m: float) -> Array:
-    """Corners of the black square in the marker frame, shape (4, 3), metres.
-
-    ``detectMarkers`` order: top-left, top-right, bottom-right, bottom-left.
-    """
-    h = size_m / 2.0
-    return np.array([[-h, h, 0.0], [h, h, 0.0], [h, -h, 0.0], [-h, -h, 0.0]])
 
 
 @lru_cache(maxsize=8)
@@ -209,7 +200,7 @@ def _coarse_corners(gray: NDArray[np.uint8], spec: MarkerSpec, full_px: int) -> 
 def _pose(
     camera: CameraModel, spec: MarkerSpec, corners_n: Array, corners_px: Array
 ) -> MarkerObservation:
-    obj = marker_object_points(spec.size_m)
+    obj = marker_corners(spec.size_m)
     eye, zero = np.eye(3), np.zeros(5)
     ok, rvec, tvec = cv2.solvePnP(obj, corners_n, eye, zero, flags=cv2.SOLVEPNP_IPPE_SQUARE)
     if not ok:

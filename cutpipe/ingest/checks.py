@@ -1,4 +1,4 @@
-"""Validation of decoded columns and topic types, in the words of DESIGN.md's bad-input rules.
+"""Validation of decoded columns and topic types, in the words of docs/contract.md (Bad input).
 
 Each check raises :class:`IngestError` naming the file, the topic, the column
 and the reason; :func:`count_gaps` counts a local problem (dropped samples)

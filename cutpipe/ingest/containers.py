@@ -1,6 +1,6 @@
 """One reader over every recording container of the data contract.
 
-DESIGN.md accepts MCAP files with ROS 2 (``cdr``) or ROS 1 (``ros1``) message
+docs/contract.md accepts MCAP files with ROS 2 (``cdr``) or ROS 1 (``ros1``) message
 encoding, ROS 1 ``.bag`` files and ROS 2 bag directories (sqlite3 or mcap
 storage, with a ``metadata.yaml``). :func:`open_recording` picks the reader:
 

@@ -1,4 +1,6 @@
-"""The skill's DMP: logistic phase, phase-weighted position and quaternion systems (METHOD.md §4).
+"""The skill's DMP: logistic phase, phase-weighted position and quaternion systems.
+
+The equations: docs/method.md §5.
 
 Phase (closed form of ``τ ṡ = α_s s (1 − s)``, ``α_s = 2 ln(0.01 / 0.99)``)::
 
@@ -24,7 +26,7 @@ step ``Δt`` with ``Δu = Δt / τ``, semi-implicit Euler::
     η_{i+1} = η_i + Δu a_i,   q_{i+1} = exp_q(η_{i+1} Δu) ⊗ q_i     (= exp_q(ω Δt / τ) ⊗ q)
 
 Forcing targets (derivation). Solve the step for the forcing term: with the
-reference's backward differences (METHOD.md §3) ``ẋ_i = (x_i − x_{i−1}) / Δt``
+reference's backward differences (docs/method.md §4) ``ẋ_i = (x_i − x_{i−1}) / Δt``
 and ``ẍ_{i+1} = (ẋ_{i+1} − ẋ_i) / Δt`` we have ``v_i = τ ẋ_i`` and
 ``a_i = (v_{i+1} − v_i) / Δu = τ² ẍ_{i+1}``, so::
 
@@ -43,9 +45,8 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from cutpipe.core.frames import quat_from_rotvec, rotvec_from_quat
+from cutpipe.core.frames import quat_conj, quat_from_rotvec, quat_mul, rotvec_from_quat
 from cutpipe.learn.errors import FitError
-from cutpipe.learn.quat import quat_conj, quat_mul
 
 __all__ = ["ALPHA_S", "PhaseDMP", "phase"]
 
@@ -69,7 +70,7 @@ def basis(s: Array, centers: Array, widths: Array) -> Array:
 
 
 class PhaseDMP:
-    """Quaternion DMP with the phase-weighted transformation systems of METHOD.md §4.
+    """Quaternion DMP with the phase-weighted transformation systems of docs/method.md §5.
 
     Parameters
     ----------

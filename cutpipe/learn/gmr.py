@@ -1,4 +1,4 @@
-"""GMM on ``ξ = [t, z]`` and Gaussian mixture regression ``z_ref(t)`` (METHOD.md §3).
+"""GMM on ``ξ = [t, z]`` and Gaussian mixture regression ``z_ref(t)`` (docs/method.md §4).
 
 The GMM is scikit-learn's :class:`~sklearn.mixture.GaussianMixture` (full
 covariances, k-means initialisation, EM). The regression is written once here,
@@ -24,8 +24,7 @@ from scipy.special import logsumexp
 from sklearn.mixture import GaussianMixture
 from threadpoolctl import threadpool_limits
 
-from cutpipe.core.frames import rotvec_from_quat
-from cutpipe.learn.quat import quat_conj, quat_mul
+from cutpipe.core.frames import quat_conj, quat_mul, rotvec_from_quat
 
 __all__ = ["TimeGMM", "derivatives", "gmr_predict", "quat_derivatives"]
 

@@ -1,4 +1,4 @@
-"""The latent model: standardised features of the demos and PCA (METHOD.md §3).
+"""The latent model: standardised features of the demos and PCA (docs/method.md §4).
 
 Features per sample (12): position ``x, y, z`` (m); orientation as the rotation
 vector ``log_q(q ⊗ conj(q̄))`` relative to the scenario's mean orientation
@@ -15,8 +15,14 @@ import numpy as np
 from numpy.typing import NDArray
 from sklearn.decomposition import PCA
 
-from cutpipe.core.frames import quat_from_rotvec, rotvec_from_quat
-from cutpipe.learn.quat import quat_angle, quat_conj, quat_mean, quat_mul
+from cutpipe.core.frames import (
+    quat_angle,
+    quat_conj,
+    quat_from_rotvec,
+    quat_mean,
+    quat_mul,
+    rotvec_from_quat,
+)
 
 __all__ = ["FEATURES", "LatentPCA", "features_from_demos", "pose_wrench_from_features"]
 

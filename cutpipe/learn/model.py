@@ -1,4 +1,4 @@
-"""PCA + GMM-GMR of one aligned set: the reference behaviour X_ref, Q_ref, F_ref (METHOD.md §3)."""
+"""PCA + GMM-GMR of one aligned set: the reference X_ref, Q_ref, F_ref (docs/method.md §4)."""
 
 from __future__ import annotations
 

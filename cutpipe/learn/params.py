@@ -1,7 +1,7 @@
 """``[fit]``: the parameters of the fit stage, validated field by field.
 
 Flat keys set the latent model and the DMP; the admittance parameters of the
-skill (M, K, Γ of METHOD.md §5, one value per end-effector axis x, y, z, rx,
+skill (M, K, Γ of docs/method.md §6, one value per end-effector axis x, y, z, rx,
 ry, rz) live in the nested table ``[fit.admittance]``::
 
     [fit]

@@ -7,10 +7,10 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from cutpipe.core.frames import quat_angle, quat_mean
 from cutpipe.learn.demos import DemoSet
 from cutpipe.learn.latent import FEATURES
 from cutpipe.learn.model import LatentReference
-from cutpipe.learn.quat import quat_angle, quat_mean
 
 __all__ = ["QUALITY_SCALARS", "latent_quality"]
 

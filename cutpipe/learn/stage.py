@@ -10,12 +10,12 @@ from typing import Any
 import numpy as np
 
 from cutpipe.core.artifacts import Artifact, ArtifactData
+from cutpipe.core.frames import quat_angle
 from cutpipe.learn.demos import demo_set_from_table
 from cutpipe.learn.dmp import PhaseDMP, phase
 from cutpipe.learn.model import fit_latent_reference
 from cutpipe.learn.params import FitParams
 from cutpipe.learn.quality import QUALITY_SCALARS, latent_quality
-from cutpipe.learn.quat import quat_angle
 from cutpipe.learn.skill import skill_arrays
 
 __all__ = ["calibration_hash", "fit"]

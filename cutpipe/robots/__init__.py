@@ -1,7 +1,7 @@
 """The robot models ``cutpipe simulate`` ships: URDF files, chosen by ``--robot NAME``.
 
 Each file cites the source of its parameters in its header comment. Every
-model ends in a frame named ``flange`` (the tool flange, frame E of DESIGN.md).
+model ends in a frame named ``flange`` (the tool flange, frame E of docs/contract.md).
 """
 
 from __future__ import annotations

@@ -1,6 +1,6 @@
 """``cutpipe simulate``: a skill on a simulated arm (pinocchio) cutting a simulated tissue.
 
-METHOD.md §5: the DMP at 50 Hz, inverse velocity with the inertia-weighted
+docs/method.md §6: the DMP at 50 Hz, inverse velocity with the inertia-weighted
 pseudo-inverse and drift compensation, joint admittance (IVAC) or position
 control, against a block on a rigid plate whose height is offset per run.
 """

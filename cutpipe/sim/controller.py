@@ -1,4 +1,4 @@
-"""The 50 Hz loop of METHOD.md §5: inverse velocity, drift compensation, joint admittance.
+"""The 50 Hz loop of docs/method.md §6: inverse velocity, drift compensation, joint admittance.
 
 Per step k (Δt = 1/50 s), with the wrench F_fb measured at the pose the step
 starts from:

@@ -27,7 +27,7 @@ from cutpipe.robots import ROBOTS
 
 __all__ = ["CONTROLLERS", "RATE_HZ", "SimParams", "parse_offsets", "sim_params"]
 
-#: The control rate of the paper's robot (METHOD.md §5), Hz.
+#: The control rate of the paper's robot (docs/method.md §6), Hz.
 RATE_HZ = 50.0
 
 CONTROLLERS = ("ivac", "position")

@@ -25,8 +25,7 @@ import pinocchio as pin
 from numpy.typing import NDArray
 
 from cutpipe.core.artifacts import Artifact
-from cutpipe.core.frames import matrix_from_quat, rotvec_from_quat
-from cutpipe.learn.quat import quat_conj, quat_mul
+from cutpipe.core.frames import matrix_from_quat, quat_conj, quat_mul, rotvec_from_quat
 from cutpipe.learn.skill import load_skill
 from cutpipe.sim.contact import TissueBox
 from cutpipe.sim.errors import SimulationError

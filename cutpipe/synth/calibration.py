@@ -19,7 +19,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.spatial.transform import Rotation
 
-from cutpipe.core.camera import CameraModel
+from cutpipe.core.camera import CameraModel, marker_corners
 from cutpipe.core.frames import quat_from_matrix, transform_from_rt
 from cutpipe.synth.motion import WaypointMotion
 from cutpipe.synth.scene import R_WORLD_FLANGE_NOMINAL, Scene, SceneParams, make_scene
@@ -85,8 +85,7 @@ class CalibrationParams:
 
 
 def _well_inside(camera: CameraModel, T_cam_marker: Array, size_m: float, margin: float) -> bool:
-    h = 0.5 * size_m
-    corners = np.array([[-h, h, 0], [h, h, 0], [h, -h, 0], [-h, -h, 0]], dtype=np.float64)
+    corners = marker_corners(size_m)
     p_cam = corners @ T_cam_marker[:3, :3].T + T_cam_marker[:3, 3]
     if np.any(p_cam[:, 2] < 0.2):
         return False

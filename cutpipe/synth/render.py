@@ -10,7 +10,7 @@ lies inside one texture cell are uniform and need a single sample; only
 pixels whose footprint straddles a cell or plate boundary are supersampled,
 which gives the same image as supersampling everything, much faster.
 
-The marker frame is OpenCV's ArUco frame (DESIGN.md): origin at the centre of
+The marker frame is OpenCV's ArUco frame (docs/contract.md): origin at the centre of
 the black square, z out of the printed face, x right and y up in the printed
 image. The printed plate is the marker (1 border bit) with a white quiet zone
 of ``margin_cells`` cells around it; everything else is a textured grey
@@ -23,7 +23,7 @@ import cv2
 import numpy as np
 from numpy.typing import NDArray
 
-from cutpipe.core.camera import CameraModel, MarkerSpec
+from cutpipe.core.camera import CameraModel, MarkerSpec, marker_corners
 
 __all__ = ["encode_image", "marker_texture", "marker_visible", "render_marker_image"]
 
@@ -284,8 +284,7 @@ def marker_visible(
     dist = float(np.linalg.norm(t))
     if dist <= 0 or float(T[:3, 2] @ -t) / dist < min_cos:
         return False
-    h = spec.size_m / 2.0
-    obj = np.array([[-h, h, 0, 1], [h, h, 0, 1], [h, -h, 0, 1], [-h, -h, 0, 1]])
+    obj = np.c_[marker_corners(spec.size_m), np.ones(4)]
     p_cam = obj @ T.T
     if np.any(p_cam[:, 2] <= 1e-6):
         return False

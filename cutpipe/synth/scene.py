@@ -26,7 +26,6 @@ from cutpipe.core.frames import invert_transform, transform_from_rt
 
 __all__ = [
     "DEFAULT_T_FLANGE_SENSOR",
-    "GRAVITY_WORLD",
     "R_WORLD_FLANGE_NOMINAL",
     "Scene",
     "SceneParams",
@@ -36,10 +35,7 @@ __all__ = [
 
 Array = NDArray[np.float64]
 
-#: Gravity in the world frame, m/s².
-GRAVITY_WORLD: Array = np.array([0.0, 0.0, -9.81])
-
-#: The mechanical sensor-to-flange transform of the config default (DESIGN.md).
+#: The mechanical sensor-to-flange transform of the config default (docs/contract.md).
 DEFAULT_T_FLANGE_SENSOR: tuple[tuple[float, ...], ...] = (
     (1.0, 0.0, 0.0, 0.0),
     (0.0, 1.0, 0.0, 0.0),

@@ -16,8 +16,9 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from cutpipe.core.constants import GRAVITY_WORLD
 from cutpipe.core.frames import invert_transform
-from cutpipe.synth.scene import GRAVITY_WORLD, Scene
+from cutpipe.synth.scene import Scene
 
 __all__ = [
     "ImageRenderParams",

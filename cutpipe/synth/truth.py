@@ -34,6 +34,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from cutpipe.core.constants import GRAVITY_WORLD
 from cutpipe.core.npz import npz_bytes
 from cutpipe.synth.scene import Scene
 
@@ -71,7 +72,7 @@ def scene_truth(scene: Scene) -> dict[str, Any]:
         "com_sensor_m": _lists(scene.com_sensor_m),
         "force_bias": _lists(scene.force_bias),
         "torque_bias": _lists(scene.torque_bias),
-        "gravity_world": [0.0, 0.0, -9.81],
+        "gravity_world": GRAVITY_WORLD.tolist(),
         "p_blade_flange_m": _lists(scene.p_blade_flange),
         "marker": {
             "dictionary": scene.marker.dictionary,

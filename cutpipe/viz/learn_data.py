@@ -8,11 +8,10 @@ import numpy as np
 from numpy.typing import NDArray
 
 from cutpipe.core.artifacts import Artifact
-from cutpipe.core.frames import rotvec_from_quat
+from cutpipe.core.frames import quat_conj, quat_mul, rotvec_from_quat
 from cutpipe.learn.demos import DemoSet, demo_set_from_table
 from cutpipe.learn.gmr import gmr_predict
 from cutpipe.learn.latent import features_from_demos
-from cutpipe.learn.quat import quat_conj, quat_mul
 from cutpipe.learn.skill import load_skill
 from cutpipe.viz.data import demo_track, input_artifact
 

@@ -16,11 +16,10 @@ import numpy as np
 import pyarrow as pa
 from scipy.spatial.transform import Rotation
 
-from cutpipe.calibrate.refine import marker_corners
-from cutpipe.core.camera import CameraModel
+from cutpipe.core.camera import CameraModel, marker_corners
+from cutpipe.core.constants import GRAVITY_WORLD as G_WORLD
 from cutpipe.core.frames import invert_transform, pq_from_transform, transform_from_rt
 
-G_WORLD = np.array([0.0, 0.0, -9.81])
 T0_NS = 1_700_000_000_000_000_000
 
 

@@ -6,9 +6,10 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from cutpipe.calibrate.gravity import G_WORLD, identify_gravity
+from cutpipe.calibrate.gravity import identify_gravity
 from cutpipe.calibrate.params import CalibrateParams
 from cutpipe.calibrate.stage import calibrate
+from cutpipe.core.constants import GRAVITY_WORLD as G_WORLD
 from cutpipe.core.errors import CalibrationError
 from tests.calibrate.conftest import config_for
 from tests.calibrate.numeric import make_session

@@ -1,7 +1,7 @@
 """`cutpipe ingest` through the CLI: every container, and every bad input of the issue.
 
 Recordings here are written by other tools (tests/ingest/foreign_writers.py),
-as a lab's recorder following DESIGN.md would write them.
+as a lab's recorder following docs/contract.md would write them.
 """
 
 from __future__ import annotations

@@ -6,10 +6,10 @@ import cv2
 import numpy as np
 import pytest
 
-from cutpipe.core.camera import MarkerSpec
+from cutpipe.core.camera import MarkerSpec, marker_corners
 from cutpipe.core.frames import matrix_from_quat
 from cutpipe.ingest import aruco
-from cutpipe.ingest.aruco import MarkerObservation, detect_marker, marker_object_points
+from cutpipe.ingest.aruco import MarkerObservation, detect_marker
 from cutpipe.synth.render import render_marker_image
 from tests.ingest.reference_render import random_marker_pose, reference_camera, render_reference
 
@@ -78,13 +78,13 @@ def test_detect_marker_corners_in_detectmarkers_order_and_design_frame() -> None
     img = render_marker_image(CAM, T, SPEC, np.random.default_rng(3))
     obs = detect_marker(img, CAM, SPEC)
     proj, _ = cv2.projectPoints(
-        marker_object_points(SPEC.size_m), cv2.Rodrigues(T[:3, :3])[0], T[:3, 3], CAM.K, CAM.D
+        marker_corners(SPEC.size_m), cv2.Rodrigues(T[:3, :3])[0], T[:3, 3], CAM.K, CAM.D
     )
     assert np.max(np.linalg.norm(obs.corners_px - proj.reshape(4, 2), axis=1)) < 0.1
     det = cv2.aruco.ArucoDetector(cv2.aruco.getPredefinedDictionary(cv2.aruco.DICT_6X6_250))
     plain, _, _ = det.detectMarkers(img)
     assert np.max(np.linalg.norm(obs.corners_px - plain[0].reshape(4, 2), axis=1)) < 2.0
-    # Marker x axis right, y up in the print, z towards the camera: the DESIGN.md frame.
+    # Marker x axis right, y up in the print, z towards the camera: the docs/contract.md frame.
     assert np.allclose(matrix_from_quat(obs.quat_wxyz), T[:3, :3], atol=5e-3)
     assert np.allclose(obs.p_cam_marker, T[:3, 3], atol=1e-3)
     assert obs.quat_wxyz[0] >= 0 and obs.reproj_px < 0.1

@@ -1,4 +1,4 @@
-"""The DMP of METHOD.md §4: phase, reproduction, new τ and goals, movement_primitives."""
+"""The DMP of docs/method.md §5: phase, reproduction, new τ and goals, movement_primitives."""
 
 from __future__ import annotations
 
@@ -9,8 +9,8 @@ from hypothesis import strategies as st
 from movement_primitives.dmp import DMP
 
 from cutpipe.core.artifacts import Artifact
+from cutpipe.core.frames import quat_angle
 from cutpipe.learn.dmp import ALPHA_S, PhaseDMP, phase
-from cutpipe.learn.quat import quat_angle
 from cutpipe.learn.skill import load_skill
 
 

@@ -5,10 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pyarrow as pa
 
-from cutpipe.core.frames import quat_from_rotvec
+from cutpipe.core.frames import quat_angle, quat_from_rotvec, quat_mean, quat_mul
 from cutpipe.learn.demos import demo_set_from_table
 from cutpipe.learn.latent import LatentPCA, choose_latent_dim
-from cutpipe.learn.quat import quat_angle, quat_mean, quat_mul
 
 
 def _samples(arrays: dict[str, np.ndarray]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
