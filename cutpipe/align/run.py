@@ -13,8 +13,8 @@ from cutpipe.align.params import align_params
 from cutpipe.align.stage import align_demo, align_set, check_recording
 from cutpipe.core.artifacts import MANIFEST, Artifact, InputRef, Store, open_artifact
 from cutpipe.core.config import Config
+from cutpipe.core.progress import Progress
 from cutpipe.ingest.run import run_ingest
-from cutpipe.ingest.stage import Progress
 
 __all__ = ["ALIGN_VERSION", "load_calibration", "run_align"]
 

@@ -10,8 +10,8 @@ from cutpipe.calibrate.stage import ONLY, calibrate
 from cutpipe.core.artifacts import MANIFEST, Artifact, InputRef, Store, open_artifact
 from cutpipe.core.config import Config
 from cutpipe.core.errors import CalibrationError
+from cutpipe.core.progress import Progress
 from cutpipe.ingest.run import run_ingest
-from cutpipe.ingest.stage import Progress
 
 __all__ = ["CALIBRATE_VERSION", "calibrate_stage_params", "run_calibrate"]
 

@@ -8,8 +8,6 @@ from typing import Annotated
 import typer
 
 from cutpipe.cli.common import ConfigOpt, JsonOpt, OutOpt, emit, progress_bar
-from cutpipe.core.artifacts import Store
-from cutpipe.core.config import load_config
 
 
 def align(
@@ -34,6 +32,8 @@ def align(
         cutpipe align sample_data/demos/*.mcap --calibration store/calibration-1234 --out store
     """
     from cutpipe.align.run import run_align
+    from cutpipe.core.artifacts import Store
+    from cutpipe.core.config import load_config
 
     cfg = load_config(config)
     with progress_bar(quiet) as progress:

@@ -7,11 +7,7 @@ from typing import Annotated
 
 import typer
 
-from cutpipe.calibrate.run import run_calibrate
-from cutpipe.calibrate.summary import summarize
 from cutpipe.cli.common import ConfigOpt, JsonOpt, OutOpt, emit, progress_bar
-from cutpipe.core.artifacts import Store
-from cutpipe.core.config import load_config
 from cutpipe.core.errors import CalibrationError
 
 
@@ -41,6 +37,11 @@ def calibrate(
 
         cutpipe calibrate sample_data/calibration/calib.mcap --out store --config cell.toml
     """
+    from cutpipe.calibrate.run import run_calibrate
+    from cutpipe.calibrate.summary import summarize
+    from cutpipe.core.artifacts import Store
+    from cutpipe.core.config import load_config
+
     if only is not None and only not in ("hand-eye", "gravity"):
         raise CalibrationError(f"--only must be hand-eye or gravity, got {only!r}")
     cfg = load_config(config)

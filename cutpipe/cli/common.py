@@ -13,7 +13,7 @@ import typer
 from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 
-from cutpipe.ingest.stage import Progress as StageProgress
+from cutpipe.core.progress import Progress as StageProgress
 
 __all__ = ["ConfigOpt", "JsonOpt", "OutOpt", "emit", "progress_bar", "stderr"]
 

@@ -8,10 +8,6 @@ from typing import Annotated
 import typer
 
 from cutpipe.cli.common import ConfigOpt, JsonOpt, OutOpt, emit, progress_bar
-from cutpipe.core.artifacts import Store
-from cutpipe.core.config import load_config
-from cutpipe.learn.run import run_fit
-from cutpipe.learn.summary import summarize
 
 
 def fit(
@@ -48,6 +44,11 @@ def fit(
 
         cutpipe fit out/store/aligned_set-0123abcd --out out/store --latent-dim auto --components 10
     """
+    from cutpipe.core.artifacts import Store
+    from cutpipe.core.config import load_config
+    from cutpipe.learn.run import run_fit
+    from cutpipe.learn.summary import summarize
+
     cfg = load_config(config)
     with progress_bar(quiet) as progress:
         art, skipped = run_fit(Store(out), aligned, cfg, latent_dim, components, progress)

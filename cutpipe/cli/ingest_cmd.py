@@ -8,9 +8,6 @@ from typing import Annotated
 import typer
 
 from cutpipe.cli.common import ConfigOpt, JsonOpt, OutOpt, emit, progress_bar
-from cutpipe.core.artifacts import Store
-from cutpipe.core.config import load_config
-from cutpipe.ingest.run import run_ingest
 
 
 def ingest(
@@ -31,6 +28,10 @@ def ingest(
 
         cutpipe ingest sample_data/calibration/calib.mcap --out store
     """
+    from cutpipe.core.artifacts import Store
+    from cutpipe.core.config import load_config
+    from cutpipe.ingest.run import run_ingest
+
     cfg = load_config(config)
     with progress_bar(quiet) as progress:
         art, skipped = run_ingest(Store(out), recording, cfg, progress)

@@ -2,23 +2,26 @@
 
 from __future__ import annotations
 
+import importlib
 import json
 from collections.abc import Callable
 from pathlib import Path
-from typing import Annotated, Any
+from typing import TYPE_CHECKING, Annotated, Any
 
-import pyarrow.parquet as pq
 import typer
 
-from cutpipe.calibrate.summary import summarize as calibration_summary
 from cutpipe.cli.common import JsonOpt
-from cutpipe.core.artifacts import MANIFEST, Artifact, open_artifact
-from cutpipe.ingest.containers import open_recording
-from cutpipe.learn.summary import summarize as skill_summary
-from cutpipe.sim.summary import summarize as simulation_summary
+
+if TYPE_CHECKING:
+    from cutpipe.core.artifacts import Artifact
+
+#: The manifest's file name (cutpipe.core.artifacts.MANIFEST; not imported: pyarrow).
+MANIFEST = "manifest.json"
 
 
 def _recording_summary(path: Path) -> dict[str, Any]:
+    from cutpipe.ingest.containers import open_recording
+
     with open_recording(path) as rec:
         return {
             "kind": "container",
@@ -32,6 +35,8 @@ def _recording_summary(path: Path) -> dict[str, Any]:
 
 def _rows(art: Artifact) -> dict[str, int]:
     """Rows per table, from the manifest or, for another program's artifact, the files."""
+    import pyarrow.parquet as pq
+
     if "tables" in art.manifest:
         return {name: int(t["rows"]) for name, t in art.manifest["tables"].items()}
     return {
@@ -41,18 +46,26 @@ def _rows(art: Artifact) -> dict[str, int]:
     }
 
 
-#: Kind-specific figures, merged into the summary at the top level.
-SUMMARIES: dict[str, Callable[[Artifact], dict[str, Any]]] = {
-    "calibration": calibration_summary,
-    "skill": skill_summary,
-    "simulation": simulation_summary,
+#: Kind-specific figures, merged into the summary at the top level: the module
+#: whose ``summarize`` gives them (imported for that kind only).
+SUMMARIES: dict[str, str] = {
+    "calibration": "cutpipe.calibrate.summary",
+    "skill": "cutpipe.learn.summary",
+    "simulation": "cutpipe.sim.summary",
 }
 
 
-def _artifact_summary(path: Path) -> dict[str, Any]:
+def _summarizer(kind: str) -> Callable[[Artifact], dict[str, Any]]:
+    fn: Callable[[Artifact], dict[str, Any]] = importlib.import_module(SUMMARIES[kind]).summarize
+    return fn
+
+
+def _artifact_summary(path: Path) -> tuple[dict[str, Any], list[str]]:
+    from cutpipe.core.artifacts import open_artifact
+
     art = open_artifact(path)
     m = art.manifest
-    extra = SUMMARIES[art.kind](art) if art.kind in SUMMARIES else {}
+    extra = _summarizer(art.kind)(art) if art.kind in SUMMARIES else {}
     return extra | {
         "kind": m["kind"],
         "path": str(art.path),
@@ -65,7 +78,7 @@ def _artifact_summary(path: Path) -> dict[str, Any]:
         "inputs": m.get("inputs", {}),
         "tables": _rows(art),
         "report": m.get("report", {}),
-    }
+    }, list(extra)
 
 
 def inspect(
@@ -79,7 +92,7 @@ def inspect(
         cutpipe inspect store/recording-1a2b3c4d5e6f7a8b --json
     """
     is_artifact = (path / MANIFEST).is_file() or path.name == MANIFEST
-    summary = _artifact_summary(path) if is_artifact else _recording_summary(path)
+    summary, figures = _artifact_summary(path) if is_artifact else (_recording_summary(path), [])
     if as_json:
         typer.echo(json.dumps(summary, indent=2))
         return
@@ -107,8 +120,7 @@ def inspect(
             f"  wrench: {w['samples']} samples at {w['rate_hz']:.1f} Hz, {w['gaps']} gaps, "
             f"frame {w['frame_id']!r}"
         )
-    if summary["kind"] in SUMMARIES:
-        for key in SUMMARIES[summary["kind"]](open_artifact(path)):
-            typer.echo(f"  {key}: {json.dumps(summary[key])}")
+    for key in figures:
+        typer.echo(f"  {key}: {json.dumps(summary[key])}")
     for w in report.get("warnings", []):
         typer.echo(f"  warning: {w}")

@@ -8,8 +8,6 @@ from typing import Annotated
 import typer
 
 from cutpipe.cli.common import JsonOpt, emit
-from cutpipe.core.artifacts import open_artifact
-from cutpipe.report import write_report
 
 
 def report(
@@ -23,6 +21,9 @@ def report(
 
         cutpipe report out/store/skill-0123abcd4567ef89 -o out/report && open out/report/index.html
     """
+    from cutpipe.core.artifacts import open_artifact
+    from cutpipe.report import write_report
+
     art = open_artifact(artifact)
     result = write_report(art, out)
     lines = [f"{p.name}" for p in result.pictures]

@@ -7,14 +7,9 @@ import uuid
 from pathlib import Path
 from typing import Annotated
 
-import numpy as np
-import pyarrow as pa
-import pyarrow.parquet as pq
 import typer
 
-from cutpipe.core.artifacts import open_artifact
 from cutpipe.core.errors import CutpipeError
-from cutpipe.learn.skill import load_skill
 
 COLUMNS = ("t", "x", "y", "z", "qw", "qx", "qy", "qz", "fx", "fy", "fz", "tx", "ty", "tz")
 
@@ -38,6 +33,13 @@ def rollout(
 
         cutpipe rollout out/store/skill-0123abcd --tau 10 --goal 0.5 0.1 0.2 --out cut.parquet
     """
+    import numpy as np
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    from cutpipe.core.artifacts import open_artifact
+    from cutpipe.learn.skill import load_skill
+
     if tau is not None and not tau > 0:
         raise CutpipeError(f"--tau: expected a positive duration in s, got {tau}")
     sk = load_skill(open_artifact(skill, "skill"))

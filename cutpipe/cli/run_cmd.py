@@ -6,19 +6,16 @@ import json
 import time
 from collections.abc import Callable
 from pathlib import Path
-from typing import Annotated, Any
+from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
 
-from cutpipe.align.run import run_align
-from cutpipe.calibrate.run import run_calibrate
 from cutpipe.cli.common import JsonOpt, progress_bar
-from cutpipe.core.artifacts import Artifact, Store
 from cutpipe.core.errors import ConfigError
-from cutpipe.ingest.run import run_ingest
-from cutpipe.learn.run import run_fit
-from cutpipe.pipeline import Pipeline, load_pipeline
-from cutpipe.sim.run import run_simulate
+
+if TYPE_CHECKING:
+    from cutpipe.core.artifacts import Artifact, Store
+    from cutpipe.pipeline import Pipeline
 
 DEFAULT_PIPELINE = Path("sample_data/pipeline.toml")
 
@@ -73,6 +70,14 @@ def run(
 
         cutpipe run sample_data/pipeline.toml --out out/store
     """
+    from cutpipe.align.run import run_align
+    from cutpipe.calibrate.run import run_calibrate
+    from cutpipe.core.artifacts import Store
+    from cutpipe.ingest.run import run_ingest
+    from cutpipe.learn.run import run_fit
+    from cutpipe.pipeline import load_pipeline
+    from cutpipe.sim.run import run_simulate
+
     t_start = time.perf_counter()
     pipe = load_pipeline(pipeline)
     cfg = pipe.base_config()

@@ -8,10 +8,6 @@ from typing import Annotated
 import typer
 
 from cutpipe.cli.common import ConfigOpt, JsonOpt, OutOpt, emit, progress_bar
-from cutpipe.core.artifacts import Store
-from cutpipe.core.config import load_config
-from cutpipe.sim.run import run_simulate
-from cutpipe.sim.summary import summarize
 
 
 def simulate(
@@ -46,6 +42,11 @@ def simulate(
 
         cutpipe simulate out/store/skill-0123abcd --plate-offset -0.03:0.03:0.01 --out out/store
     """
+    from cutpipe.core.artifacts import Store
+    from cutpipe.core.config import load_config
+    from cutpipe.sim.run import run_simulate
+    from cutpipe.sim.summary import summarize
+
     cfg = load_config(config)
     with progress_bar(quiet) as progress:
         art, skipped = run_simulate(

@@ -9,8 +9,6 @@ from typing import Annotated
 import typer
 
 from cutpipe.cli.common import progress_bar
-from cutpipe.synth import CalibrationParams, DemoParams, generate_calibration, generate_demos
-from cutpipe.synth.truth import truth_paths
 
 app = typer.Typer(
     help=(
@@ -46,6 +44,8 @@ QuietOpt = Annotated[bool, typer.Option("--quiet", "-q", help="No progress bar."
 
 
 def _echo_paths(paths: list[Path]) -> None:
+    from cutpipe.synth.truth import truth_paths
+
     for path in paths:
         for truth in truth_paths(path):
             typer.echo(str(truth))
@@ -72,6 +72,8 @@ def calibration(
 
         cutpipe synth calibration --out sample_data --seed 7 --format mcap --poses 18
     """
+    from cutpipe.synth import CalibrationParams, generate_calibration
+
     params = CalibrationParams(
         n_poses=poses, camera_rate_hz=camera_rate, scale=scale, jpeg_quality=jpeg_quality
     )
@@ -100,6 +102,8 @@ def demos(
 
         cutpipe synth demos --out sample_data --seed 7 --format mcap --count 4
     """
+    from cutpipe.synth import DemoParams, generate_demos
+
     params = DemoParams(camera_rate_hz=camera_rate, scale=scale, jpeg_quality=jpeg_quality)
     with progress_bar(quiet) as progress:
         paths = generate_demos(

@@ -11,8 +11,6 @@ from typing import Annotated
 import typer
 
 from cutpipe.cli.common import JsonOpt, emit
-from cutpipe.core.artifacts import open_artifact
-from cutpipe.viz import write_rrd
 
 
 def view(
@@ -34,6 +32,9 @@ def view(
 
         cutpipe view out/store/skill-0123abcd4567ef89 -o skill.rrd && rerun skill.rrd
     """
+    from cutpipe.core.artifacts import open_artifact
+    from cutpipe.viz import write_rrd
+
     arts = [open_artifact(p) for p in artifacts]
     target = out or arts[0].path.with_suffix(".rrd")
     result = write_rrd(arts, target)

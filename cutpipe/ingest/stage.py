@@ -13,8 +13,7 @@ Counted: images without the marker, images that do not decode, wrench gaps.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterator
-from dataclasses import dataclass
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -25,6 +24,7 @@ from cutpipe.core.artifacts import ArtifactData
 from cutpipe.core.camera import CAMERAS, CameraModel, ImageJob
 from cutpipe.core.config import Config
 from cutpipe.core.errors import IngestError
+from cutpipe.core.progress import Progress
 from cutpipe.ingest import decode
 from cutpipe.ingest.containers import Recording, open_recording
 from cutpipe.ingest.detect_pool import detect_jobs
@@ -33,14 +33,6 @@ __all__ = ["INGEST_VERSION", "Progress", "ingest_params", "ingest_recording"]
 
 #: Bumped when ingest's output changes for the same input (part of the cache key).
 INGEST_VERSION = 1
-
-
-@dataclass
-class Progress:
-    """Callbacks a runner passes in to show progress; both may be no-ops."""
-
-    start: Callable[[str, int], None] = lambda label, total: None
-    advance: Callable[[int], None] = lambda n: None
 
 
 def ingest_params(config: Config) -> dict[str, Any]:

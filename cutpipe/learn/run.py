@@ -7,7 +7,7 @@ from typing import Any
 
 from cutpipe.core.artifacts import Artifact, ArtifactData, InputRef, Store, open_artifact
 from cutpipe.core.config import Config
-from cutpipe.ingest.stage import Progress
+from cutpipe.core.progress import Progress
 from cutpipe.learn.params import FitParams, fit_params
 from cutpipe.learn.stage import calibration_hash, fit
 

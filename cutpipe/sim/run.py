@@ -7,7 +7,7 @@ from typing import Any
 
 from cutpipe.core.artifacts import Artifact, ArtifactData, InputRef, Store, hash_path, open_artifact
 from cutpipe.core.config import Config
-from cutpipe.ingest.stage import Progress
+from cutpipe.core.progress import Progress
 from cutpipe.robots import urdf_path
 from cutpipe.sim.params import SimParams, sim_params
 from cutpipe.sim.stage import simulate
