@@ -14,9 +14,18 @@ import typer
 
 from cutpipe.core.artifacts import open_artifact
 from cutpipe.core.errors import CutpipeError
+from cutpipe.core.outdir import check_replaceable_file
 from cutpipe.learn.skill import load_skill
 
 COLUMNS = ("t", "x", "y", "z", "qw", "qx", "qy", "qz", "fx", "fy", "fz", "tx", "ty", "tz")
+
+
+def _is_rollout(path: Path) -> bool:
+    """A Parquet file with exactly the rollout's columns: one this command wrote."""
+    try:
+        return tuple(pq.read_schema(path).names) == COLUMNS
+    except pa.ArrowException:
+        return False
 
 
 def rollout(
@@ -42,6 +51,7 @@ def rollout(
         raise CutpipeError(f"--tau: expected a positive duration in s, got {tau}")
     sk = load_skill(open_artifact(skill, "skill"))
     r = sk.rollout(tau=tau, x_goal=None if goal is None else np.array(goal, dtype=np.float64))
+    check_replaceable_file(out, _is_rollout, "rollout Parquet table")
     data = np.column_stack([r.t, r.x_world, r.quat_wxyz, r.wrench])
     table = pa.table({c: data[:, j] for j, c in enumerate(COLUMNS)})
     out.parent.mkdir(parents=True, exist_ok=True)

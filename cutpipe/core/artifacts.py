@@ -34,6 +34,7 @@ import pyarrow.parquet as pq
 from cutpipe import __version__
 from cutpipe.core.errors import ArtifactError, SchemaVersionError
 from cutpipe.core.npz import npz_bytes
+from cutpipe.core.outdir import check_store_root
 from cutpipe.core.schemas import KINDS, READABLE_VERSIONS, KindSpec
 
 __all__ = [
@@ -286,6 +287,7 @@ class Store:
 
     def __init__(self, root: Path) -> None:
         self.root = Path(root)
+        check_store_root(self.root)
 
     def artifact_paths(self) -> list[Path]:
         """The artifact folders of the store, sorted (hidden temporary and lock folders aside)."""

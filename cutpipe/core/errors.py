@@ -14,6 +14,7 @@ __all__ = [
     "ConfigError",
     "CutpipeError",
     "IngestError",
+    "OutputError",
     "SchemaVersionError",
 ]
 
@@ -40,3 +41,7 @@ class SchemaVersionError(ArtifactError):
 
 class CalibrationError(CutpipeError):
     """A calibration session cannot identify what was asked of it."""
+
+
+class OutputError(CutpipeError):
+    """An ``-o``/``--out`` names something cutpipe must not replace (a user's file or folder)."""

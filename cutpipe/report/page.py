@@ -2,7 +2,9 @@
 
 The folder is written to a temporary sibling and renamed into place; an
 earlier report in the same folder is replaced only once the new one is
-complete.
+complete, and only if it is a report cutpipe wrote (it holds the marker file
+:data:`cutpipe.core.outdir.REPORT_MARKER`); any other existing folder or file
+is refused before anything is written.
 """
 
 from __future__ import annotations
@@ -19,6 +21,7 @@ from typing import Any
 
 from cutpipe.core.artifacts import Artifact
 from cutpipe.core.errors import ArtifactError
+from cutpipe.core.outdir import REPORT_MARKER, check_replaceable_folder, write_marker
 from cutpipe.report.figures_learn import aligned_set_figures, skill_figures
 from cutpipe.report.figures_sim import simulation_figures
 from cutpipe.report.figures_stages import (
@@ -142,7 +145,8 @@ def write_report(art: Artifact, out: Path, dpi: int = 110) -> ReportResult:
     """
     if art.kind not in PAGES:
         raise ArtifactError(f"{art.path}: no report page for artifacts of kind {art.kind}")
-    out = Path(out)
+    out = Path(os.path.abspath(out))
+    check_replaceable_folder(out, REPORT_MARKER, "report folder")
     out.parent.mkdir(parents=True, exist_ok=True)
     tmp = out.with_name(f".{out.name}.{os.getpid()}-{uuid.uuid4().hex[:8]}.tmp")
     tmp.mkdir()
@@ -157,7 +161,9 @@ def write_report(art: Artifact, out: Path, dpi: int = 110) -> ReportResult:
 
             table = skill_table(summarize(art))
         (tmp / "index.html").write_text(_html(art, pics, table))
+        write_marker(tmp, REPORT_MARKER, artifact=art.path.name, content_hash=art.content_hash)
         if out.exists():
+            check_replaceable_folder(out, REPORT_MARKER, "report folder")
             old = out.with_name(f".{out.name}.old-{uuid.uuid4().hex[:8]}")
             out.rename(old)
             shutil.rmtree(old, ignore_errors=True)

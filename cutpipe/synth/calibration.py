@@ -25,7 +25,7 @@ from cutpipe.synth.motion import WaypointMotion
 from cutpipe.synth.scene import R_WORLD_FLANGE_NOMINAL, Scene, SceneParams, make_scene
 from cutpipe.synth.sensors import ImageRenderParams, T_cam_marker_series
 from cutpipe.synth.session import Progress, SessionSpec, record_session
-from cutpipe.synth.truth import scene_truth, write_truth
+from cutpipe.synth.truth import check_synth_target, scene_truth, write_truth
 from cutpipe.synth.writers import recording_path, write_recording
 
 __all__ = ["CalibrationParams", "calibration_motion", "generate_calibration"]
@@ -186,6 +186,7 @@ def generate_calibration(
     )
     name = stem or f"calibration_seed{seed}"
     path = recording_path(Path(out_dir), name, fmt)
+    check_synth_target(path)
     streams, info, arrays = record_session(scene, spec, progress, label=name)
     write_recording(path, fmt, streams)
 

@@ -29,7 +29,7 @@ from cutpipe.synth.motion import min_jerk
 from cutpipe.synth.scene import R_WORLD_FLANGE_NOMINAL, Scene, SceneParams, make_scene
 from cutpipe.synth.sensors import ImageRenderParams
 from cutpipe.synth.session import Progress, SessionSpec, record_session
-from cutpipe.synth.truth import scene_truth, write_truth
+from cutpipe.synth.truth import check_synth_target, scene_truth, write_truth
 from cutpipe.synth.writers import recording_path, write_recording
 
 __all__ = ["DemoMotion", "DemoParams", "demo_motion", "generate_demos"]
@@ -241,6 +241,8 @@ def generate_demos(
     p = params or DemoParams()
     scene = make_scene(seed, SceneParams(scale=p.scale))
     paths = []
+    for i in range(n_demos):
+        check_synth_target(recording_path(Path(out_dir), f"demo_seed{seed}_{i:02d}", fmt))
     for i in range(n_demos):
         motion = demo_motion(scene, p, seed, i)
         occ_rng = np.random.default_rng([seed, 3, i, 1])

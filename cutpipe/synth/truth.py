@@ -34,16 +34,32 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from cutpipe.core.errors import OutputError
 from cutpipe.core.npz import npz_bytes
 from cutpipe.synth.scene import Scene
 
-__all__ = ["scene_truth", "truth_paths", "write_truth"]
+__all__ = ["check_synth_target", "scene_truth", "truth_paths", "write_truth"]
 
 
 def truth_paths(recording: Path) -> tuple[Path, Path]:
     """``(<stem>.truth.json, <stem>.truth.npz)`` beside a recording file or bag directory."""
     stem = recording.name.removesuffix(".mcap").removesuffix(".bag")
     return recording.with_name(f"{stem}.truth.json"), recording.with_name(f"{stem}.truth.npz")
+
+
+def check_synth_target(recording: Path) -> None:
+    """Refuse to replace a recording that synth did not write (no truth file beside it).
+
+    Raises
+    ------
+    OutputError
+        ``recording`` exists but ``<stem>.truth.json`` does not: a user's recording.
+    """
+    if os.path.lexists(recording) and not truth_paths(recording)[0].is_file():
+        raise OutputError(
+            f"--out: {recording} exists and is not a recording cutpipe synth wrote "
+            "(no truth file beside it); choose another --out folder or --seed"
+        )
 
 
 def _lists(a: NDArray[Any]) -> Any:

@@ -1,7 +1,8 @@
 """Write a rerun ``.rrd`` file of any artifacts, with an explicit blueprint per kind.
 
 The file is written to a temporary name beside the target and renamed into
-place, so a viewer never sees half a file. ``.rrd`` files carry no
+place, so a viewer never sees half a file; an existing file is replaced only
+if it is a rerun recording (a user's other file is refused). ``.rrd`` files carry no
 compatibility promise between rerun versions: they are views, regenerated from
 artifacts, never the record.
 """
@@ -20,6 +21,7 @@ import rerun.blueprint as rrb
 
 from cutpipe.core.artifacts import Artifact
 from cutpipe.core.errors import ArtifactError
+from cutpipe.core.outdir import check_replaceable_file, starts_with
 from cutpipe.viz.rrd_learn import log_aligned_set, log_skill
 from cutpipe.viz.rrd_sim import log_simulation
 from cutpipe.viz.rrd_stages import log_calibration, log_demo, log_recording
@@ -27,6 +29,9 @@ from cutpipe.viz.rrd_stages import log_calibration, log_demo, log_recording
 __all__ = ["APPLICATION_ID", "VIEWS", "ViewResult", "entity_root", "write_rrd"]
 
 APPLICATION_ID = "cutpipe"
+
+#: A rerun recording file starts with "RRF" and a format digit (RRF2 since rerun 0.19).
+is_rrd = starts_with(b"RRF")
 
 Logger = Callable[[rr.RecordingStream, Artifact, str], rrb.Container]
 
@@ -74,6 +79,7 @@ def write_rrd(artifacts: Sequence[Artifact], out: Path) -> ViewResult:
         if art.kind not in VIEWS:
             raise ArtifactError(f"{art.path}: no view for artifacts of kind {art.kind}")
     out = Path(out)
+    check_replaceable_file(out, is_rrd, "rerun recording (.rrd)")
     out.parent.mkdir(parents=True, exist_ok=True)
     tmp = out.with_name(f".{out.name}.{os.getpid()}-{uuid.uuid4().hex[:8]}.tmp")
     rec = rr.RecordingStream(APPLICATION_ID, recording_id=uuid.uuid4().hex)
