@@ -3,11 +3,14 @@
     skill = load("out/store/skill-0123abcd")        # the artifact folder
     t, x, q, s, wrench = rollout(skill, tau=10.0, x_goal=[0.5, 0.1, 0.2])
 
+load() verifies the skill's bytes against its manifest before use, as cutpipe does.
 Integration as in cutpipe.learn.dmp (METHOD.md section 4): semi-implicit Euler
 on the learned grid; quaternions (w, x, y, z); wrench interpolated over phase.
 """
 
+import io
 import json
+from hashlib import sha256
 from pathlib import Path
 from typing import Any
 
@@ -19,17 +22,9 @@ A = NDArray[np.float64]
 KIND, VERSION = "skill", 1
 
 
-def _mul(a: A, b: A) -> A:
-    aw, ax, ay, az = a
-    bw, bx, by, bz = b
-    return np.array(
-        [
-            aw * bw - ax * bx - ay * by - az * bz,
-            aw * bx + ax * bw + ay * bz - az * by,
-            aw * by - ax * bz + ay * bw + az * bx,
-            aw * bz + ax * by - ay * bx + az * bw,
-        ]
-    )
+def _mul(a: A, b: A) -> A:  # Hamilton product of (w, x, y, z) quaternions
+    w, v, bw, bv = a[0], a[1:], b[0], b[1:]
+    return np.concatenate([[w * bw - v @ bv], w * bv + bw * v + np.cross(v, bv)])
 
 
 def _conj(q: A) -> A:
@@ -48,15 +43,25 @@ def _exp(r: A) -> A:  # unit quaternion of a rotation vector
     return np.concatenate([[np.cos(a / 2)], r * k])
 
 
-def load(folder: str | Path) -> dict[str, A]:
-    """The arrays of a skill artifact folder; refuses another kind or schema version."""
+def load(folder: str | Path, content_hash: str | None = None) -> dict[str, A]:
+    """A skill folder's arrays, verified: kind, version, sha256 of skill.npz and content_hash.
+
+    ``content_hash`` pins the skill (as ``cutpipe inspect`` prints it); refuses any mismatch.
+    """
     folder = Path(folder)
     m = json.loads((folder / "manifest.json").read_text())
     if m.get("kind") != KIND or m.get("schema_version") != VERSION:
         raise ValueError(
             f"{folder}: not a {KIND} v{VERSION} file: {m.get('kind')} v{m.get('schema_version')}"
         )
-    with np.load(folder / "skill.npz", allow_pickle=False) as npz:
+    f, files = folder / "skill.npz", m.get("files") or {}
+    data = b"" if f.is_symlink() else f.read_bytes()  # hashed and loaded from the same bytes
+    whole = sha256(json.dumps(files, sort_keys=True, separators=(",", ":")).encode()).hexdigest()
+    if files != {"skill.npz": sha256(data).hexdigest()} or m.get("content_hash") != whole:
+        raise ValueError(f"{folder}: skill.npz does not match its manifest hashes (modified?)")
+    if content_hash is not None and content_hash != whole:
+        raise ValueError(f"{folder}: content hash {whole} is not the expected {content_hash}")
+    with np.load(io.BytesIO(data), allow_pickle=False) as npz:
         return {k: npz[k] for k in npz.files}
 
 

@@ -20,6 +20,7 @@ import hashlib
 import json
 import os
 import shutil
+import stat
 import uuid
 from collections.abc import Callable, Collection, Iterator, Mapping
 from dataclasses import dataclass, field
@@ -48,6 +49,8 @@ __all__ = [
 ]
 
 MANIFEST = "manifest.json"
+#: The suffixes of an artifact's data files: what the content hash covers.
+DATA_SUFFIXES = (".parquet", ".npz")
 _BLOCK = 1 << 20
 
 
@@ -129,6 +132,8 @@ class Artifact:
         self.path = path
         self.manifest = manifest
         self.spec = spec
+        #: The manifest gave no ``files`` or no ``content_hash``: hashed on opening.
+        self.hashed_here = False
 
     @property
     def kind(self) -> str:
@@ -257,25 +262,96 @@ def open_artifact(path: Path, kind: str | Collection[str] | None = None) -> Arti
                 f"{path}: expected an artifact of kind {' or '.join(sorted(kinds))}, "
                 f"got {spec.kind}"
             )
-    for name, digest in manifest.get("files", {}).items():
-        f = path / name
-        if not f.is_file():
-            raise ArtifactError(f"{path}: data file {name} listed in the manifest is missing")
-        if hash_path(f) != digest:
-            raise ArtifactError(f"{f}: content does not match its manifest hash (modified?)")
-    if "content_hash" not in manifest:
-        # Written by another program that gave only kind and schema version: hash what is here.
-        manifest["content_hash"] = _content_hash(_data_file_hashes(path))
-    return Artifact(path, manifest, spec)
+    files = _verified_files(path, manifest)
+    content = _content_hash(files)
+    if "content_hash" in manifest and manifest["content_hash"] != content:
+        raise ArtifactError(
+            f"{path}: the manifest's content_hash does not match its data files (modified?)"
+        )
+    # A manifest written by another program may give only kind and schema version.
+    hashed_here = "content_hash" not in manifest or "files" not in manifest
+    manifest["content_hash"] = content
+    art = Artifact(path, manifest, spec)
+    art.hashed_here = hashed_here
+    return art
+
+
+def _is_plain_name(name: object) -> bool:
+    """A file name inside the folder itself: no separator, no ``..``, not absolute."""
+    return (
+        isinstance(name, str)
+        and name not in ("", ".", "..")
+        and "/" not in name
+        and "\\" not in name
+        and "\0" not in name
+        and not os.path.isabs(name)
+    )
+
+
+def _data_files(folder: Path) -> list[Path]:
+    """The data files of an artifact folder (``*.parquet``, ``*.npz``), sorted; no symlinks.
+
+    Checked with ``lstat``: a data file that is a symbolic link (or not a regular
+    file) is refused, so an artifact never reads outside its folder.
+    """
+    out = []
+    for p in sorted(folder.iterdir()):
+        if p.suffix not in DATA_SUFFIXES:
+            continue
+        mode = p.lstat().st_mode
+        if stat.S_ISLNK(mode) or not stat.S_ISREG(mode):
+            raise ArtifactError(
+                f"{folder}: data file {p.name} is a link or not a regular file; "
+                "an artifact holds its own files"
+            )
+        out.append(p)
+    return out
 
 
 def _data_file_hashes(folder: Path) -> dict[str, str]:
     """sha256 of every data file of an artifact folder (``*.parquet``, ``*.npz``), by name."""
-    return {
-        p.name: hash_path(p)
-        for p in sorted(folder.iterdir())
-        if p.is_file() and p.suffix in (".parquet", ".npz")
-    }
+    return {p.name: hash_path(p) for p in _data_files(folder)}
+
+
+def _verified_files(path: Path, manifest: dict[str, Any]) -> dict[str, str]:
+    """The data files' hashes, recomputed; the manifest's ``files`` (if any) must equal them.
+
+    Every data file in the folder is hashed, whatever the manifest lists: a file
+    left out of ``files`` is still verified, and a listed name must be a plain
+    file name inside the folder. The messages name only files of the folder.
+    """
+    listed = manifest.get("files")
+    if listed is not None:
+        if not isinstance(listed, dict) or not all(isinstance(v, str) for v in listed.values()):
+            raise ArtifactError(f"{path / MANIFEST}: 'files' must map file names to sha256 hex")
+        bad = sum(not _is_plain_name(name) for name in listed)
+        if bad:
+            raise ArtifactError(
+                f"{path / MANIFEST}: {bad} 'files' entr{'y is' if bad == 1 else 'ies are'} not "
+                "a plain file name inside the artifact folder; refused"
+            )
+    actual = _data_file_hashes(path)
+    if listed is None:
+        return actual
+    for name in sorted(listed):
+        f = path / name
+        try:
+            mode = f.lstat().st_mode
+        except FileNotFoundError:
+            raise ArtifactError(
+                f"{path}: data file {name} listed in the manifest is missing"
+            ) from None
+        if stat.S_ISLNK(mode) or not stat.S_ISREG(mode):
+            raise ArtifactError(f"{path}: data file {name} is a link or not a regular file")
+        digest = actual.get(name) or hash_path(f)
+        if digest != listed[name]:
+            raise ArtifactError(f"{f}: content does not match its manifest hash (modified?)")
+    unlisted = sorted(set(actual) - set(listed))
+    if unlisted:
+        raise ArtifactError(
+            f"{path}: data file {unlisted[0]} is not listed in the manifest (added or renamed?)"
+        )
+    return {name: listed[name] for name in sorted(listed)}
 
 
 def _content_hash(files: Mapping[str, str]) -> str:
@@ -307,7 +383,8 @@ class Store:
             art = open_artifact(path, kind)
         except ArtifactError:
             return None
-        return art if art.manifest.get("key") == key else None
+        # Only a complete manifest (as this store writes) is reused under its key.
+        return art if art.manifest.get("key") == key and not art.hashed_here else None
 
     def run(
         self,

@@ -598,7 +598,12 @@ def manifest_json_schema() -> dict[str, Any]:
             "cutpipe_version": {"type": "string"},
             "created": {"type": "string", "description": "UTC, ISO 8601"},
             "key": {**sha, "description": "hash of kind, version, params and input hashes"},
-            "content_hash": {**sha, "description": "hash of the data files (not the manifest)"},
+            "content_hash": {
+                **sha,
+                "description": "hash of the data files (not the manifest): sha256 of the "
+                "JSON of 'files' with sorted keys and no whitespace; recomputed and "
+                "compared on every read",
+            },
             "params": {"type": "object"},
             "inputs": {
                 "type": "object",

@@ -118,7 +118,7 @@ def test_table_of_another_program_is_conformed_or_refused(tmp_path):
     )
     m = json.loads((art.path / "manifest.json").read_text())
     pq.write_table(other, art.path / "wrench.parquet")
-    m["files"] = {}
+    m = {"kind": m["kind"], "schema_version": m["schema_version"]}  # the other's manifest
     (art.path / "manifest.json").write_text(json.dumps(m))
     back = open_artifact(art.path).table("wrench")
     assert back.column_names == t.column_names and back.schema.field("fx").type == pa.float64()

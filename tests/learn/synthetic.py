@@ -114,7 +114,9 @@ def _write_raw(root: Path, table: pa.Table, key: str) -> Artifact:
         "cutpipe_version": "other-program 0.1",
         "created": "2024-01-01T00:00:00+00:00",
         "key": key,
-        "content_hash": hashlib.sha256(json.dumps(files).encode()).hexdigest(),
+        "content_hash": hashlib.sha256(  # as schemas/manifest.schema.json describes it
+            json.dumps(files, sort_keys=True, separators=(",", ":")).encode()
+        ).hexdigest(),
         "params": {},
         "inputs": {},
         "files": files,
