@@ -2,9 +2,10 @@
 
 An artifact is a folder ``<store>/<kind>-<key16>/`` holding its tables
 (``<table>.parquet``) or arrays (``<name>.npz``) and ``manifest.json``. The
-*key* hashes the kind, its schema version, the parameters and the content
-hashes of the inputs, so the same inputs and parameters find the same folder
-and the work is skipped. The *content hash* hashes the data files, so a
+*key* hashes the kind, its schema version, the parameters, the content
+hashes of the inputs and the fingerprint of the code that computes the kind
+(:mod:`cutpipe.core.fingerprint`), so the same inputs, parameters and code
+find the same folder and the work is skipped. The *content hash* hashes the data files, so a
 consumer can name exactly what it read.
 
 Writes go to a hidden temporary folder inside the store and are renamed into
@@ -34,6 +35,7 @@ import pyarrow.parquet as pq
 
 from cutpipe import __version__
 from cutpipe.core.errors import ArtifactError, SchemaVersionError
+from cutpipe.core.fingerprint import code_fingerprint
 from cutpipe.core.npz import npz_bytes
 from cutpipe.core.outdir import check_store_root
 from cutpipe.core.schemas import KINDS, READABLE_VERSIONS, KindSpec
@@ -110,6 +112,7 @@ def _key(kind: str, params: Mapping[str, Any], inputs: Mapping[str, InputRef]) -
             "cutpipe_version": __version__,
             "params": params,
             "inputs": {name: ref.content_hash for name, ref in sorted(inputs.items())},
+            "code": code_fingerprint(kind),
         }
     )
     return hashlib.sha256(blob.encode()).hexdigest()
