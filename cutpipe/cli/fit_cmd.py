@@ -32,8 +32,8 @@ def fit(
         str | None,
         typer.Option(
             "--components",
-            help="GMM components on [t, z]: K (default 10), bic, or auto "
-            "(the smallest K within [fit] gmr_tol_m of the demos' mean).",
+            help="GMM components on [t, z]: auto (default: the smallest K within [fit] "
+            "gmr_tol_m of the demos' mean), K, bic, or paper (K = 10, k-means + EM).",
         ),
     ] = None,
     as_json: JsonOpt = False,
@@ -46,7 +46,7 @@ def fit(
 
     Example:
 
-        cutpipe fit out/store/aligned_set-0123abcd --out out/store --latent-dim auto --components 10
+        cutpipe fit out/store/aligned_set-0123abcd --out out/store --components paper
     """
     cfg = load_config(config)
     with progress_bar(quiet) as progress:
@@ -56,7 +56,7 @@ def fit(
     lines = [
         f"{'reused' if skipped else 'wrote'} skill from {aligned}",
         f"  latent dim {s['latent_dim']} (explained {s['explained_ratio']:.1%}), "
-        f"{s['n_components']} GMM components",
+        f"{s['n_components']} GMM components ({s['components_rule']}, {s['gmm_method']})",
         f"  PE_avg {s['pe_avg_m'] * 1e3:.2f} mm, OE_avg {s['oe_avg_rad']:.4f} rad "
         f"(1-D: {p['pe_avg_m'] * 1e3:.2f} mm, {p['oe_avg_rad']:.4f} rad, explained "
         f"{p['explained_ratio']:.1%})",

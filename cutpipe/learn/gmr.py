@@ -1,8 +1,22 @@
 """GMM on ``ξ = [t, z]`` and Gaussian mixture regression ``z_ref(t)`` (METHOD.md §3).
 
-The GMM is scikit-learn's :class:`~sklearn.mixture.GaussianMixture` (full
-covariances, k-means initialisation, EM). The regression is written once here,
-vectorised over all query times and components::
+Three ways to build the GMM (``[fit] gmm``, docs/fit.md):
+
+- ``"slices"`` (the default): the samples are cut into K slices of equal time
+  (equal sample counts, as pbdlib's ``init_GMM_timeBased``), and component k
+  is the weight, mean and covariance of slice k, used as they are. Every
+  component is local in time and the pieces are spread evenly along the
+  motion, so the GMR follows the demos' mean wherever it curves;
+- ``"slices_em"``: the same components as the initialisation of EM
+  (scikit-learn's :class:`~sklearn.mixture.GaussianMixture`, ``weights_init``,
+  ``means_init``, ``precisions_init``);
+- ``"kmeans_em"`` (the paper's): k-means initialisation, then EM. EM places
+  its components where the joint density of ``[t, z]`` needs them (the
+  contact phase, whose wrench varies), and leaves one straight piece for a
+  fast free-space approach: the reference then misses the mean there by mm.
+
+The regression is written once here, vectorised over all query times and
+components::
 
     z_ref(t) = Σ_k w_k(t) (μ_z,k + Σ_zt,k Σ_t,k⁻¹ (t − μ_t,k))
     w_k(t)   = π_k N(t | μ_t,k, Σ_t,k) / Σ_j π_j N(t | μ_t,j, Σ_t,j)
@@ -18,21 +32,83 @@ of the machine's core count.
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 from numpy.typing import NDArray
 from scipy.special import logsumexp
+from scipy.stats import multivariate_normal
 from sklearn.mixture import GaussianMixture
 from threadpoolctl import threadpool_limits
 
 from cutpipe.core.frames import rotvec_from_quat
+from cutpipe.learn.params import GMM_METHODS
 from cutpipe.learn.quat import quat_conj, quat_mul
 
-__all__ = ["TimeGMM", "derivatives", "gmr_predict", "quat_derivatives"]
+__all__ = [
+    "GMM_METHODS",
+    "TimeGMM",
+    "derivatives",
+    "gmm_bic",
+    "gmr_predict",
+    "quat_derivatives",
+    "time_slices",
+]
 
 Array = NDArray[np.float64]
 
 #: Spread of (scaled) time relative to the spread of z during EM, see :meth:`TimeGMM.fit`.
 TIME_WEIGHT = 10.0
+
+
+def time_slices(t: Array, x: Array, k: int, reg_covar: float) -> tuple[Array, Array, Array]:
+    """Weights, means and covariances of K slices of samples of equal time extent.
+
+    The samples are ordered by ``t`` and cut into K runs of (as nearly as
+    possible) equal counts: on an aligned set's common grid these are K
+    slices of equal time, and no slice is ever empty.
+
+    Parameters
+    ----------
+    t : array, shape (n,)
+        The key the samples are sliced on.
+    x : array, shape (n, D)
+        The samples (``t`` may be one of their columns).
+    k : int
+        Slices, at most n.
+    reg_covar : float
+        Added to each covariance's diagonal.
+
+    Returns
+    -------
+    weights (K,) summing to 1, means (K, D), covariances (K, D, D)
+    """
+    parts = np.array_split(np.argsort(t, kind="stable"), k)
+    eye = reg_covar * np.eye(x.shape[1])
+    weights = np.array([len(p) for p in parts], dtype=np.float64) / len(t)
+    means = np.array([x[p].mean(axis=0) for p in parts])
+    covs = np.array(
+        [np.atleast_2d(np.cov(x[p].T, bias=True)) + eye for p in parts], dtype=np.float64
+    )
+    return weights, means, covs
+
+
+def gmm_bic(x: Array, weights: Array, means: Array, covariances: Array) -> float:
+    """BIC of a full-covariance GMM on samples ``x (n, D)``, as scikit-learn counts it.
+
+    ``−2 log L + p log n`` with ``p = K D (D + 1)/2 + K D + K − 1``.
+    """
+    n, dim = x.shape
+    k = len(weights)
+    log_p = np.column_stack(
+        [
+            np.log(w) + multivariate_normal(m, c, allow_singular=True).logpdf(x)
+            for w, m, c in zip(weights, means, covariances, strict=True)
+        ]
+    )
+    ll = float(np.sum(logsumexp(log_p, axis=1)))
+    n_params = k * dim * (dim + 1) / 2 + k * dim + k - 1
+    return float(-2.0 * ll + n_params * np.log(n))
 
 
 def gmr_predict(weights: Array, means: Array, covariances: Array, t: Array) -> Array:
@@ -69,6 +145,9 @@ class TimeGMM:
     n_components : int
     reg_covar : float
     random_state : int
+        Seed of k-means (``"kmeans_em"``) and of scikit-learn's unused draw (``"slices_em"``).
+    method : str
+        One of :data:`GMM_METHODS`.
 
     Attributes
     ----------
@@ -81,48 +160,82 @@ class TimeGMM:
         ``c`` of the time scaling during EM, 1/s.
     """
 
-    def __init__(self, n_components: int = 10, reg_covar: float = 1e-6, random_state: int = 0):
+    def __init__(
+        self,
+        n_components: int = 10,
+        reg_covar: float = 1e-6,
+        random_state: int = 0,
+        method: str = "slices",
+    ):
+        if method not in GMM_METHODS:
+            raise ValueError(f"method: expected one of {GMM_METHODS}, got {method!r}")
         self.n_components = n_components
         self.reg_covar = reg_covar
         self.random_state = random_state
+        self.method = method
 
     def fit(self, t: Array, z: Array) -> TimeGMM:
         """Fit on samples ``t (n,)`` s and ``z (n, d)``.
 
-        EM runs on ``[c (t − t̄), z]`` with ``c`` making the spread of time
-        :data:`TIME_WEIGHT` times the total spread of z, so that the k-means
-        initialisation cuts the data into time segments (GMR needs components
-        local in time); the fitted model is mapped back to ``[t, z]`` exactly
-        (an affine change of variable), so the stored parameters are in s.
+        The GMM is built (see :data:`GMM_METHODS`) on ``[c (t − t̄), z]``
+        with ``c`` making the spread of time :data:`TIME_WEIGHT` times the
+        total spread of z, so that the k-means initialisation cuts the data
+        into time segments (GMR needs components local in time) and
+        ``reg_covar`` means the same in every method; the fitted model is
+        mapped back to ``[t, z]`` exactly (an affine change of variable), so
+        the stored parameters are in s.
         """
         t = np.asarray(t, dtype=np.float64)
         t_mean, t_std = float(t.mean()), float(t.std()) or 1.0
         z_std = float(np.sqrt(np.sum(z.var(axis=0)))) or 1.0
         c = TIME_WEIGHT * z_std / t_std
         xi = np.column_stack([c * (t - t_mean), z])
-        gmm = GaussianMixture(
-            n_components=self.n_components,
-            covariance_type="full",
-            init_params="kmeans",
-            reg_covar=self.reg_covar,
-            max_iter=500,
-            random_state=self.random_state,
-        )
         with threadpool_limits(limits=1):
-            gmm.fit(xi)
-            self.bic_ = float(gmm.bic(xi))
-        order = np.argsort(gmm.means_[:, 0], kind="stable")  # by time: a canonical order
-        means = np.array(gmm.means_[order], dtype=np.float64)
-        covs = np.array(gmm.covariances_[order], dtype=np.float64)
+            w, mu, cov = self._build(t, xi)
+        order = np.argsort(mu[:, 0], kind="stable")  # by time: a canonical order
+        means = np.array(mu[order], dtype=np.float64)
+        covs = np.array(cov[order], dtype=np.float64)
         means[:, 0] = means[:, 0] / c + t_mean
         covs[:, 0, :] /= c
         covs[:, :, 0] /= c
-        self.weights_ = np.asarray(gmm.weights_[order], dtype=np.float64)
+        self.weights_ = np.asarray(w[order], dtype=np.float64)
         self.means_ = means
         self.covariances_ = covs
         self.time_scale_ = c
-        self.converged_ = bool(gmm.converged_)
         return self
+
+    def _build(self, t: Array, xi: Array) -> tuple[Array, Array, Array]:
+        """Weights, means, covariances on the scaled samples ``xi``; sets ``bic_``, ``converged_``.
+
+        ``t`` (n,) orders the slices.
+        """
+        k = self.n_components
+        if self.method != "kmeans_em":
+            w, mu, cov = time_slices(t, xi, k, self.reg_covar)
+            if self.method == "slices":
+                self.bic_ = gmm_bic(xi, w, mu, cov)
+                self.converged_ = True
+                return w, mu, cov
+        init: dict[str, Any] = {"init_params": "kmeans"}
+        if self.method == "slices_em":
+            # All three given: scikit-learn's own initial draw is overwritten.
+            init = {
+                "init_params": "random_from_data",
+                "weights_init": w,
+                "means_init": mu,
+                "precisions_init": np.linalg.inv(cov),
+            }
+        gmm = GaussianMixture(
+            n_components=k,
+            covariance_type="full",
+            reg_covar=self.reg_covar,
+            max_iter=500,
+            random_state=self.random_state,
+            **init,
+        ).fit(xi)
+        self.bic_ = float(gmm.bic(xi))
+        self.converged_ = bool(gmm.converged_)
+        return gmm.weights_, gmm.means_, gmm.covariances_
 
     def predict(self, t: Array) -> Array:
         """GMR mean ``z_ref(t)``, shape (n, d)."""

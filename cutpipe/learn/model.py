@@ -12,7 +12,7 @@ from cutpipe.learn.demos import DemoSet
 from cutpipe.learn.errors import FitError
 from cutpipe.learn.gmr import TimeGMM
 from cutpipe.learn.latent import LatentPCA, choose_latent_dim
-from cutpipe.learn.params import FitParams
+from cutpipe.learn.params import PAPER_COMPONENTS, FitParams
 
 __all__ = ["LatentReference", "fit_latent_reference", "min_samples"]
 
@@ -97,7 +97,7 @@ def fit_latent_reference(
             )
         gmm = _search_k(demos, pca, t, z, ks, params, bic_trace)
     else:
-        k = int(params.components)
+        k = PAPER_COMPONENTS if params.components == "paper" else int(params.components)
         if n < min_samples(k, d):
             raise FitError(
                 f"{where}: {n} samples ({demos.n_demos} demos x {demos.n_samples}) are too few "
@@ -105,7 +105,7 @@ def fit_latent_reference(
                 f"{min_samples(k, d)} (K x (latent_dim + 2)); record more demos or lower "
                 "--components / --latent-dim"
             )
-        gmm = TimeGMM(k, params.reg_covar, params.random_state).fit(t, z)
+        gmm = TimeGMM(k, params.reg_covar, params.random_state, params.gmm_method).fit(t, z)
     return LatentReference(pca, gmm, dim_trace, bic_trace)
 
 
@@ -131,7 +131,7 @@ def _search_k(
     """
     fits = []
     for k in ks:
-        g = TimeGMM(k, params.reg_covar, params.random_state).fit(t, z)
+        g = TimeGMM(k, params.reg_covar, params.random_state, params.gmm_method).fit(t, z)
         err = gmr_vs_mean_m(pca, g, demos)
         fits.append(g)
         trace.append({"k": k, "bic": g.bic_, "gmr_vs_mean_m": err})

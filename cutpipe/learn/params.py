@@ -6,7 +6,8 @@ ry, rz) live in the nested table ``[fit.admittance]``::
 
     [fit]
     latent_dim = "auto"      # or an integer >= 1
-    components = 10          # or "bic", or "auto"
+    components = "auto"      # or an integer K, "bic", or "paper" (K = 10, k-means + EM)
+    gmm = "slices"           # or "slices_em", "kmeans_em" (the paper's)
     [fit.admittance]
     M = [2.0, 2.0, 2.0, 0.05, 0.05, 0.05]
     K = 500.0                # a scalar applies to all six axes
@@ -21,7 +22,14 @@ from typing import Any
 from cutpipe.core.config import Config
 from cutpipe.core.errors import ConfigError
 
-__all__ = ["FitParams", "fit_params"]
+__all__ = ["COMPONENT_WORDS", "GMM_METHODS", "PAPER_COMPONENTS", "FitParams", "fit_params"]
+
+#: The ways of building the GMM (see :mod:`cutpipe.learn.gmr`).
+GMM_METHODS = ("slices", "slices_em", "kmeans_em")
+#: The words ``[fit] components`` and ``--components`` accept besides an integer.
+COMPONENT_WORDS = ("auto", "bic", "paper")
+#: K of ``components = "paper"`` (the paper's GMM).
+PAPER_COMPONENTS = 10
 
 Six = tuple[float, float, float, float, float, float]
 
@@ -39,11 +47,16 @@ class FitParams:
         Largest mean position error of the PCA encode-decode for ``auto``.
     recon_tol_rad : float, rad
         Largest mean orientation error of the PCA encode-decode for ``auto``.
-    components : int, "bic" or "auto"
-        GMM components K on ``[t, z]`` (10 in the paper); ``"bic"``: the K of
-        least BIC (a density criterion: it does not look at the reference's
-        accuracy); ``"auto"``: the smallest K whose GMR reference lies within
-        ``gmr_tol_m`` of the pointwise mean of the demos (else the closest K).
+    components : int, "auto", "bic" or "paper"
+        GMM components K on ``[t, z]``. ``"auto"`` (the default): the smallest
+        K whose GMR reference lies within ``gmr_tol_m`` of the pointwise mean
+        of the demos (else the closest K); ``"bic"``: the K of least BIC (a
+        density criterion: it does not look at the reference's accuracy);
+        ``"paper"``: the paper's K = 10 with k-means + EM, whatever ``gmm`` says.
+    gmm : "slices", "slices_em" or "kmeans_em"
+        How the GMM is built (see :mod:`cutpipe.learn.gmr`): the moments of K
+        equal time slices (the default), those refined by EM, or k-means + EM
+        (the paper's).
     bic_min, bic_max : int
         Range of K searched by ``"bic"`` and ``"auto"``.
     gmr_tol_m : float, m
@@ -51,7 +64,7 @@ class FitParams:
     reg_covar : float
         Added to the GMM covariance diagonals (units of ``t`` s² and of ``z``²).
     random_state : int
-        Seed of the GMM's k-means initialisation.
+        Seed of the GMM's k-means initialisation (``gmm = "kmeans_em"``).
     ref_dt_s : float, s
         Step of the dense reference grid the DMP learns from and rolls out on.
     n_basis : int
@@ -68,7 +81,8 @@ class FitParams:
     latent_dim: str | int = "auto"
     recon_tol_m: float = 0.001
     recon_tol_rad: float = 0.005
-    components: str | int = 10
+    components: str | int = "auto"
+    gmm: str = "slices"
     bic_min: int = 2
     bic_max: int = 30
     gmr_tol_m: float = 0.001
@@ -82,6 +96,11 @@ class FitParams:
     admittance_M: Six = (2.0, 2.0, 2.0, 0.05, 0.05, 0.05)
     admittance_K: Six = (500.0, 500.0, 500.0, 20.0, 20.0, 20.0)
     admittance_Gamma: Six = (1.0, 1.0, 1.0, 1.0, 1.0, 1.0)
+
+    @property
+    def gmm_method(self) -> str:
+        """The GMM method in effect: ``"kmeans_em"`` for ``components = "paper"``, else ``gmm``."""
+        return "kmeans_em" if self.components == "paper" else self.gmm
 
     def as_dict(self) -> dict[str, Any]:
         """The parameters as plain JSON data (for manifests and hashing)."""
@@ -149,7 +168,12 @@ def fit_params(
         elif key == "latent_dim":
             values[key] = _choice(where, key, value, "auto")
         elif key == "components":
-            values[key] = _choice(where, key, value, "bic", "auto")
+            values[key] = _choice(where, key, value, *COMPONENT_WORDS)
+        elif key == "gmm":
+            if value not in GMM_METHODS:
+                names = ", ".join(repr(m) for m in GMM_METHODS)
+                raise _fail(where, key, f"expected one of {names}, got {value!r}")
+            values[key] = value
         elif key in _INTS:
             if isinstance(value, bool) or not isinstance(value, int) or value < 0:
                 raise _fail(where, key, f"expected an integer >= 0, got {value!r}")
@@ -162,7 +186,7 @@ def fit_params(
     if latent_dim is not None:
         params = replace(params, latent_dim=_parse_cli(latent_dim, ("auto",), "--latent-dim"))
     if components is not None:
-        params = replace(params, components=_parse_cli(components, ("bic", "auto"), "--components"))
+        params = replace(params, components=_parse_cli(components, COMPONENT_WORDS, "--components"))
     return params
 
 

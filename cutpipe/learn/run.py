@@ -14,7 +14,7 @@ from cutpipe.learn.stage import calibration_hash, fit
 __all__ = ["FIT_VERSION", "fit_stage_params", "run_fit"]
 
 #: Bumped when the stage's output changes for the same inputs and parameters.
-FIT_VERSION = 1
+FIT_VERSION = 2
 
 
 def fit_stage_params(params: FitParams) -> dict[str, Any]:
@@ -40,7 +40,8 @@ def run_fit(
     config : Config
         Its ``[fit]`` table is used.
     latent_dim, components : optional
-        Overrides of ``[fit] latent_dim`` ("auto" or N) and ``components`` (K or "bic").
+        Overrides of ``[fit] latent_dim`` ("auto" or N) and ``components``
+        (K, "auto", "bic" or "paper").
     progress : Progress, optional
 
     Returns

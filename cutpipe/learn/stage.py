@@ -94,6 +94,11 @@ def fit(aligned: Artifact, params: FitParams) -> ArtifactData:
         "latent_dim_trace": model.dim_trace,
         "bic_trace": model.bic_trace,
         "gmm_converged": model.gmm.converged_,
+        "gmm": {
+            "method": model.gmm.method,
+            "components": params.components,
+            "n_components": model.gmm.n_components,
+        },
         "dmp": {
             "n_basis": params.n_basis,
             "tau_s": dmp.tau_,

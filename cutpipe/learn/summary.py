@@ -27,7 +27,9 @@ def summarize(art: Artifact) -> dict[str, Any]:
     Returns
     -------
     dict
-        :data:`SUMMARY_KEYS`, plus ``rollout_rmse_rad``, ``goal_error_m``,
+        :data:`SUMMARY_KEYS`, plus ``gmm_method`` (how the GMM was built) and
+        ``components_rule`` (``[fit] components``: K, ``"auto"``, ``"bic"`` or
+        ``"paper"``), ``rollout_rmse_rad``, ``goal_error_m``,
         ``quality_1d`` (the paper's 1-D setting: ``latent_dim``,
         ``explained_ratio``, ``pe_avg_m``, ``oe_avg_rad``, ``pca_recon_m``,
         ``pca_recon_rad``, ``gmr_vs_mean_m``, ``gmr_vs_mean_rad``),
@@ -38,6 +40,10 @@ def summarize(art: Artifact) -> dict[str, Any]:
     report = art.report
     q, dmp = report["quality"], report["dmp"]
     out: dict[str, Any] = {k: q[k] for k in ("latent_dim", *QUALITY_SCALARS, "n_components")}
+    # Skills fitted before the GMM method was selectable were all K = 10 k-means + EM.
+    gmm = report.get("gmm", {})
+    out["gmm_method"] = gmm.get("method", "kmeans_em")
+    out["components_rule"] = gmm.get("components", 10)
     out.update(
         n_basis=dmp["n_basis"],
         tau_s=dmp["tau_s"],

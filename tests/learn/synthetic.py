@@ -29,9 +29,15 @@ def _warp_u(motion: DemoMotion, phi: np.ndarray) -> np.ndarray:
     return np.interp(phi, ph, u)
 
 
-def aligned_arrays(seed: int, n_demos: int, m: int) -> dict[str, np.ndarray]:
-    """Columns of an aligned set (demo, k, t and COLUMNS), L x M rows, demo-major."""
-    p = DemoParams()
+def aligned_arrays(
+    seed: int, n_demos: int, m: int, params: DemoParams | None = None
+) -> dict[str, np.ndarray]:
+    """Columns of an aligned set (demo, k, t and COLUMNS), L x M rows, demo-major.
+
+    ``params`` (default :class:`DemoParams`) sets the demos' speed profiles
+    (``warp_amplitude``, ``speed_jitter``, ``duration_s``) among the rest.
+    """
+    p = params or DemoParams()
     scene = make_scene(seed, SceneParams())
     motions = [demo_motion(scene, p, seed, i) for i in range(n_demos)]
     ref = motions[0]

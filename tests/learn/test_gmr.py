@@ -3,12 +3,21 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from gmr import GMM
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from sklearn.mixture import GaussianMixture
 
 from cutpipe.core.frames import quat_from_rotvec
-from cutpipe.learn.gmr import TimeGMM, derivatives, gmr_predict, quat_derivatives
+from cutpipe.learn.gmr import (
+    TimeGMM,
+    derivatives,
+    gmm_bic,
+    gmr_predict,
+    quat_derivatives,
+    time_slices,
+)
 from cutpipe.learn.latent import LatentPCA
 from cutpipe.learn.model import LatentReference
 
@@ -77,3 +86,33 @@ def test_reference_quaternions_are_unit_and_sign_continuous(seed: int, flips: li
     _, q_ref, _ = model.reference(np.linspace(0, 4, 400))
     np.testing.assert_allclose(np.linalg.norm(q_ref, axis=1), 1.0, atol=1e-12)
     assert np.all(np.einsum("ij,ij->i", q_ref[1:], q_ref[:-1]) > 0)
+
+
+def test_time_slices_are_the_moments_of_equal_time_slices() -> None:
+    rng = np.random.default_rng(1)
+    t = np.tile(np.linspace(0.0, 6.0, 60), 3)  # three demos on one grid
+    x = np.column_stack([t, np.sin(t), rng.normal(size=len(t))])
+    w, mu, cov = time_slices(t, x, 4, 1e-6)
+    np.testing.assert_allclose(w, 0.25)
+    for k, (lo, hi) in enumerate(((0, 15), (15, 30), (30, 45), (45, 60))):
+        part = x[np.isin(np.arange(len(t)) % 60, np.arange(lo, hi))]
+        np.testing.assert_allclose(mu[k], part.mean(axis=0), atol=1e-12)
+        np.testing.assert_allclose(cov[k], np.cov(part.T, bias=True) + 1e-6 * np.eye(3), atol=1e-12)
+
+
+def test_gmm_bic_equals_scikit_learns() -> None:
+    rng = np.random.default_rng(2)
+    x = np.vstack([rng.normal(size=(80, 3)), rng.normal(3.0, 0.5, size=(80, 3))])
+    g = GaussianMixture(3, covariance_type="full", random_state=0).fit(x)
+    assert gmm_bic(x, g.weights_, g.means_, g.covariances_) == pytest.approx(g.bic(x), rel=1e-10)
+
+
+@pytest.mark.parametrize("method", ["slices", "slices_em", "kmeans_em"])
+def test_every_gmm_method_regresses_a_smooth_curve(method: str) -> None:
+    t = np.tile(np.linspace(0, 8, 166), 4)
+    z = np.column_stack([np.sin(t), np.cos(t)])
+    g = TimeGMM(12, method=method).fit(t, z)
+    assert g.method == method and np.isfinite(g.bic_)
+    assert np.all(np.diff(g.means_[:, 0]) >= 0)
+    tq = np.linspace(0.5, 7.5, 50)
+    assert np.abs(g.predict(tq) - np.column_stack([np.sin(tq), np.cos(tq)])).max() < 0.08

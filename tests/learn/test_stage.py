@@ -30,7 +30,8 @@ def test_skill_meets_the_quality_targets_and_reports_table_1(skill4: Artifact) -
     one = s["quality_1d"]
     assert one["latent_dim"] == 1 and 0.2 < one["explained_ratio"] < 0.5
     assert one["pe_avg_m"] > s["pe_avg_m"]  # the paper's 1-D latent loses the cut's shape
-    assert s["gmr_vs_mean_m"] < 5e-3  # K = 10 linear pieces: see the report for K = 20
+    assert s["gmr_vs_mean_m"] <= 1e-3  # the default: K chosen for it, see below
+    assert s["components_rule"] == "auto" and s["gmm_method"] == "slices"
     assert skill4.report["provenance"]["calibration"] == "c" * 64
     assert "calibration" in skill4.manifest["inputs"]
 
@@ -95,7 +96,7 @@ def test_too_few_samples_say_how_many_are_needed(tmp_path: Path, arrays4: dict) 
     with pytest.raises(
         FitError, match=r"12 samples \(1 demos x 12\) are too few .* need at least 30"
     ):
-        run_fit(Store(tmp_path / "s"), art.path, Config(), latent_dim=1)
+        run_fit(Store(tmp_path / "s"), art.path, Config(), latent_dim=1, components="paper")
 
 
 def test_unknown_schema_version_is_refused(tmp_path: Path, aligned4: Artifact) -> None:
@@ -148,19 +149,30 @@ def test_cli_fit_then_rollout_writes_the_columns(tmp_path: Path, aligned4: Artif
     assert table.column("t").to_numpy()[-1] == pytest.approx(4.0)
 
 
-def test_auto_components_bring_the_reference_within_a_millimetre_of_the_mean(
+def test_default_components_bring_the_reference_within_a_millimetre_of_the_mean(
     aligned4: Artifact, skill4: Artifact, store: Store
 ) -> None:
-    # K = 10 (the paper's) misses the 1 mm target on the generator's demos: EM places its
-    # components where the joint density needs them (the contact phase), not where the mean
-    # curves (the fast free-space approach and retreat). "auto" searches K for the target.
-    k10 = summarize(skill4)["gmr_vs_mean_m"]
-    assert 1e-3 < k10 < 5e-3
-    cfg = config_from_dict({"fit": {"components": "auto"}})
-    art, _ = run_fit(store, aligned4.path, cfg)
-    s = summarize(art)
+    # The paper's K = 10 k-means + EM misses the 1 mm target on the generator's demos: EM
+    # places its components where the joint density needs them (the contact phase), not
+    # where the mean curves (the fast free-space approach and retreat). The default builds
+    # the components on equal time slices and searches K ("auto") for the target.
+    s = summarize(skill4)
     assert s["gmr_vs_mean_m"] <= 1e-3 and 10 < s["n_components"] <= 20
-    trace = art.report["bic_trace"]
+    trace = skill4.report["bic_trace"]
     assert [r["k"] for r in trace] == list(range(2, s["n_components"] + 1))
     assert all(r["gmr_vs_mean_m"] > 1e-3 for r in trace[:-1])
     assert s["rollout_rmse_m"] < 0.15e-3 and s["goal_error_m"] < 0.01e-3
+    art, _ = run_fit(store, aligned4.path, Config(), components="paper")
+    paper = summarize(art)
+    assert paper["n_components"] == 10 and paper["gmm_method"] == "kmeans_em"
+    assert paper["components_rule"] == "paper" and 1e-3 < paper["gmr_vs_mean_m"] < 5e-3
+    assert art.manifest["params"]["fit"]["components"] == "paper"
+
+
+def test_fit_config_names_the_gmm_method() -> None:
+    assert fit_params(config_from_dict({"fit": {"gmm": "slices_em"}})).gmm_method == "slices_em"
+    assert fit_params(Config(), components="paper").gmm_method == "kmeans_em"
+    with pytest.raises(ConfigError, match=r"\[fit\] gmm: expected one of 'slices'"):
+        fit_params(config_from_dict({"fit": {"gmm": "em"}}))
+    with pytest.raises(ConfigError, match="--components: expected 'auto' or 'bic' or 'paper'"):
+        fit_params(Config(), components="papers")

@@ -1,0 +1,31 @@
+"""The default fit is faithful: GMR reference within 1 mm of the demos' mean, any speed profile."""
+
+from __future__ import annotations
+
+import pyarrow as pa
+import pytest
+
+from cutpipe.learn.demos import demo_set_from_table
+from cutpipe.learn.model import fit_latent_reference
+from cutpipe.learn.params import FitParams
+from cutpipe.learn.quality import latent_quality
+from cutpipe.synth.demos import DemoParams
+from tests.learn.synthetic import aligned_arrays
+
+PROFILES = {
+    "default": DemoParams(),
+    "strong_warp": DemoParams(warp_amplitude=0.9, speed_jitter=0.3),
+    "fast_unwarped": DemoParams(warp_amplitude=0.0, duration_s=4.0),
+}
+
+
+@pytest.mark.parametrize("seed", [1, 3])
+@pytest.mark.parametrize("profile", list(PROFILES))
+def test_default_reference_is_within_a_millimetre_of_the_mean(profile: str, seed: int) -> None:
+    demos = demo_set_from_table(pa.table(aligned_arrays(seed, 6, 166, PROFILES[profile])), "gen")
+    default = latent_quality(fit_latent_reference(demos, FitParams(), "gen"), demos)
+    assert default["gmr_vs_mean_m"] <= 1e-3
+    # The former default (the paper's K = 10, k-means + EM) misses it on the same demos.
+    paper = fit_latent_reference(demos, FitParams(components="paper"), "gen")
+    assert paper.gmm.n_components == 10 and paper.gmm.method == "kmeans_em"
+    assert latent_quality(paper, demos)["gmr_vs_mean_m"] > 1e-3
