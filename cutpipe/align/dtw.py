@@ -26,6 +26,16 @@ pairs — and the path is recomputed, until the offset settles (at most
 ``offset_iterations`` times). The
 force and torque are compensated already and are compared as they are.
 
+The tool point. DTW compares the path of the tool point ``x + R p``, not of
+the flange: ``p`` is estimated from the matched pairs (:mod:`cutpipe.align.toolpoint`).
+
+Low-pass. Tremor (6–12 Hz) and fusion noise carry no phase; the compared
+features are smoothed with a Gaussian of ``lowpass_s`` (zero phase) first.
+Speed and wrench do carry phase within a demo, but not across demos of
+different speeds (the tissue's drag grows with speed): measured against the
+generator's truth they spoil the alignment (docs/fit.md), so the default
+features stay the position.
+
 Reference: the *medoid*, the demo with the least summed DTW distance to the
 others. It is a real demonstration — a trajectory a person actually made,
 with its real timing — whereas a DBA barycentre is a synthetic average whose
@@ -47,6 +57,10 @@ from dataclasses import dataclass
 import numpy as np
 from dtaidistance import dtw_ndim
 from numpy.typing import NDArray
+from scipy.ndimage import gaussian_filter1d
+
+from cutpipe.align.toolpoint import POSITION, QUAT, tool_point
+from cutpipe.core.frames import rotation_from_quat
 
 __all__ = ["FEATURE_GROUPS", "WarpResult", "correspondence", "dtw_align", "warp_series"]
 
@@ -61,7 +75,10 @@ OFFSET_TOL = 1e-3
 #: unit: a few times the tremor and noise of a fused demo table (1 mm; 0.01 of a
 #: quaternion component, about 1.1°; 0.2 N; 0.02 N·m). Variation below it is noise.
 SCALE_FLOOR = (1e-3, 1e-2, 0.2, 0.02)
-QUAT = ("qw", "qx", "qy", "qz")
+#: Default Gaussian low-pass of the compared features, s (about 4 Hz at -3 dB).
+LOWPASS_S = 0.04
+#: Default re-estimations of the tool point.
+TOOL_POINT_ITERATIONS = 3
 
 
 @dataclass(frozen=True, eq=False)
@@ -79,12 +96,16 @@ class WarpResult:
         monotone, from ``(0, 0)`` to ``(M - 1, n_j - 1)``.
     j_of_i : list of array, shape (M,)
         Per demo: the (fractional) demo index matched to each reference index.
+    tool_point : array, shape (3,), m
+        The tool point ``p`` in the flange frame whose path was compared
+        (zeros: the flange itself).
     """
 
     reference: int
     distances: Array
     paths: list[NDArray[np.int64]]
     j_of_i: list[Array]
+    tool_point: Array
 
 
 def _scales(centred: Sequence[Array], features: Sequence[str]) -> Array:
@@ -144,11 +165,23 @@ def correspondence(path: NDArray[np.int64], M: int, n: int, smooth_samples: int)
     return j
 
 
+def _rates(series: Sequence[dict[str, Array]]) -> list[float]:
+    """Samples per second of each demo (from its ``t`` column; 0 when it has none)."""
+    out = []
+    for s in series:
+        t = s.get("t")
+        dt = float(np.median(np.diff(t))) if t is not None and len(t) > 1 else 0.0
+        out.append(1.0 / dt if dt > 0 else 0.0)
+    return out
+
+
 def dtw_align(
     series: Sequence[dict[str, Array]],
     features: Sequence[str],
     offset_iterations: int = 20,
     smooth_samples: int = 9,
+    lowpass_s: float = LOWPASS_S,
+    tool_point_iterations: int = TOOL_POINT_ITERATIONS,
 ) -> WarpResult:
     """Medoid reference and the warping path of every demo against it.
 
@@ -165,9 +198,50 @@ def dtw_align(
         path (it stops earlier once the offset moves by less than ``OFFSET_TOL``).
     smooth_samples : int
         See :func:`correspondence`.
+    lowpass_s : float, s
+        Standard deviation of the Gaussian low-pass of the compared features
+        (needs a ``t`` column; ``0`` compares them as they are).
+    tool_point_iterations : int
+        Re-estimations of the tool point whose path is compared (needs the
+        quaternion columns and a position feature; ``0`` compares the flange).
     """
     series = _same_hemisphere(series)
-    raw = [np.column_stack([s[f] for f in features]).astype(np.float64) for s in series]
+    n = len(series)
+    rates = _rates(series)
+    pos_cols = np.array([f in POSITION for f in features])
+    can_tool = n > 1 and pos_cols.any() and all(q in series[0] for q in QUAT)
+    point = np.zeros(3)
+
+    def raw_of(p: Array) -> list[Array]:
+        out = []
+        for s, rate in zip(series, rates, strict=True):
+            r = np.column_stack([s[f] for f in features]).astype(np.float64)
+            if np.any(p != 0):
+                q = np.column_stack([s[c] for c in QUAT])
+                tip = rotation_from_quat(q).apply(p)
+                r[:, pos_cols] += tip[:, [POSITION.index(f) for f in features if f in POSITION]]
+            if lowpass_s > 0 and rate > 0:
+                r = gaussian_filter1d(r, lowpass_s * rate, axis=0, mode="nearest")
+            out.append(r)
+        return out
+
+    raw = raw_of(point)
+    ref, D, paths = _warp(raw, features, offset_iterations, None)
+    for _ in range(tool_point_iterations if can_tool else 0):
+        point = tool_point(series, ref, paths)
+        raw = raw_of(point)
+        _, _, paths = _warp(raw, features, offset_iterations, ref)
+    M = len(raw[ref])
+    j_of_i = [
+        correspondence(path, M, len(r), smooth_samples) for path, r in zip(paths, raw, strict=True)
+    ]
+    return WarpResult(ref, D, paths, j_of_i, point)
+
+
+def _warp(
+    raw: list[Array], features: Sequence[str], offset_iterations: int, ref: int | None
+) -> tuple[int, Array, list[NDArray[np.int64]]]:
+    """Reference (the medoid unless given), distances and paths of the feature series ``raw``."""
     off_cols = np.array([f in OFFSET_GROUPS for f in features])
     offsets = [np.where(off_cols, r.mean(axis=0), 0.0) for r in raw]
     scale = _scales([r - np.mean(r, axis=0) for r in raw], features)
@@ -176,18 +250,18 @@ def dtw_align(
         return np.ascontiguousarray((raw[k] - offsets[k]) / scale)
 
     n = len(raw)
-    if n == 1:
-        D = np.zeros((1, 1))
-    else:
-        D = np.asarray(
-            dtw_ndim.distance_matrix([feats(k) for k in range(n)], use_c=True), dtype=np.float64
-        )
-        D = np.where(np.isfinite(D), D, 0.0)
-        D = np.maximum(D, D.T)
-    ref = int(np.argmin(D.sum(axis=1)))
+    D = np.zeros((n, n))
+    if ref is None:
+        if n > 1:
+            D = np.asarray(
+                dtw_ndim.distance_matrix([feats(k) for k in range(n)], use_c=True),
+                dtype=np.float64,
+            )
+            D = np.where(np.isfinite(D), D, 0.0)
+            D = np.maximum(D, D.T)
+        ref = int(np.argmin(D.sum(axis=1)))
     M = len(raw[ref])
     paths: list[NDArray[np.int64]] = []
-    j_of_i: list[Array] = []
     for k in range(n):
         if k == ref:
             path = np.column_stack([np.arange(M), np.arange(M)]).astype(np.int64)
@@ -202,8 +276,7 @@ def dtw_align(
                     break
                 path = _path(feats(ref), feats(k))
         paths.append(path)
-        j_of_i.append(correspondence(path, M, len(raw[k]), smooth_samples))
-    return WarpResult(ref, D, paths, j_of_i)
+    return ref, D, paths
 
 
 def warp_series(columns: dict[str, Array], j_of_i: Array) -> dict[str, Array]:

@@ -51,6 +51,12 @@ class AlignParams:
     dtw_features : tuple of str
         Demo table columns DTW compares (standardised per group: position,
         orientation, force, torque).
+    dtw_lowpass_s : float, s
+        Standard deviation of the Gaussian low-pass of the compared features
+        (tremor and noise carry no phase); ``0`` compares them raw.
+    dtw_tool_point : bool
+        Compare the path of the estimated tool point (the point that repeats
+        the task, see :mod:`cutpipe.align.toolpoint`) instead of the flange's.
     """
 
     rate_hz: float = 50.0
@@ -66,6 +72,8 @@ class AlignParams:
     trim_force_n: float = 0.3
     trim_margin_s: float = 0.1
     dtw_features: tuple[str, ...] = ("x", "y", "z")
+    dtw_lowpass_s: float = 0.04
+    dtw_tool_point: bool = True
 
     def as_dict(self) -> dict[str, Any]:
         """JSON-ready parameters (for the manifest and the cache key)."""
@@ -75,7 +83,13 @@ class AlignParams:
 
 
 _SHARES = ("min_visible_share",)
-_NONNEG = ("corner_noise_px", "trim_margin_s", "trim_speed_m_s", "trim_force_n")
+_NONNEG = (
+    "corner_noise_px",
+    "trim_margin_s",
+    "trim_speed_m_s",
+    "trim_force_n",
+    "dtw_lowpass_s",
+)
 
 
 def _fail(source: str, key: str, msg: str) -> ConfigError:
@@ -98,6 +112,11 @@ def params_from_mapping(raw: Mapping[str, Any], source: str = "config") -> Align
             ):
                 raise _fail(source, key, f"expected a non-empty list of {', '.join(DTW_FEATURES)}")
             values[key] = tuple(value)
+            continue
+        if key == "dtw_tool_point":
+            if not isinstance(value, bool):
+                raise _fail(source, key, f"expected true or false, got {value!r}")
+            values[key] = value
             continue
         if key == "wrench_filter_order":
             if isinstance(value, bool) or not isinstance(value, int) or not 1 <= value <= 10:

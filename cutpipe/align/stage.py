@@ -17,7 +17,7 @@ import numpy as np
 import pyarrow as pa
 from numpy.typing import NDArray
 
-from cutpipe.align.dtw import dtw_align, warp_series
+from cutpipe.align.dtw import TOOL_POINT_ITERATIONS, dtw_align, warp_series
 from cutpipe.align.errors import AlignError
 from cutpipe.align.fusion import Measurement, fuse_poses
 from cutpipe.align.measurements import camera_streams
@@ -239,7 +239,12 @@ def align_set(demos: Sequence[Artifact], params: AlignParams) -> ArtifactData:
     if len(set(names)) != len(names):
         names = [f"{n}#{i}" for i, n in enumerate(names)]
     series = [_columns(d.table("demo"), ("t", *POSE, *WRENCH)) for d in demos]
-    res = dtw_align(series, params.dtw_features)
+    res = dtw_align(
+        series,
+        params.dtw_features,
+        lowpass_s=params.dtw_lowpass_s,
+        tool_point_iterations=TOOL_POINT_ITERATIONS if params.dtw_tool_point else 0,
+    )
     ref = series[res.reference]
     q_ref = np.array([ref[c][0] for c in ("qw", "qx", "qy", "qz")])
     M = len(ref["t"])
@@ -262,6 +267,7 @@ def align_set(demos: Sequence[Artifact], params: AlignParams) -> ArtifactData:
         "M": M,
         "dtw_distances": res.distances.tolist(),
         "dtw_features": list(params.dtw_features),
+        "dtw_tool_point_m": res.tool_point.tolist(),
         "wrench_frame_id": next(iter(frames.values())),
         "warnings": warnings,
     }
