@@ -144,6 +144,8 @@ class ContactStep:
     springs : array, shape (m, 8)
         The springs and dampers engaged in their elastic range: k (N/m),
         c (N·s/m), point (3, W), unit direction (3, W).
+    board_row : int
+        The row of ``springs`` that is the board's normal spring, −1 off the board.
     """
 
     wrench_flange: Array
@@ -153,6 +155,7 @@ class ContactStep:
     length_m: float
     new_area_m2: float
     springs: Array
+    board_row: int = -1
 
 
 _Z = np.array([0.0, 0.0, 1.0])
@@ -205,6 +208,12 @@ class ContactModel:
         self.hi = np.array([L / 2, W / 2, box.z_plate + H])
         self.prev: Array | None = None
         self.slip = 0.0
+
+    def board_point(self, R: Array, p: Array) -> Array:
+        """The point of the edge that meets the board (its lower end), W, m."""
+        e = self.edge_world(R, p)
+        out: Array = e[0] if e[0, 2] <= e[1, 2] else e[1]
+        return out
 
     def edge_world(self, R: Array, p: Array) -> Array:
         """The edge's end points in W, shape (2, 3), for the flange pose (R, p)."""
@@ -296,8 +305,10 @@ class ContactModel:
                     springs.append([strength / self.dy, 0.0, *x_mid, *t_hat])
         i = 0 if e[0, 2] <= e[1, 2] else 1
         plate_fn, f_plate, plate_springs = self.plate.step(e[i], prev[i], dt)
+        board_row = -1
         if plate_fn > 0.0:
             forces.append((f_plate, e[i]))
+            board_row = len(springs)
             springs.extend(plate_springs)
         f_w = np.zeros(3)
         wrench = np.zeros(6)
@@ -308,7 +319,7 @@ class ContactModel:
             wrench[:3] += f_e
             wrench[3:] += _cross(r, f_e)
         sp = np.array(springs, dtype=np.float64).reshape(-1, 8)
-        return ContactStep(wrench, f_w, plate_fn, fn, length, area, sp)
+        return ContactStep(wrench, f_w, plate_fn, fn, length, area, sp, board_row)
 
     def through_cut(self, tol: float) -> NDArray[np.bool_]:
         """Per kerf bin: cut through, the ligament under the crack front at most ``δ_y + tol``."""

@@ -14,7 +14,11 @@ starts from:
 4. IVAC: ``θ̇_m = θ̇_r + (Jᵀ D J)⁻¹ [Jᵀ (F_fb − F_ff) − Jᵀ K J (θ_m − θ_r)]``,
    J the Jacobian in E at θ_m (the wrench's frame), ``K = Γ K_skill``,
    ``D = 2 √(K M_c)`` per axis; clipped to the limits like θ̇_r;
-   ``θ_m ← θ_m + θ̇_m Δt``. Position control: ``θ_m = θ_r``.
+   ``θ_m ← θ_m + θ̇_m Δt``: explicit, the force F_fb at the step's start
+   (``update="explicit"``), or implicit (the default): backward Euler, the
+   force at the step's end, the board's unilateral spring solved exactly
+   (:mod:`cutpipe.sim.stability`, which derives both schemes' bounds).
+   Position control: ``θ_m = θ_r``.
 5. The arm is rigid and follows θ_m exactly: the knife moves to FK(θ_m) and the
    contact model gives the next F_fb.
 
@@ -22,7 +26,7 @@ A run stops (protective stop, not an error) when the contact force exceeds
 ``force_limit_n``. It diverges (:class:`SimulationError`) on a non-finite value,
 an admittance deviation beyond ``max_deviation_m``, a joint speed held at its
 limit for 5 steps in a row, or when the contact's springs (tissue, pre-slip,
-plate) are too stiff for the sampled admittance (:func:`contact_rho`).
+plate) are too stiff for the explicit admittance (:func:`contact_rho`).
 """
 
 from __future__ import annotations
@@ -37,6 +41,8 @@ from cutpipe.sim.contact import ContactModel, ContactStep
 from cutpipe.sim.errors import SimulationError
 from cutpipe.sim.robot import Robot
 from cutpipe.sim.setup import Reference
+from cutpipe.sim.stability import contact_rho as _rho
+from cutpipe.sim.stability import implicit_step, lever_rows
 
 __all__ = ["Admittance", "RunTrace", "contact_rho", "run_controller", "weighted_pinv"]
 
@@ -121,8 +127,13 @@ def run_controller(
     force_limit: float,
     max_deviation: float,
     label: str,
+    update: str = "implicit",
+    guard: bool = True,
 ) -> RunTrace:
     """Run the loop over the reference; ``adm`` None is the position baseline.
+
+    ``update`` is the admittance's integration, ``implicit`` or ``explicit``;
+    ``guard`` False skips the explicit update's stability check (to watch it diverge).
 
     Raises
     ------
@@ -163,8 +174,11 @@ def run_controller(
             pin.computeJointJacobians(model, data, qm)
             Je = pin.getFrameJacobian(model, data, fid, _LOCAL)
             dev = Je @ (qm - qr)
-            rhs = Je.T @ (fb - ref.wrench_ff[k] - adm.K * dev)
-            dqm = dqr + np.linalg.solve(Je.T @ (adm.D[:, None] * Je), rhs)
+            if update == "explicit":
+                rhs = Je.T @ (fb - ref.wrench_ff[k] - adm.K * dev)
+                dqm = dqr + np.linalg.solve(Je.T @ (adm.D[:, None] * Je), rhs)
+            else:
+                dqm = _implicit(adm, Je, X_m, dev, dqr, fb - ref.wrench_ff[k], c, contact, dt)
             dqm, hit_m = limit(qm, dqm)
             saturated = saturated + 1 if hit_m else 0
             hit = hit or hit_m
@@ -186,9 +200,9 @@ def run_controller(
         if not why and not (np.isfinite(qm).all() and np.isfinite(fb).all()):
             why = "a non-finite joint angle or wrench"
         rho = 0.0
-        if not why and adm is not None and len(c.springs):
+        if not why and adm is not None and update == "explicit" and len(c.springs):
             rho = contact_rho(adm, X_m, c.springs, dt)
-            why = _unstable(rho, c.springs)
+            why = _unstable(rho, c.springs) if guard else ""
         if why:
             t = ref.t[k + 1]
             raise SimulationError(f"{label}: diverged at step {k + 1} (t={t:.2f} s): {why}")
@@ -207,36 +221,40 @@ def run_controller(
 
 
 def contact_rho(adm: Admittance, X: pin.SE3, springs: Array, dt: float) -> float:
-    """The explicit admittance's stability index against the contact's springs (stable: < 2).
+    """The explicit update's stability index (< 2: stable): :mod:`cutpipe.sim.stability`."""
+    return _rho(adm.K, adm.D, X, springs, dt)
 
-    Along one spring of stiffness k and damping c at a point of the tool, the
-    sampled update ``x ← x + Δt D⁻¹ (F − K x)`` with ``F = −k x − c (x − x_prev) / Δt``
-    is stable while ``Δt (k + K) m + 2 c m < 2`` (Jury), m the mobility of the
-    point along the spring, ``m = nᵀ D_t⁻¹ n + (r × n)ᵀ D_r⁻¹ (r × n)`` (n and
-    the lever r in E): a force at the edge's end rotates the tool too, so the
-    rotational damping adds to the translational one. For several springs,
-    ``Δt λ_max(D^-½ K_env D^-½) + 2 λ_max(D^-½ C_env D^-½) + Δt max_i K_i / D_i``.
 
-    Parameters
-    ----------
-    adm : Admittance
-    X : pin.SE3
-        The flange pose in W.
-    springs : array, shape (m, 8)
-        k, c, point (W), unit direction (W), as :class:`ContactStep` lists them.
-    dt : float
+def _implicit(
+    adm: Admittance,
+    Je: Array,
+    X: pin.SE3,
+    dev: Array,
+    dqr: Array,
+    f: Array,
+    c: ContactStep,
+    contact: ContactModel,
+    dt: float,
+) -> Array:
+    """Joint rates of the implicit admittance step (:func:`cutpipe.sim.stability.implicit_step`).
+
+    ``f`` is the measured wrench less the feed-forward; ``c`` the contact at the step's start.
     """
-    R, p = X.rotation, X.translation
-    n = springs[:, 5:8] @ R  # directions in E (rows)
-    r = (springs[:, 2:5] - p) @ R
-    a = np.hstack([n, np.cross(r, n)]) / np.sqrt(adm.D)  # D^-1/2 a_i, rows
-    gram = a @ a.T
-    rho = dt * float(np.max(adm.K / adm.D))
-    for col, scale in ((0, dt), (1, 2.0)):
-        w = np.sqrt(springs[:, col])
-        if w.any():
-            rho += scale * float(np.linalg.eigvalsh(w[:, None] * gram * w[None, :])[-1])
-    return rho
+    plate = contact.plate
+    tip = contact.board_point(X.rotation, X.translation)
+    a_b = lever_rows(X, tip, np.array([0.0, 0.0, 1.0]))[0]
+    springs = c.springs
+    if c.board_row >= 0:
+        springs = np.delete(springs, c.board_row, axis=0)
+    S = np.zeros((6, 6))
+    if len(springs):
+        a = lever_rows(X, springs[:, 2:5], springs[:, 5:8])
+        S = a.T @ ((springs[:, 0] + springs[:, 1] / dt)[:, None] * a)
+    free = (adm.D / dt + adm.K) * (dt * (Je @ dqr)) + f - c.plate_fn * a_b - adm.K * dev
+    p0 = plate.z - float(tip[2])
+    x, _ = implicit_step(adm.K, adm.D, free, S, (a_b, plate.k, plate.c, p0), dt)
+    out: Array = np.asarray(np.linalg.solve(Je, x), dtype=np.float64) / dt
+    return out
 
 
 def _unstable(rho: float, springs: Array) -> str:

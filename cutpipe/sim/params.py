@@ -8,8 +8,9 @@
     toughness_n_m = 100.0          # fracture toughness, J/m^2 = N/m of edge
     tissue_yield_m = 0.004         # indentation at fracture (the press phase)
     tissue_size_m = [0.10, 0.05, 0.04]   # length along the cut, width, height
-    plate_stiffness_n_m = 1200.0
+    plate_stiffness_n_m = 1.0e5        # a plastic board
     plate_damping_n_s_m = 0.0
+    admittance_update = "implicit"     # or "explicit" (stable only below ~4000 N/m)
     plate_shear_stiffness_n_m = 200.0   # the plate friction's pre-slip spring
 """
 
@@ -25,12 +26,15 @@ from cutpipe.core.config import Config
 from cutpipe.core.errors import ConfigError
 from cutpipe.robots import ROBOTS
 
-__all__ = ["CONTROLLERS", "RATE_HZ", "SimParams", "parse_offsets", "sim_params"]
+__all__ = ["CONTROLLERS", "RATE_HZ", "UPDATES", "SimParams", "parse_offsets", "sim_params"]
 
 #: The control rate of the paper's robot (METHOD.md §5), Hz.
 RATE_HZ = 50.0
 
 CONTROLLERS = ("ivac", "position")
+
+#: The admittance's integrations (:mod:`cutpipe.sim.stability`).
+UPDATES = ("implicit", "explicit")
 
 Vec3 = tuple[float, float, float]
 
@@ -61,10 +65,14 @@ class SimParams:
     tissue_size_m : (length, width, height), m
         The block along the cutting direction, across it, and its height.
     plate_stiffness_n_m, plate_damping_n_s_m : float
-        The rigid plate as a spring-damper on the edge's tip. An explicit 50 Hz
-        admittance is stable against it only while ``Δt (k + K) < 2 D`` per
-        axis (3000 N/m with the default K = 500 N/m, M = 2 kg gives 1.1; the
-        run's report gives the bound).
+        The board as a spring-damper on the edge's tip (default 1e5 N/m, a
+        plastic board). The implicit update holds any stiffness up to its
+        conditioning bound (:mod:`cutpipe.sim.stability`, eq. 2); the explicit
+        one only while ``Δt (k + K) m + 2 c m < 2`` (eq. 1, a few thousand
+        N/m). Above the bound of the chosen update the stage refuses, naming it.
+    admittance_update : str
+        ``implicit`` (backward Euler, the default) or ``explicit`` (the force
+        at the step's start).
     plate_mu : float
         Friction of the edge sliding on the plate.
     plate_shear_stiffness_n_m : float, N/m
@@ -98,8 +106,9 @@ class SimParams:
     toughness_n_m: float = 100.0
     tissue_yield_m: float = 0.004
     tissue_size_m: Vec3 = (0.10, 0.05, 0.04)
-    plate_stiffness_n_m: float = 1200.0
+    plate_stiffness_n_m: float = 1.0e5
     plate_damping_n_s_m: float = 0.0
+    admittance_update: str = "implicit"
     plate_mu: float = 0.3
     plate_shear_stiffness_n_m: float = 200.0
     knife_edge_m: tuple[Vec3, Vec3] = ((0.02, 0.0, 0.10), (0.14, 0.0, 0.10))
@@ -152,6 +161,10 @@ def _value(where: str, key: str, v: Any) -> Any:
         return v
     if key == "base_xyz_m":
         return None if v == "auto" else _vec(where, key, v, positive=False)
+    if key == "admittance_update":
+        if v not in UPDATES:
+            raise _fail(where, key, f"expected one of {', '.join(UPDATES)}, got {v!r}")
+        return v
     if key == "tissue_size_m":
         return _vec(where, key, v, positive=True)
     if key == "knife_edge_m":

@@ -15,7 +15,7 @@ from cutpipe.sim.stage import simulate
 __all__ = ["SIMULATE_VERSION", "run_simulate", "simulate_stage_params"]
 
 #: Bumped when the stage's output changes for the same inputs and parameters.
-SIMULATE_VERSION = 2
+SIMULATE_VERSION = 3
 
 
 def simulate_stage_params(params: SimParams) -> dict[str, Any]:

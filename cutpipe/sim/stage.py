@@ -14,11 +14,12 @@ import pyarrow as pa
 
 from cutpipe.core.artifacts import Artifact, ArtifactData
 from cutpipe.sim.contact import ContactModel, TissueBox
-from cutpipe.sim.controller import Admittance, RunTrace, contact_rho, run_controller
+from cutpipe.sim.controller import Admittance, RunTrace, run_controller
 from cutpipe.sim.errors import SimulationError
 from cutpipe.sim.metrics import AXES, run_figures
 from cutpipe.sim.params import RATE_HZ, SimParams
 from cutpipe.sim.setup import Reference, nominal_box, place_robot, reference_from_skill
+from cutpipe.sim.stability import board_bound
 
 __all__ = ["simulate"]
 
@@ -53,21 +54,20 @@ def _expected_cut(ref: Reference, params: SimParams, box0: TissueBox) -> np.ndar
 
 
 def _plate_limits(ref: Reference, params: SimParams, adm: Admittance) -> tuple[float, float]:
-    """Plate stiffness at the edge's tip for stability index 2 and 1, N/m.
+    """Board stiffness bound of the chosen update and the explicit update's, N/m.
 
-    At the reference's deepest pose (where it meets the plate at offset 0),
-    the plate's spring alone (:func:`contact_rho`).
+    At the reference's deepest pose (where it meets the plate at offset 0), the
+    board's spring at the edge's tip alone (:func:`cutpipe.sim.stability.board_bound`).
     """
     edges = np.einsum("nij,kj->nki", ref.R_world_flange, np.array(params.knife_edge_m))
     edges = edges + ref.p_world[:, None]
     k, i = np.unravel_index(int(np.argmin(edges[..., 2])), edges.shape[:2])
     X, tip = ref.pose(int(k)), edges[k, i]
     dt = 1.0 / RATE_HZ
-    row = np.array([[1.0, 0.0, *tip, 0.0, 0.0, 1.0]])
-    rho1 = contact_rho(adm, X, row, dt)
-    rho0 = dt * float(np.max(adm.K / adm.D))
-    slope = rho1 - rho0
-    return (2.0 - rho0) / slope, max(0.0, (1.0 - rho0) / slope)
+    c = params.plate_damping_n_s_m
+    explicit = board_bound(adm.K, adm.D, X, tip, c, dt, implicit=False)
+    chosen = board_bound(adm.K, adm.D, X, tip, c, dt, params.admittance_update == "implicit")
+    return chosen, explicit
 
 
 def _check_start(ref: Reference, params: SimParams, box0: TissueBox, where: str) -> None:
@@ -148,12 +148,19 @@ def simulate(
     a = skill.arrays("skill")
     adm = Admittance.from_skill(a["admittance_M"], a["admittance_K"], a["admittance_Gamma"])
     expected = _expected_cut(ref, params, box0)
-    k_max, k_ring = _plate_limits(ref, params, adm)
-    warnings = []
+    k_max, k_explicit = _plate_limits(ref, params, adm)
+    warnings: list[str] = []
     if "ivac" in params.controllers and params.plate_stiffness_n_m >= k_max:
-        warnings.append(
-            f"plate stiffness {params.plate_stiffness_n_m:.0f} N/m is above the "
-            f"{k_max:.0f} N/m a 50 Hz admittance with these gains can hold stably"
+        raise SimulationError(
+            f"{where}: [simulate] plate_stiffness_n_m = {params.plate_stiffness_n_m:.6g} N/m is "
+            f"above the {k_max:.6g} N/m the {params.admittance_update} admittance update holds "
+            "against the board at the skill's deepest pose (docs/simulation.md, "
+            f"{'eq. 2' if params.admittance_update == 'implicit' else 'eq. 1'}): lower it"
+            + (
+                ""
+                if params.admittance_update == "implicit"
+                else ' or set admittance_update = "implicit"'
+            )
         )
     runs, traces, kerfs = [], [], []
     for ctrl in params.controllers:
@@ -170,6 +177,7 @@ def simulate(
                 params.force_limit_n,
                 params.max_deviation_m,
                 label,
+                params.admittance_update,
             )
             fig = run_figures(tr, cm, expected, params.through_tol_m, ref.dt)
             runs.append({"controller": ctrl, "offset_m": off, **fig})
@@ -200,8 +208,10 @@ def simulate(
         },
         "knife_edge_m": [list(p) for p in params.knife_edge_m],
         "expected_cut_length_m": float(expected.sum()) * params.kerf_bin_m,
+        "plate_stiffness_n_m": params.plate_stiffness_n_m,
+        "admittance_update": params.admittance_update,
         "plate_stiffness_max_n_m": k_max,
-        "plate_stiffness_no_ringing_n_m": k_ring,
+        "plate_stiffness_max_explicit_n_m": k_explicit,
         "admittance": {"K": adm.K.tolist(), "D": adm.D.tolist()},
         "runs": runs,
         "warnings": warnings,

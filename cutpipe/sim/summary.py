@@ -46,8 +46,9 @@ def summarize(art: Artifact) -> dict[str, Any]:
     Returns
     -------
     dict
-        ``robot``, ``rate_hz``, ``plate_z0_m``, ``plate_stiffness_max_n_m`` and
-        ``plate_stiffness_no_ringing_n_m`` (stability index 2 and 1 at the tip),
+        ``robot``, ``rate_hz``, ``plate_z0_m``, ``admittance_update``,
+        ``plate_stiffness_max_n_m`` (the bound of that update at the tip) and
+        ``plate_stiffness_max_explicit_n_m`` (the explicit update's, eq. 1),
         ``controllers``, ``plate_offsets_m``; ``runs`` (one dict per controller
         and offset: :data:`RUN_KEYS`); ``table2`` (controller → axis →
         ``max``/``min``/``mean`` lists over the offsets: the paper's Table 2);
@@ -77,7 +78,10 @@ def summarize(art: Artifact) -> dict[str, Any]:
         "rate_hz": rep["rate_hz"],
         "plate_z0_m": rep["plate_z0_m"],
         "plate_stiffness_max_n_m": rep["plate_stiffness_max_n_m"],
-        "plate_stiffness_no_ringing_n_m": rep.get("plate_stiffness_no_ringing_n_m"),
+        "admittance_update": rep.get("admittance_update", "explicit"),
+        "plate_stiffness_max_explicit_n_m": rep.get(
+            "plate_stiffness_max_explicit_n_m", rep["plate_stiffness_max_n_m"]
+        ),
         "controllers": ctrls,
         "plate_offsets_m": offsets,
         "runs": [

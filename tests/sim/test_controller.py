@@ -10,6 +10,7 @@ from cutpipe.sim.controller import Admittance, run_controller
 from cutpipe.sim.errors import SimulationError
 from cutpipe.sim.robot import Robot
 from cutpipe.sim.setup import Reference
+from cutpipe.sim.stability import board_bound
 
 DT = 0.02
 R_DOWN = np.array([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])  # tool z down
@@ -58,20 +59,30 @@ def test_a_straight_line_is_tracked_by_both_controllers(robot: Robot) -> None:
         assert np.allclose(tr.force_world, 0.0)
 
 
-def _press(robot: Robot, adm: Admittance | None, k: float = 3000.0) -> tuple[float, float]:
+def _press(
+    robot: Robot,
+    adm: Admittance | None,
+    k: float = 3000.0,
+    update: str = "implicit",
+    guard: bool = True,
+    c: float = 20.0,
+) -> tuple[float, float, np.ndarray]:
     """Descend 30 mm in 1 s, hold 1 s; the plate is 20 mm above the lowest edge point."""
     z = np.concatenate([0.30 - 0.03 * np.linspace(0, 1, 51), np.full(50, 0.27)])
     ref = _reference(np.column_stack([np.full(101, 0.55), np.full(101, -0.05), z]))
     z_tip = 0.27 - 0.10  # edge 0.10 m below the flange, tool pointing down
+    far = TissueBox(np.array([5.0, 5.0]), np.array([1.0, 0.0]), (0.1, 0.05, 0.04), z_tip + 0.02)
+    cm = ContactModel(EDGE, far, 100.0, 0.5, k, c, 0.0)
     tr = run_controller(
-        robot, ref, _start(robot, ref), _contact(z_tip + 0.02, k), adm, 10.0, 1e4, 0.1, "press"
+        robot, ref, _start(robot, ref), cm, adm, 10.0, 1e4, 0.1, "press", update, guard
     )
-    return float(tr.pos_err_m[-1]), float(tr.plate_fn.max())
+    return float(tr.pos_err_m[-1]), float(tr.plate_fn.max()), tr.plate_fn
 
 
-def test_the_admittance_yields_against_a_stiff_plate(robot: Robot) -> None:
-    err_pos, f_pos = _press(robot, None)
-    err_ivac, f_ivac = _press(robot, ADM)
+@pytest.mark.parametrize("update", ["implicit", "explicit"])
+def test_the_admittance_yields_against_a_soft_plate(robot: Robot, update: str) -> None:
+    err_pos, f_pos, _ = _press(robot, None)
+    err_ivac, f_ivac, _ = _press(robot, ADM, update=update)
     assert err_pos < 1e-3
     assert f_pos == pytest.approx(3000.0 * 0.02, rel=0.05)
     # IVAC gives way: at rest K x = k (0.02 - x), x = 0.02 k / (k + K)
@@ -81,6 +92,28 @@ def test_the_admittance_yields_against_a_stiff_plate(robot: Robot) -> None:
     assert f_ivac < 0.25 * f_pos
 
 
-def test_a_plate_too_stiff_for_the_admittance_stops_the_run(robot: Robot) -> None:
-    with pytest.raises(SimulationError, match=r"press: diverged at step \d+ \(t=.* s\)"):
-        _press(robot, ADM, k=1e5)
+@pytest.mark.parametrize("k", [1e5, 1e6])
+def test_the_implicit_admittance_holds_a_stiff_board(robot: Robot, k: float) -> None:
+    err, f_max, fn = _press(robot, ADM, k=k)
+    x = 0.02 * k / (k + 500.0)  # at rest: K x = k (0.02 - x)
+    assert err == pytest.approx(x, rel=0.02)
+    assert fn[-1] == pytest.approx(500.0 * x, rel=0.02)  # the admittance's spring, not k's
+    assert f_max < 500.0 * 0.02 * 1.3  # no impact spike: the board is met at the end pose
+    hold = fn[-30:]
+    assert np.ptp(hold) < 0.01  # settled, no ringing
+
+
+def test_the_explicit_bound_predicts_where_the_old_update_diverges(robot: Robot) -> None:
+    """Eq. (1) of cutpipe.sim.stability at the pressing pose; the run unguarded on both sides."""
+    ref_pose = robot.fk(_start(robot, _reference(np.array([[0.55, -0.05, 0.27]] * 2))))
+    tip = ref_pose.rotation @ EDGE[0] + ref_pose.translation
+    k_max = board_bound(ADM.K, ADM.D, ref_pose, tip, 0.0, DT, implicit=False)
+    assert 2000.0 < k_max < 10000.0
+    _, _, below = _press(robot, ADM, k=0.9 * k_max, update="explicit", guard=False, c=0.0)
+    swing = np.abs(np.diff(below[-40:]))
+    assert swing[-10:].max() < 0.01 * below[-1]  # the step-to-step swing has decayed
+    _, _, above = _press(robot, ADM, k=1.1 * k_max, update="explicit", guard=False, c=0.0)
+    hold = above[-20:]
+    assert hold.min() == 0.0 and hold.max() > 1.5 * below[-1]  # rings at 25 Hz off the board
+    with pytest.raises(SimulationError, match=r"press: diverged at step \d+ .*stability index"):
+        _press(robot, ADM, k=1e5, update="explicit")  # the guard names the index

@@ -48,9 +48,17 @@ def test_ivac_bounds_the_peak_force_where_the_position_baseline_grows(sim: Artif
     g = s["peak_force_growth_n_per_m"]
     assert g["position"] > 2.5 * g["ivac"]
     by = {(r["controller"], r["offset_m"]): r for r in s["runs"]}
-    plate = by[("position", 0.02)]["peak_plate_force_n"]
-    assert plate == pytest.approx(0.02 * 1200.0, rel=0.05)  # the plate's k times the offset
-    assert by[("ivac", 0.02)]["peak_plate_force_n"] < 0.6 * plate
+    # a rigid board (1e5 N/m): the position baseline pushes 20 mm into it until the stop
+    assert by[("position", 0.02)]["status"] == "stopped"
+    assert by[("position", 0.02)]["peak_plate_force_n"] >= 300.0  # the force limit
+    # IVAC gives way on its own spring: F_ff + K times the 20 mm the board stops it early
+    assert by[("ivac", 0.02)]["status"] == "ok"
+    assert (
+        by[("ivac", 0.02)]["peak_plate_force_n"]
+        < 0.1 * by[("position", 0.02)]["peak_plate_force_n"]
+    )
+    assert s["admittance_update"] == "implicit"
+    assert s["plate_stiffness_max_n_m"] > 1e9 > 1e4 > s["plate_stiffness_max_explicit_n_m"]
     assert by[("position", 0.0)]["cut_length_pct"] == pytest.approx(100.0)
     assert by[("position", -0.01)]["cut_length_pct"] < 100.0  # plate too low: not through
     assert set(s["table2"]["ivac"]) == {"fx", "fy", "fz", "tx", "ty", "tz"}
@@ -112,6 +120,20 @@ def test_simulate_table_is_validated_field_by_field() -> None:
     with pytest.raises(ConfigError, match="--robot: unknown robot 'kuka'"):
         sim_params(Config(), robot="kuka")
     assert sim_params(Config(), controller="ivac").controllers == ("ivac",)
+
+
+def test_a_board_too_stiff_for_the_explicit_update_is_refused(
+    tmp_path: Path, sim_skill: Artifact
+) -> None:
+    cfg = config_from_dict({"simulate": {"admittance_update": "explicit"}}, "ex.toml")
+    with pytest.raises(
+        SimulationError,
+        match=r"\[simulate\] plate_stiffness_n_m = 100000 N/m is above the \d+(\.\d+)? N/m the "
+        r"explicit admittance update holds",
+    ):
+        run_simulate(Store(tmp_path), sim_skill.path, cfg, offsets="0")
+    with pytest.raises(ConfigError, match=r"admittance_update: expected one of implicit, explicit"):
+        sim_params(config_from_dict({"simulate": {"admittance_update": "rk4"}}, "bad.toml"))
 
 
 def test_opened_simulation_passes_its_schema(sim: Artifact) -> None:
