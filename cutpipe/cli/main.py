@@ -11,6 +11,7 @@ from cutpipe import __version__
 from cutpipe.cli import (
     align_cmd,
     calibrate_cmd,
+    export_cmd,
     fit_cmd,
     ingest_cmd,
     inspect_cmd,
@@ -45,6 +46,7 @@ app.command("inspect")(inspect_cmd.inspect)
 app.command("run")(run_cmd.run)
 
 app.add_typer(synth.app, name="synth")
+app.add_typer(export_cmd.app, name="export")
 
 
 def _version(value: bool) -> None:

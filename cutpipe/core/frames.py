@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.spatial.transform import Rotation
+from scipy.spatial.transform import Rotation, Slerp
 
 __all__ = [
     "continuous_quat_signs",
@@ -22,6 +22,7 @@ __all__ = [
     "quat_xyzw_from_wxyz",
     "rotation_from_quat",
     "quat_from_rotvec",
+    "quat_slerp",
     "rotvec_from_quat",
     "transform_from_pq",
     "transform_from_rt",
@@ -145,3 +146,36 @@ def continuous_quat_signs(quat_wxyz: ArrayLike) -> Array:
     flips = np.cumsum(dots < 0) % 2 == 1
     q[1:][flips] *= -1.0
     return q
+
+
+def quat_slerp(t_key: ArrayLike, quat_wxyz: ArrayLike, t: ArrayLike) -> Array:
+    """Spherical linear interpolation of a quaternion series (scipy's ``Slerp``).
+
+    Parameters
+    ----------
+    t_key : array, shape (n,), increasing (any time unit)
+    quat_wxyz : array, shape (n, 4), the series at ``t_key``
+    t : array, shape (m,), within ``[t_key[0], t_key[-1]]``
+
+    Returns
+    -------
+    quat_wxyz : array, shape (m, 4)
+        At a key time the key quaternion itself, bit for bit; between keys the
+        slerp, its sign that of the preceding key (so a sign-continuous series
+        stays sign-continuous).
+    """
+    tk = np.asarray(t_key, dtype=np.float64)
+    q = np.asarray(quat_wxyz, dtype=np.float64)
+    tq = np.asarray(t, dtype=np.float64)
+    out = np.empty((len(tq), 4))
+    i = np.clip(np.searchsorted(tk, tq, side="right") - 1, 0, len(tk) - 1)
+    at_key = tk[i] == tq
+    out[at_key] = q[i[at_key]]
+    between = ~at_key
+    if between.any():
+        s = Slerp(tk, Rotation.from_quat(q, scalar_first=True))(tq[between])
+        qs = s.as_quat(scalar_first=True)
+        flip = np.sum(qs * q[i[between]], axis=1) < 0
+        qs[flip] *= -1.0
+        out[between] = qs
+    return out

@@ -9,7 +9,7 @@ from numpy.typing import NDArray
 from cutpipe.core.camera import ImageJob
 from cutpipe.core.errors import IngestError
 
-__all__ = ["COMPRESSED_FORMATS", "RAW_ENCODINGS", "SUPPORTED_FORMATS", "decode_gray"]
+__all__ = ["COMPRESSED_FORMATS", "RAW_ENCODINGS", "SUPPORTED_FORMATS", "decode_gray", "decode_rgb"]
 
 #: ``CompressedImage.format`` values (after normalisation, see :func:`_normalise`).
 COMPRESSED_FORMATS: tuple[str, ...] = ("jpeg", "png")
@@ -82,3 +82,47 @@ def _decode_raw(job: ImageJob, channels: int, fmt: str) -> NDArray[np.uint8] | N
     img = np.ascontiguousarray(rows.reshape(h, w, 3))
     code = cv2.COLOR_BGR2GRAY if fmt == "bgr8" else cv2.COLOR_RGB2GRAY
     return np.asarray(cv2.cvtColor(img, code), dtype=np.uint8)
+
+
+def decode_rgb(job: ImageJob) -> NDArray[np.uint8] | None:
+    """Decode one image to RGB (gray images are repeated over the three channels).
+
+    Parameters
+    ----------
+    job : ImageJob
+        As in :func:`decode_gray`.
+
+    Returns
+    -------
+    rgb : array, shape (height, width, 3), uint8, or None
+        None when the bytes do not decode.
+
+    Raises
+    ------
+    IngestError
+        For a format or encoding cutpipe does not support.
+    """
+    fmt = _normalise(job.fmt)
+    if fmt in COMPRESSED_FORMATS:
+        buf = np.frombuffer(job.data, dtype=np.uint8)
+        img = cv2.imdecode(buf, cv2.IMREAD_COLOR) if buf.size else None
+        if img is None:
+            return None
+        return np.asarray(cv2.cvtColor(img, cv2.COLOR_BGR2RGB), dtype=np.uint8)
+    if fmt not in RAW_ENCODINGS:
+        raise IngestError(
+            f"{job.camera} image at t_ns={job.t_ns}: unsupported image format/encoding "
+            f"{job.fmt!r}; supported: {', '.join(SUPPORTED_FORMATS)}"
+        )
+    channels = RAW_ENCODINGS[fmt]
+    w, h = job.width, job.height
+    row = w * channels
+    step = job.step if job.step > 0 else row
+    if w <= 0 or h <= 0 or step < row or len(job.data) < step * h:
+        return None
+    raw: NDArray[np.uint8] = np.frombuffer(job.data, dtype=np.uint8)
+    rows = raw[: step * h].reshape(h, step)[:, :row]
+    rgb = np.repeat(rows[:, :, None], 3, axis=2) if channels == 1 else rows.reshape(h, w, 3)
+    if fmt == "bgr8":
+        rgb = rgb[:, :, ::-1]
+    return np.ascontiguousarray(rgb, dtype=np.uint8)

@@ -1,0 +1,184 @@
+"""Where an export's data comes from: demos, their recordings, the camera images.
+
+A ``demo`` artifact names its inputs in its manifest: the ``recording``
+artifact it was aligned from and the ``calibration``. The recording artifact
+holds the marker detections, not the images, and names the container it was
+ingested from (``.mcap``, ``.bag``, bag folder) with its content hash: the
+images are read from there, through the topic map the recording was ingested
+with. Paths in manifests are as given to the command that wrote them
+(relative to where it ran); a path that does not resolve is looked for beside
+the artifact, then by content hash in the artifact's store.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from cutpipe.core.artifacts import MANIFEST, Artifact, hash_path, open_artifact
+from cutpipe.core.camera import CAMERAS, ImageJob
+from cutpipe.export.errors import ExportError
+from cutpipe.ingest import decode
+from cutpipe.ingest.containers import open_recording
+
+__all__ = [
+    "CameraImages",
+    "DemoSource",
+    "demo_sources",
+    "read_camera_images",
+    "resolve_demos",
+]
+
+
+@dataclass(frozen=True)
+class DemoSource:
+    """A demo and what it came from (``None`` where an input was not found)."""
+
+    demo: Artifact
+    recording: Artifact | None
+    container: Path | None
+    calibration: Artifact | None
+    aligned_set: str | None = None
+
+
+@dataclass
+class CameraImages:
+    """The still-encoded images of one camera, in stamp order."""
+
+    t_ns: NDArray[np.int64]
+    jobs: list[ImageJob] = field(repr=False)
+
+
+def _find(ref: dict[str, Any], near: Path, kind: str) -> Path | None:
+    """The artifact a manifest input names: at its path, beside ``near``, or by hash."""
+    given = Path(str(ref.get("path", "")))
+    for cand in (given, near.parent / given.name):
+        if (cand / MANIFEST).is_file():
+            return cand
+    want = ref.get("content_hash")
+    for cand in sorted(near.parent.glob(f"{kind}-*")):
+        try:
+            m = json.loads((cand / MANIFEST).read_text())
+        except (OSError, ValueError):
+            continue
+        if m.get("content_hash") == want:
+            return cand
+    return None
+
+
+def resolve_demos(paths: Sequence[Path]) -> list[tuple[Artifact, str | None]]:
+    """``demo`` artifacts from demo and ``aligned_set`` folders, in order, each once.
+
+    Returns
+    -------
+    list of (demo artifact, the aligned set it came through or None)
+    """
+    out: list[tuple[Artifact, str | None]] = []
+    seen: set[str] = set()
+    for p in paths:
+        art = open_artifact(Path(p), ("demo", "aligned_set"))
+        found: list[tuple[Artifact, str | None]] = []
+        if art.kind == "demo":
+            found.append((art, None))
+        else:
+            for name, ref in sorted(art.manifest.get("inputs", {}).items()):
+                where = _find(ref, art.path, "demo")
+                if where is None:
+                    raise ExportError(
+                        f"{art.path}: its input {name} ({ref.get('path')}) is not found "
+                        "(not there, not beside it, no demo of that content hash in its store)"
+                    )
+                found.append((open_artifact(where, "demo"), str(art.path)))
+        for demo, via in found:
+            if demo.content_hash not in seen:
+                seen.add(demo.content_hash)
+                out.append((demo, via))
+    if not out:
+        raise ExportError("no demos given")
+    return out
+
+
+def demo_sources(
+    demos: Sequence[tuple[Artifact, str | None]], need_images: bool
+) -> list[DemoSource]:
+    """Find each demo's recording artifact, container and calibration.
+
+    Raises
+    ------
+    ExportError
+        ``need_images`` and a recording or its container is missing or changed.
+    """
+    out = []
+    for demo, via in demos:
+        inputs = demo.manifest.get("inputs", {})
+        name = demo.report.get("name", demo.path.name)
+        rec_path = _find(inputs.get("recording", {}), demo.path, "recording")
+        rec = open_artifact(rec_path, "recording") if rec_path else None
+        cal_path = _find(inputs.get("calibration", {}), demo.path, "calibration")
+        cal = open_artifact(cal_path, "calibration") if cal_path else None
+        container = None
+        if rec is not None:
+            ref = rec.manifest.get("inputs", {}).get("recording", {})
+            cand = Path(str(ref.get("path", "")))
+            if cand.exists() and need_images:
+                if hash_path(cand) != ref.get("content_hash"):
+                    raise ExportError(
+                        f"demo {name}: recording {cand} changed since it was ingested "
+                        "(content hash differs); re-run cutpipe align, or pass --no-videos"
+                    )
+                container = cand
+            elif cand.exists():
+                container = cand
+        if need_images and container is None:
+            holder = demo if rec is None else rec
+            what = "its recording artifact" if rec is None else "the recording"
+            what += f" {holder.manifest.get('inputs', {}).get('recording', {}).get('path')}"
+            raise ExportError(
+                f"demo {name} ({demo.path}): {what} is not found, so its camera images are not "
+                "either; run from the folder the demos were ingested in, or pass --no-videos"
+            )
+        out.append(DemoSource(demo, rec, container, cal, via))
+    return out
+
+
+def camera_topics(recording: Artifact) -> dict[str, str]:
+    """The image topic of each camera the recording was ingested with (and has)."""
+    topics = recording.manifest.get("params", {}).get("topics", {})
+    present = recording.report.get("roles_present", list(CAMERAS))
+    return {
+        c: str(topics[f"{c}_image"]) for c in CAMERAS if c in present and f"{c}_image" in topics
+    }
+
+
+def read_camera_images(container: Path, topics: dict[str, str]) -> dict[str, CameraImages]:
+    """Every image of the given cameras in a container, still encoded, by camera.
+
+    Parameters
+    ----------
+    container : a ``.mcap``, ``.bag`` or ROS 2 bag folder
+    topics : camera -> image topic (``sensor_msgs/CompressedImage`` or ``Image``)
+    """
+    jobs: dict[str, list[ImageJob]] = {c: [] for c in topics}
+    with open_recording(container) as rec:
+        present = {c: t for c, t in topics.items() if t in rec.topics}
+        role = {t: c for c, t in present.items()}
+        for topic, _, raw in rec.raw_messages(list(present.values())):
+            msg = rec.deserialize(raw, topic)
+            jobs[role[topic]].append(
+                decode.image_job_from_msg(
+                    msg, rec.topics[topic].msgtype, role[topic], topic, container.name
+                )
+            )
+    out = {}
+    for cam, js in jobs.items():
+        if not js:
+            continue
+        js.sort(key=lambda j: j.t_ns)
+        out[cam] = CameraImages(np.array([j.t_ns for j in js], dtype=np.int64), js)
+    return out
