@@ -50,11 +50,12 @@ def lerobot(
         cutpipe export lerobot out/store/aligned_set-* --out out/lerobot --fps 50
     """
     from cutpipe.export.params import DEFAULT_TASK, ExportParams
-    from cutpipe.export.run import run_export
+    from cutpipe.export.run import plan_export, write_export
 
     params = ExportParams(fps=fps, task=task or DEFAULT_TASK, videos=videos, codec=codec)
+    plan = plan_export(inputs, out, params)
     with progress_bar(quiet) as progress:
-        res = run_export(inputs, out, params, progress)
+        res = write_export(plan, progress)
     lines = [
         f"lerobot v3.0: {res.episodes} episodes, {res.frames} frames at {fps} Hz"
         + (f", videos {', '.join(res.videos)}" if res.videos else ", no videos")

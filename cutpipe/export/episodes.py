@@ -26,6 +26,7 @@ from cutpipe.export.errors import ExportError
 
 __all__ = [
     "ACTION_NAMES",
+    "PHASE",
     "POSE",
     "STATE_NAMES",
     "WRENCH",

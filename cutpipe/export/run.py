@@ -26,7 +26,7 @@ from cutpipe import __version__
 from cutpipe.core.artifacts import Artifact
 from cutpipe.export import layout
 from cutpipe.export.cameras import CameraWriter, camera_sizes, video_key
-from cutpipe.export.episodes import Episode, data_table, phase_segments, resample_demo
+from cutpipe.export.episodes import PHASE, Episode, data_table, phase_segments, resample_demo
 from cutpipe.export.errors import ExportError
 from cutpipe.export.params import ExportParams
 from cutpipe.export.sources import (
@@ -40,7 +40,17 @@ from cutpipe.export.stats import histogram_stats, vector_stats
 from cutpipe.export.video import video_info
 from cutpipe.ingest.stage import Progress
 
-__all__ = ["MARKER", "WRITER", "ExportResult", "check_out", "run_export"]
+__all__ = [
+    "MARKER",
+    "WRITER",
+    "ExportPlan",
+    "ExportResult",
+    "check_out",
+    "demo_table",
+    "plan_export",
+    "run_export",
+    "write_export",
+]
 
 MARKER = "meta/cutpipe.json"
 WRITER = "cutpipe export lerobot"
@@ -207,6 +217,16 @@ def _write(
     return ExportResult(root, len(episodes), index, tuple(vinfo), sidecar)
 
 
+def demo_table(demo: Artifact) -> pa.Table:
+    """A demo's table, with its ``phase`` column when the file has one (the published
+    schema may not list it yet; extra columns are otherwise dropped on reading)."""
+    table = demo.table("demo")
+    file = demo.path / "demo.parquet"
+    if PHASE not in table.column_names and PHASE in pq.read_schema(file).names:
+        table = table.append_column(PHASE, pq.read_table(file, columns=[PHASE]).column(PHASE))
+    return table
+
+
 def _fsync_tree(root: Path) -> None:
     for p in sorted(root.rglob("*")):
         if p.is_file():
@@ -214,10 +234,18 @@ def _fsync_tree(root: Path) -> None:
                 os.fsync(fh.fileno())
 
 
-def run_export(
-    inputs: Sequence[Path], out: Path, params: ExportParams, progress: Progress | None = None
-) -> ExportResult:
-    """Export demos (``demo`` or ``aligned_set`` artifact folders) as a LeRobot v3.0 dataset.
+@dataclass(frozen=True)
+class ExportPlan:
+    """Everything checked and resampled, nothing written yet."""
+
+    out: Path
+    params: ExportParams
+    sources: tuple[DemoSource, ...]
+    episodes: tuple[Episode, ...]
+
+
+def plan_export(inputs: Sequence[Path], out: Path, params: ExportParams) -> ExportPlan:
+    """Check ``--out`` and every input, resample the demos: what can be refused, before writing.
 
     Parameters
     ----------
@@ -225,20 +253,26 @@ def run_export(
         (each demo once, in the order given)
     out : the dataset folder to write (new, empty, or a previous cutpipe export)
     params : ExportParams
-    progress : Progress, optional
     """
     out = Path(out)
     check_out(out)
     sources = demo_sources(resolve_demos(inputs), params.videos)
     episodes = [
-        resample_demo(s.demo.table("demo"), params.fps, str(s.demo.report.get("name", i)))
+        resample_demo(demo_table(s.demo), params.fps, str(s.demo.report.get("name", i)))
         for i, s in enumerate(sources)
     ]
+    return ExportPlan(out, params, tuple(sources), tuple(episodes))
+
+
+def write_export(plan: ExportPlan, progress: Progress | None = None) -> ExportResult:
+    """Write a planned export into a temporary folder beside ``--out``, then rename it there."""
+    out = plan.out
+    check_out(out)
     out.parent.mkdir(parents=True, exist_ok=True)
     tmp = out.parent / f".{out.name}.tmp-{os.getpid()}-{uuid.uuid4().hex[:8]}"
     old = out.parent / f".{out.name}.old-{uuid.uuid4().hex[:8]}"
     try:
-        result = _write(tmp, sources, episodes, params, progress or Progress())
+        result = _write(tmp, plan.sources, plan.episodes, plan.params, progress or Progress())
         _fsync_tree(tmp)
         if out.exists():
             os.rename(out, old)
@@ -247,3 +281,10 @@ def run_export(
         shutil.rmtree(tmp, ignore_errors=True)
     shutil.rmtree(old, ignore_errors=True)
     return ExportResult(out, result.episodes, result.frames, result.videos, result.report)
+
+
+def run_export(
+    inputs: Sequence[Path], out: Path, params: ExportParams, progress: Progress | None = None
+) -> ExportResult:
+    """Export demos as a LeRobot v3.0 dataset: :func:`plan_export`, then :func:`write_export`."""
+    return write_export(plan_export(inputs, out, params), progress)

@@ -16,6 +16,7 @@ byte-identical (see docs/export.md).
 
 from __future__ import annotations
 
+import os
 from fractions import Fraction
 from pathlib import Path
 from typing import Any
@@ -75,6 +76,7 @@ class VideoFile:
     ) -> None:
         self.path = path
         self.encoder = encoder_for(codec)
+        os.environ.setdefault("SVT_LOG", "1")  # SVT-AV1: errors only, not its banner
         path.parent.mkdir(parents=True, exist_ok=True)
         self._container: Any = av.open(str(path), mode="w", format="mp4")
         stream: Any = self._container.add_stream(
