@@ -82,8 +82,9 @@ def main() -> int:
         export_s = time.perf_counter() - t0
         encode_s = encode_only(plan, out)
     minutes = res.frames / args.fps / 60
+    cams = ", ".join(res.videos)
     print(f"{aligned[0]}: {res.episodes} demos, {res.frames} frames at {args.fps} Hz "
-          f"= {minutes:.2f} demo-minutes, cameras {', '.join(res.videos)}, codec {args.codec}")  # fmt: skip
+          f"= {minutes:.2f} demo-minutes, cameras {cams}, codec {args.codec}")  # fmt: skip
     print(f"export  {export_s:7.2f} s   {export_s / minutes:7.2f} s per demo-minute")
     print(f"encode  {encode_s:7.2f} s   {encode_s / minutes:7.2f} s per demo-minute "
           "(PyAV alone, same frames)")  # fmt: skip
