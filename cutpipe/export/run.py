@@ -172,6 +172,7 @@ def _write(
                 "recording": src.recording.manifest.get("inputs", {}).get("recording")
                 if src.recording else None,
                 "calibration": src.demo.manifest.get("inputs", {}).get("calibration"),
+                "images_read_from": str(src.container) if src.container and writers else None,
                 "cameras": cam_reports, "phases": phase_segments(ep.phase),
             }
         )  # fmt: skip

@@ -125,16 +125,7 @@ def demo_sources(
         container = None
         if rec is not None:
             ref = rec.manifest.get("inputs", {}).get("recording", {})
-            cand = Path(str(ref.get("path", "")))
-            if cand.exists() and need_images:
-                if hash_path(cand) != ref.get("content_hash"):
-                    raise ExportError(
-                        f"demo {name}: recording {cand} changed since it was ingested "
-                        "(content hash differs); re-run cutpipe align, or pass --no-videos"
-                    )
-                container = cand
-            elif cand.exists():
-                container = cand
+            container = _container(ref, rec.path, need_images, str(name))
         if need_images and container is None:
             holder = demo if rec is None else rec
             what = "its recording artifact" if rec is None else "the recording"
@@ -145,6 +136,27 @@ def demo_sources(
             )
         out.append(DemoSource(demo, rec, container, cal, via))
     return out
+
+
+def _container(ref: dict[str, Any], near: Path, check: bool, name: str) -> Path | None:
+    """The container a recording artifact was ingested from: at its path (relative to
+    where ingest ran, or to a folder above the artifact), its content hash checked."""
+    given = Path(str(ref.get("path", "")))
+    cands = (
+        [given] if given.is_absolute() else [given, *(a / given for a in near.resolve().parents)]
+    )
+    for cand in cands:
+        if not cand.exists():
+            continue
+        if not check:
+            return cand
+        if hash_path(cand) == ref.get("content_hash"):
+            return cand
+        raise ExportError(
+            f"demo {name}: recording {cand} changed since it was ingested "
+            "(content hash differs); re-run cutpipe align, or pass --no-videos"
+        )
+    return None
 
 
 def camera_topics(recording: Artifact) -> dict[str, str]:
