@@ -15,6 +15,7 @@ COMMANDS = [
     "run",
     "synth calibration",
     "synth demos",
+    "export lerobot",
 ]
 
 
