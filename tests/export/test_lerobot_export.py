@@ -205,3 +205,36 @@ def test_a_re_export_replaces_the_previous_one_byte_for_byte(exported: Path, dem
     run_export([demos.aligned.path], exported, ExportParams(fps=50, task="cut foam"))
     assert _hashes(exported) == before
     assert not [p for p in exported.parent.iterdir() if p.name.startswith(".")]
+
+
+def test_files_roll_over_and_episodes_point_into_them(
+    demos: Demos, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import cutpipe.export.cameras as cameras
+    import cutpipe.export.run as run
+
+    monkeypatch.setattr(cameras, "VIDEO_FILES_SIZE_IN_MB", 0)  # a new file per episode
+    monkeypatch.setattr(run.layout, "DATA_FILES_SIZE_IN_MB", 0)
+    out = tmp_path / "ds"
+    run_export([d.path for d in demos.demos], out, ExportParams(fps=25, codec="av1"))
+    info = json.loads((out / "meta/info.json").read_text())
+    assert info["features"][CAMS[0]]["info"]["video.codec"] == "av1"
+    rows = _episodes(out)
+    assert [r["data/file_index"] for r in rows] == [0, 1, 2]
+    for r in rows:
+        data = pq.read_table(
+            out / info["data_path"].format(chunk_index=0, file_index=r["data/file_index"])
+        )
+        assert data.column("index").to_pylist() == list(
+            range(r["dataset_from_index"], r["dataset_to_index"])
+        )
+        for key in CAMS:
+            assert r[f"videos/{key}/file_index"] == r["episode_index"]
+            assert r[f"videos/{key}/from_timestamp"] == 0.0
+            path = out / info["video_path"].format(
+                video_key=key, chunk_index=0, file_index=r[f"videos/{key}/file_index"]
+            )
+            with av.open(str(path)) as c:
+                assert sum(1 for _ in c.decode(video=0)) == r["length"]
+    report = run_checks(load_dataset(str(out)))
+    assert report.overall_severity != Severity.FAIL
