@@ -1,6 +1,6 @@
 """The admittance update of one 50 Hz step against the contact, and its stability bounds.
 
-The admittance (METHOD.md §5, step 4) in the task coordinates of the flange
+The admittance (docs/method.md §6) in the task coordinates of the flange
 (a twist x in E: linear velocity of the flange origin, angular velocity) is
 ``D ė = F − F_ff − K e`` with e the deviation X_m − X_r. Over a step Δt the
 flange moves by ``x = Δt J θ̇_r + Δe``.
