@@ -336,20 +336,23 @@ class Store:
 
     @contextlib.contextmanager
     def _key_lock(self, kind: str, key: str) -> Iterator[None]:
-        """An advisory lock per key (``fcntl.flock``; none where fcntl is missing)."""
-        try:
-            import fcntl
-        except ImportError:  # pragma: no cover - not POSIX
-            yield
-            return
+        """A lock per key that holds on shared storage (:mod:`cutpipe.core.locks`, no flock).
+
+        A holder that died (its pid gone on this host, or no heartbeat for the
+        stale timeout) is broken, and its temporary folders on this host removed.
+        """
+        import socket
+
+        from cutpipe.core.locks import LockFile
+
         locks = self.root / ".locks"
         locks.mkdir(parents=True, exist_ok=True)
-        with (locks / f"{kind}-{key[:16]}.lock").open("a") as fh:
-            fcntl.flock(fh.fileno(), fcntl.LOCK_EX)
-            try:
-                yield
-            finally:
-                fcntl.flock(fh.fileno(), fcntl.LOCK_UN)
+        with LockFile(locks / f"{kind}-{key[:16]}.lock") as lock:
+            for dead in lock.broken:
+                if dead.host == socket.gethostname():
+                    for tmp in self.root.glob(f".tmp-{kind}-{dead.pid}-*"):
+                        shutil.rmtree(tmp, ignore_errors=True)
+            yield
 
     def write(
         self,
