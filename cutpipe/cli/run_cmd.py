@@ -46,9 +46,13 @@ def write_stamp(stamp: Path, pipe: Pipeline, rows: list[dict[str, Any]]) -> None
 
 
 def run(
-    pipeline: Annotated[
-        Path, typer.Argument(help="Pipeline TOML (default: the sample pipeline).")
-    ] = DEFAULT_PIPELINE,
+    pipelines: Annotated[
+        list[Path] | None,
+        typer.Argument(
+            help="Pipeline TOML file(s) (default: the sample pipeline); several need --scheduler.",
+            show_default=False,
+        ),
+    ] = None,
     out: Annotated[
         Path | None, typer.Option("--out", "-o", help="Store folder (default: the file's).")
     ] = None,
@@ -60,6 +64,15 @@ def run(
     ] = None,
     as_json: JsonOpt = False,
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress bars.")] = False,
+    scheduler: Annotated[
+        str | None,
+        typer.Option(
+            "--scheduler",
+            envvar="CUTPIPE_SCHEDULER",
+            help="Run the stages as tasks on a Dask cluster: a scheduler address "
+            "(tcp://host:8786) or local:N (N worker processes here). See docs/cluster.md.",
+        ),
+    ] = None,
 ) -> None:
     """Run every stage of a pipeline file, skipping what the store already has.
 
@@ -69,10 +82,28 @@ def run(
     A stage whose artifact exists for the same inputs and parameters is
     reused ("cached"); a summary table ends the run.
 
+    With --scheduler the stages of every pipeline file given are tasks on a
+    Dask cluster (docs/cluster.md): recordings ingest in parallel, a shared
+    calibration is computed once, the workers write into the same store.
+
     Example:
 
         cutpipe run sample_data/pipeline.toml --out out/store
+
+        cutpipe run pipelines/*.toml --scheduler local:2 --out out/store
     """
+    paths = pipelines or [DEFAULT_PIPELINE]
+    if scheduler:
+        from cutpipe.cli.cluster_run import report_failures, run_cluster
+
+        done, store_root, seconds, failures = run_cluster(paths, out, scheduler, stamp, quiet)
+        _finish(done, store_root, seconds, as_json)
+        if failures:
+            report_failures(failures)
+        return
+    if len(paths) > 1:
+        raise ConfigError("several pipeline files run together only with --scheduler")
+    pipeline = paths[0]
     t_start = time.perf_counter()
     pipe = load_pipeline(pipeline)
     cfg = pipe.base_config()
@@ -141,6 +172,12 @@ def run(
     total = round(time.perf_counter() - t_start, 3)
     if stamp is not None:
         write_stamp(stamp, pipe, rows)
+    _finish(rows, store.root, total, as_json)
+
+
+def _finish(rows: list[dict[str, Any]], root: Path, total: float, as_json: bool) -> None:
+    """The summary of a run: JSON, or the table, the skill to open and the store's path."""
+    store = Store(root)
     skills = [r["artifact"] for r in rows if r["stage"] == "fit"]
     if as_json:
         doc = {"store": str(store.root), "runs": rows, "skills": skills, "seconds": total}

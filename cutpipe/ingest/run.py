@@ -13,15 +13,21 @@ from pathlib import Path
 from cutpipe.core.artifacts import Artifact, InputRef, Store
 from cutpipe.core.config import Config
 from cutpipe.core.errors import IngestError
-from cutpipe.ingest.stage import Progress, ingest_params, ingest_recording
+from cutpipe.ingest.stage import Detector, Progress, ingest_params, ingest_recording
 
 __all__ = ["run_ingest"]
 
 
 def run_ingest(
-    store: Store, recording: Path, config: Config, progress: Progress | None = None
+    store: Store,
+    recording: Path,
+    config: Config,
+    progress: Progress | None = None,
+    detect: Detector | None = None,
 ) -> tuple[Artifact, bool]:
     """Ingest ``recording`` into ``store`` unless the same recording and params are there.
+
+    ``detect`` replaces the local detector (see :data:`~cutpipe.ingest.stage.Detector`).
 
     Returns
     -------
@@ -34,5 +40,5 @@ def run_ingest(
         "recording",
         ingest_params(config),
         {"recording": ref},
-        lambda: ingest_recording(recording, config, progress),
+        lambda: ingest_recording(recording, config, progress, detect),
     )

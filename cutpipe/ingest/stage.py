@@ -13,7 +13,7 @@ Counted: images without the marker, images that do not decode, wrench gaps.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterable, Iterator, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -22,14 +22,21 @@ import numpy as np
 import pyarrow as pa
 
 from cutpipe.core.artifacts import ArtifactData
-from cutpipe.core.camera import CAMERAS, CameraModel, ImageJob
+from cutpipe.core.camera import CAMERAS, CameraModel, ImageJob, MarkerSpec
 from cutpipe.core.config import Config
 from cutpipe.core.errors import IngestError
 from cutpipe.ingest import decode
 from cutpipe.ingest.containers import Recording, open_recording
-from cutpipe.ingest.detect_pool import detect_jobs
+from cutpipe.ingest.detect_pool import DetectionRow, detect_jobs
 
-__all__ = ["INGEST_VERSION", "Progress", "ingest_params", "ingest_recording"]
+__all__ = ["INGEST_VERSION", "Detector", "Progress", "ingest_params", "ingest_recording"]
+
+#: Detects the marker in every image (jobs, cameras, marker, on_done) -> rows in input order;
+#: :func:`~cutpipe.ingest.detect_pool.detect_jobs` unless a runner passes another (a cluster).
+Detector = Callable[
+    [Iterable[ImageJob], Mapping[str, CameraModel], MarkerSpec, Callable[[int], None]],
+    list[DetectionRow],
+]
 
 #: Bumped when ingest's output changes for the same input (part of the cache key).
 INGEST_VERSION = 1
@@ -118,7 +125,9 @@ def _observation_table(rows: list[Any]) -> pa.Table:
     return pa.table(cols)
 
 
-def ingest_recording(path: Path, config: Config, progress: Progress | None = None) -> ArtifactData:
+def ingest_recording(
+    path: Path, config: Config, progress: Progress | None = None, detect: Detector | None = None
+) -> ArtifactData:
     """Read one recording and detect the marker in every image.
 
     Parameters
@@ -126,6 +135,7 @@ def ingest_recording(path: Path, config: Config, progress: Progress | None = Non
     path : a ``.mcap`` file, a ROS 1 ``.bag`` or a ROS 2 bag directory
     config : topic map, marker and ``[ingest]`` parameters
     progress : callbacks for a progress bar over the images
+    detect : the detector of the images (default: a local process pool)
 
     Returns
     -------
@@ -158,15 +168,18 @@ def ingest_recording(path: Path, config: Config, progress: Progress | None = Non
                         msg, rec.topics[topic].msgtype, role, topic, where
                     )
 
-        # A pool costs a second to start: not worth it for a handful of images.
-        workers = config.ingest.workers or (1 if n_images < 32 else None)
-        rows = detect_jobs(
-            images(),
-            cameras,
-            config.marker,
-            workers=workers,
-            on_done=progress.advance,
-        )
+        if detect is not None:
+            rows = detect(images(), cameras, config.marker, progress.advance)
+        else:
+            # A pool costs a second to start: not worth it for a handful of images.
+            workers = config.ingest.workers or (1 if n_images < 32 else None)
+            rows = detect_jobs(
+                images(),
+                cameras,
+                config.marker,
+                workers=workers,
+                on_done=progress.advance,
+            )
         tables: dict[str, pa.Table] = {}
         report: dict[str, Any] = {
             "source": str(path),
