@@ -3,6 +3,8 @@
 #   make -C pipelines -j2 all     # retrain every scenario, two at a time
 #   make -C pipelines slice       # one scenario
 #   make -C pipelines clean       # forget the stamps (the store keeps its artifacts)
+#   make -C pipelines cluster     # every scenario in one `cutpipe run --scheduler` call
+#   make -C pipelines cluster SCHEDULER=tcp://scheduler:8786   # on the lab's Dask cluster
 #
 # A scenario is rebuilt when its config, the cutpipe config or a recording it
 # reads is newer than its stamp (.stamps/<name>.done, whose dependencies
@@ -31,5 +33,13 @@ $(STAMPS)/%.done: %.toml
 
 clean:
 	rm -rf $(STAMPS)
+
+# All scenarios as one task graph on a Dask cluster (docs/cluster.md): shared recordings
+# and calibrations are computed once, independent ones in parallel. Always runs; the store
+# skips what it has.
+SCHEDULER ?= local:2
+.PHONY: cluster
+cluster:
+	$(CUTPIPE) run $(addsuffix .toml,$(SCENARIOS)) --out $(STORE) --scheduler $(SCHEDULER) --quiet
 
 -include $(wildcard $(STAMPS)/*.done.d)
