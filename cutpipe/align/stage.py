@@ -27,6 +27,8 @@ from cutpipe.align.wrench import compensated_wrench_flange, lowpass_wrench
 from cutpipe.core.artifacts import Artifact, ArtifactData
 from cutpipe.core.config import Config
 from cutpipe.core.frames import continuous_quat_signs, quat_from_matrix
+from cutpipe.vic.errors import VicError
+from cutpipe.vic.phases import PhaseParams, phases_table, segment_phases, warp_phases
 
 __all__ = ["align_demo", "align_set", "check_recording", "demo_name"]
 
@@ -211,7 +213,15 @@ def align_demo(
         },
         "warnings": [],
     }
-    return ArtifactData("demo", {"demo": pa.table(cols), "camera_poses": camera_poses}, {}, report)
+    tables = {"demo": pa.table(cols), "camera_poses": camera_poses}
+    x_sel = fused.p_world[sel]
+    try:
+        ph = segment_phases(cols["t"], x_sel, wrench[a:b, :3], PhaseParams(), report["name"])
+        tables["phases"] = phases_table(report["name"], cols["t"], ph)
+        report["phases"] = {"cut_start": ph.cut_start, "cut_end": ph.cut_end}
+    except VicError as err:  # a demo without contact still gives a DMP skill
+        report["warnings"].append(f"no phases: {err}")
+    return ArtifactData("demo", tables, {}, report)
 
 
 def _columns(table: pa.Table, names: Sequence[str]) -> dict[str, Array]:
@@ -243,8 +253,16 @@ def align_set(demos: Sequence[Artifact], params: AlignParams) -> ArtifactData:
     ref = series[res.reference]
     q_ref = np.array([ref[c][0] for c in ("qw", "qx", "qy", "qz")])
     M = len(ref["t"])
-    parts, path_parts = [], []
+    parts, path_parts, phase_parts = [], [], []
+    warnings: list[str] = []
     for name, s, j, path in zip(names, series, res.j_of_i, res.paths, strict=True):
+        try:
+            xs = np.column_stack([s["x"], s["y"], s["z"]])
+            fs = np.column_stack([s["fx"], s["fy"], s["fz"]])
+            ph = warp_phases(segment_phases(s["t"], xs, fs, PhaseParams(), name), j)
+            phase_parts.append(phases_table(name, ref["t"], ph))
+        except VicError as err:
+            warnings.append(f"no phases: {err}")
         if np.dot([s[c][0] for c in ("qw", "qx", "qy", "qz")], q_ref) < 0:
             s = {k: (-v if k in ("qw", "qx", "qy", "qz") else v) for k, v in s.items()}
         w = warp_series({k: s[k] for k in (*POSE, *WRENCH)}, j)
@@ -255,7 +273,8 @@ def align_set(demos: Sequence[Artifact], params: AlignParams) -> ArtifactData:
             pa.table({"demo": [name] * len(path), "i": path[:, 0].astype(np.int32),
                       "j": path[:, 1].astype(np.int32)})
         )  # fmt: skip
-    warnings = [] if len(demos) > 1 else ["a single demo: DTW needs two, it is kept as it is"]
+    if len(demos) == 1:
+        warnings.append("a single demo: DTW needs two, it is kept as it is")
     report = {
         "demos": names,
         "reference": names[res.reference],
@@ -266,4 +285,6 @@ def align_set(demos: Sequence[Artifact], params: AlignParams) -> ArtifactData:
         "warnings": warnings,
     }
     tables = {"aligned": pa.concat_tables(parts), "paths": pa.concat_tables(path_parts)}
+    if phase_parts:
+        tables["phases"] = pa.concat_tables(phase_parts)
     return ArtifactData("aligned_set", tables, {}, report)

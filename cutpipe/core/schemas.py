@@ -405,6 +405,40 @@ ALIGNED_SET_V1 = KindSpec(
 )
 
 
+I8 = pa.int8()
+
+PHASES_TABLE = TableSpec(
+    "phases",
+    (
+        Field("demo", STR, "", "", "demo name"),
+        Field("phase", I8, "", "", "1 approach-penetrate, 2 cut, 3 leave (Wu & Billard)"),
+        Field("k_start", I32, "", "", "first sample of the phase"),
+        Field("k_end", I32, "", "", "one past the last sample of the phase"),
+        Field("t_start", F64, "s", "", "time of the first sample"),
+        Field("t_end", F64, "s", "", "time of the last sample"),
+    ),
+    doc=(
+        "The three phases of each demo, from speed and contact force (docs/variable-impedance.md);"
+        " absent when a demo has no contact, and in version 1 artifacts (computed on reading)."
+    ),
+    optional=True,
+)
+
+DEMO_V2 = KindSpec(
+    kind="demo",
+    version=2,
+    doc=DEMO_V1.doc + " Version 2 adds the phases table.",
+    tables=(*DEMO_V1.tables, PHASES_TABLE),
+)
+
+ALIGNED_SET_V2 = KindSpec(
+    kind="aligned_set",
+    version=2,
+    doc=ALIGNED_SET_V1.doc + " Version 2 adds the phases table (on the common axis).",
+    tables=(*ALIGNED_SET_V1.tables, PHASES_TABLE),
+)
+
+
 def _arr(name: str, shape: tuple[int, ...], unit: str, frame: str, doc: str) -> ArraySpec:
     return ArraySpec(name, "float64", shape, unit, frame, doc)
 
@@ -475,11 +509,15 @@ SKILL_V1 = KindSpec(
 )
 
 KINDS: dict[str, KindSpec] = {
-    spec.kind: spec for spec in (RECORDING_V1, CALIBRATION_V1, DEMO_V1, ALIGNED_SET_V1, SKILL_V1)
+    spec.kind: spec for spec in (RECORDING_V1, CALIBRATION_V1, DEMO_V2, ALIGNED_SET_V2, SKILL_V1)
 }
 
-#: Earlier versions still read (none yet), by kind.
+#: Earlier versions still read, by kind (an older version lacks only optional parts).
 READABLE_VERSIONS: dict[str, tuple[int, ...]] = {k: (v.version,) for k, v in KINDS.items()}
+#: Earlier versions still read and still published in schemas/.
+OLDER_SPECS: tuple[KindSpec, ...] = (DEMO_V1, ALIGNED_SET_V1)
+READABLE_VERSIONS["demo"] = (1, 2)
+READABLE_VERSIONS["aligned_set"] = (1, 2)
 
 
 def _table2_fields() -> tuple[Field, ...]:
@@ -630,7 +668,7 @@ def manifest_json_schema() -> dict[str, Any]:
 def generate_schema_files() -> dict[str, str]:
     """File name -> text of every file in ``schemas/``."""
     files = {"manifest.schema.json": manifest_json_schema()}
-    for spec in KINDS.values():
+    for spec in (*KINDS.values(), *OLDER_SPECS):
         files[f"{spec.kind}.v{spec.version}.json"] = spec.describe()
     return {name: json.dumps(obj, indent=2, sort_keys=True) + "\n" for name, obj in files.items()}
 

@@ -9,6 +9,7 @@ import rerun.blueprint as rrb
 from cutpipe.core.artifacts import Artifact
 from cutpipe.viz.learn_data import Curves, aligned_data, skill_data
 from cutpipe.viz.rrd_common import color, send_scalars
+from cutpipe.viz.rrd_phases import log_phases
 
 __all__ = ["log_aligned_set", "log_skill"]
 
@@ -50,7 +51,7 @@ def log_aligned_set(rec: rr.RecordingStream, art: Artifact, root: str) -> rrb.Co
             rr.LineStrips2D([ij[:, ::-1].astype(np.float64)], colors=[color(i)], labels=[name]),
             static=True,
         )
-    cols = []
+    cols: list[rrb.Horizontal | rrb.View] = []
     for label in ("z", "fz", "y"):
         views = [rrb.TimeSeriesView(origin=f"{root}/after/{label}", name=f"{label} after DTW")]
         if data.before is not None:
@@ -61,6 +62,9 @@ def log_aligned_set(rec: rr.RecordingStream, art: Artifact, root: str) -> rrb.Co
                 ),
             )
         cols.append(rrb.Horizontal(*views))
+    phases = log_phases(rec, art, root)
+    if phases is not None:
+        cols.append(phases)
     side: list[rrb.View] = [rrb.Spatial3DView(origin=world, name="aligned demos (W)")]
     if data.paths:
         side.append(

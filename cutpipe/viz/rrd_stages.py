@@ -20,6 +20,7 @@ from cutpipe.viz.rrd_common import (
     send_poses,
     send_scalars,
 )
+from cutpipe.viz.rrd_phases import log_phases
 
 __all__ = ["log_calibration", "log_demo", "log_recording"]
 
@@ -168,6 +169,7 @@ def log_demo(rec: rr.RecordingStream, art: Artifact, root: str) -> rrb.Container
     send_scalars(rec, f"{root}/wrench/force", d.t, d.wrench[:, :3], FORCE_NAMES)
     send_scalars(rec, f"{root}/wrench/torque", d.t, d.wrench[:, 3:], TORQUE_NAMES)
     send_scalars(rec, f"{root}/std/pos_mm", d.t, d.std[:, 0] * 1e3, ("position std mm",))
+    phases = log_phases(rec, art, root)
     return rrb.Horizontal(
         rrb.Spatial3DView(origin=world, name=f"{d.name}: fused flange and cameras (W)"),
         rrb.Vertical(
@@ -180,6 +182,7 @@ def log_demo(rec: rr.RecordingStream, art: Artifact, root: str) -> rrb.Container
             rrb.TimeSeriesView(origin=f"{root}/wrench/force", name="force (E, compensated), N"),
             rrb.TimeSeriesView(origin=f"{root}/wrench/torque", name="torque (E), N·m"),
             rrb.TimeSeriesView(origin=f"{root}/std", name="fused position std, mm"),
+            *([phases] if phases is not None else []),
         ),
         column_shares=[1, 1],
         name=f"demo {d.name}",

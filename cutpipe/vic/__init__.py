@@ -1,0 +1,1 @@
+"""Variable-impedance cutting skills after Wu & Billard (docs/variable-impedance.md)."""
