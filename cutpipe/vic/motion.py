@@ -1,0 +1,159 @@
+"""The motion model: three SEDS models, one per phase (DS2 approach, DS1 cut, DS3 leave).
+
+Each phase's samples of every demo are moved into that demo's own attractor
+frame (``ξ = x − x_end``, the phase's last sample) and their velocities taken
+by ``numpy.gradient`` over the common time axis; one SEDS is fitted per
+phase, its attractor the mean of the demos' ends. The paper's naming: DS2 runs
+phase 1 (and the return to a disturbance), DS1 phase 2, DS3 phase 3.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+from dtaidistance import dtw_ndim
+from numpy.typing import NDArray
+
+from cutpipe.vic.demos import PhasedDemos
+from cutpipe.vic.errors import VicError
+from cutpipe.vic.seds import SEDS, seds_velocity
+
+__all__ = ["DS_OF_PHASE", "PhaseDS", "ds_accuracy", "fit_motion_model", "moving_part"]
+
+Array = NDArray[np.float64]
+
+#: The paper's name of the DS of each phase.
+DS_OF_PHASE = {1: "ds2", 2: "ds1", 3: "ds3"}
+
+
+@dataclass(frozen=True, eq=False)
+class PhaseDS:
+    """One SEDS model and its attractor.
+
+    Attributes
+    ----------
+    priors : array, shape (K,)
+    means : array, shape (K, 6), m and m/s (attractor frame)
+    covariances : array, shape (K, 6, 6)
+    attractor : array, shape (3,), m, W
+    A : array, shape (K, 3, 3), 1/s
+    fit_s : float, s
+        Wall time of the fit.
+    """
+
+    priors: Array
+    means: Array
+    covariances: Array
+    attractor: Array
+    A: Array
+    fit_s: float
+
+    def velocity(self, x_world: Array, attractor: Array | None = None) -> Array:
+        """Desired velocity (n, 3) m/s at ``x_world (n, 3)`` (optionally another attractor)."""
+        target = self.attractor if attractor is None else attractor
+        return seds_velocity(
+            self.priors, self.means, self.covariances, np.atleast_2d(x_world) - target
+        )
+
+    def rollout(self, x0: Array, dt: float, n_steps: int, attractor: Array | None = None) -> Array:
+        """Euler rollouts from ``x0 (3,)`` or ``(m, 3)`` (attractor (3,) or (m, 3)).
+
+        Returns
+        -------
+        x : array, shape (n_steps + 1, 3) or (n_steps + 1, m, 3), m
+        """
+        x = np.atleast_2d(np.asarray(x0, dtype=np.float64))
+        out = np.empty((n_steps + 1, *x.shape))
+        out[0] = x
+        for i in range(n_steps):
+            out[i + 1] = out[i] + dt * self.velocity(out[i], attractor)
+        return out[:, 0] if np.ndim(x0) == 1 else out
+
+
+def moving_part(pd: PhasedDemos, phase: int) -> list[tuple[Array, Array, Array]]:
+    """Per demo ``(t, x, v)`` of a phase without its idle head (speed < 5 % of the peak)."""
+    out = []
+    for t, x, _w in pd.segment(phase):
+        if len(t) < 3:
+            continue
+        v = np.gradient(x, t, axis=0)
+        speed = np.linalg.norm(v, axis=1)
+        a = int(np.argmax(speed >= 0.05 * speed.max()))
+        if len(t) - a >= 3:
+            out.append((t[a:], x[a:], v[a:]))
+    return out
+
+
+def _phase_samples(pd: PhasedDemos, phase: int) -> tuple[Array, Array, Array, list[int]]:
+    xs, vs, ends, sizes = [], [], [], []
+    for t, x, v in moving_part(pd, phase):
+        xs.append(x - x[-1])
+        vs.append(v)
+        ends.append(x[-1])
+        sizes.append(len(t))
+    if not xs:
+        raise VicError(f"phase {phase}: no demo has samples in it")
+    return np.concatenate(xs), np.concatenate(vs), np.mean(ends, axis=0), sizes
+
+
+def fit_motion_model(
+    pd: PhasedDemos, n_components: int, objective: str, random_state: int = 0
+) -> dict[int, PhaseDS]:
+    """One SEDS per phase, keyed by phase (1, 2, 3).
+
+    Raises
+    ------
+    VicError
+        A phase too short for a DS of ``n_components`` (naming the phase and its DS).
+    """
+    out = {}
+    for phase in (1, 2, 3):
+        xi, xi_dot, attractor, _sizes = _phase_samples(pd, phase)
+        t0 = time.perf_counter()
+        m = SEDS(n_components, objective, random_state=random_state).fit(
+            xi, xi_dot, name=f"phase {phase} ({DS_OF_PHASE[phase]})"
+        )
+        out[phase] = PhaseDS(
+            m.priors_, m.means_, m.covariances_, attractor, m.A_, time.perf_counter() - t0
+        )
+    return out
+
+
+def ds_accuracy(pd: PhasedDemos, models: dict[int, PhaseDS]) -> dict[str, dict[str, float]]:
+    """The ds-opt toolbox's measures per phase, against every demo.
+
+    Per phase: ``pos_rmse_m`` (rollout from the demo's first sample, in the
+    demo's own attractor frame, on the demo's time steps, against the demo),
+    ``vel_rmse_m_s`` (``f(x)`` at the demo's samples against its velocity),
+    ``dtw_m`` (``dtaidistance.dtw_ndim`` distance between rollout and demo,
+    mean over demos), ``converged_max_m`` (largest distance to the attractor
+    after rolling out from each demo's start for 20 phase durations) and
+    ``fit_s``.
+    """
+    res = {}
+    for phase, m in models.items():
+        pos, vel, dtw, starts, ends = [], [], [], [], []
+        steps, step_dt = 0, 0.0
+        for t, x, v in moving_part(pd, phase):
+            dt = float(np.median(np.diff(t)))
+            end = x[-1]
+            roll = m.rollout(x[0], dt, len(t) - 1, attractor=end)
+            pos.append(np.mean(np.sum((roll - x) ** 2, axis=1)))
+            vel.append(np.mean(np.sum((m.velocity(x, end) - v) ** 2, axis=1)))
+            dtw.append(dtw_ndim.distance(np.ascontiguousarray(roll), np.ascontiguousarray(x)))
+            starts.append(x[0])
+            ends.append(end)
+            steps = max(steps, 20 * len(t))
+            step_dt = dt
+        far = m.rollout(np.array(starts), step_dt, steps, attractor=np.array(ends))[-1]
+        conv = np.linalg.norm(far - np.array(ends), axis=1)
+        res[DS_OF_PHASE[phase]] = {
+            "pos_rmse_m": float(np.sqrt(np.mean(pos))),
+            "vel_rmse_m_s": float(np.sqrt(np.mean(vel))),
+            "dtw_m": float(np.mean(dtw)),
+            "converged_max_m": float(np.max(conv)),
+            "fit_s": m.fit_s,
+        }
+    return res

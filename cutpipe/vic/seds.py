@@ -1,0 +1,367 @@
+"""SEDS, the stable estimator of dynamical systems (Khansari-Zadeh & Billard, IEEE T-RO 2011).
+
+A GMM over ``[ξ, ξ̇]`` in the attractor's frame (``ξ = x − x*``) whose
+regression is the first-order DS ::
+
+    ξ̇ = f(ξ) = Σ_k h_k(ξ) A_k ξ,   A_k = Σ_ξ̇ξ,k Σ_ξ,k⁻¹,
+    h_k(ξ) = π_k N(ξ | μ_ξ,k, Σ_ξ,k) / Σ_j π_j N(ξ | μ_ξ,j, Σ_ξ,j),
+
+fitted under the sufficient conditions of global asymptotic stability at
+``ξ = 0`` (V(ξ) = ξᵀξ): ``b_k = μ_ξ̇,k − A_k μ_ξ,k = 0`` and
+``A_k + A_kᵀ ≺ 0``, with ``Σ_k ≻ 0``.
+
+Written from the paper (its MATLAB code is not free to port):
+
+* parameters ``θ``: the log-priors, ``μ_ξ,k``, ``A_k`` and the Cholesky
+  factors (log-diagonal) of ``Σ_ξ,k`` and of the Schur complement ``S_k`` of
+  ``Σ_k``; ``Σ_k = [[Σ_ξ, Σ_ξ Aᵀ], [A Σ_ξ, A Σ_ξ Aᵀ + S]]`` is then positive
+  definite by construction, and ``b_k = 0`` holds by computing
+  ``μ_ξ̇,k = A_k μ_ξ,k`` (the MSE does not depend on ``S_k``, which it leaves
+  at its initial value);
+* the stability condition as ``K d`` inequality constraints on the
+  eigenvalues, ``−eig(A_k + A_kᵀ) − margin ≥ 0``;
+* objectives: the mean negative log-likelihood of ``[ξ, ξ̇]`` (``"likelihood"``)
+  or the mean squared velocity error ``½ mean‖f(ξ) − ξ̇‖²`` (``"mse"``);
+* solver: ``scipy.optimize.minimize(method="SLSQP")``, initialised from
+  scikit-learn's ``GaussianMixture`` on ``[ξ, ξ̇]`` made feasible (each
+  ``A_k`` shifted by a multiple of I until stable, ``Σ_ξ̇ξ̇`` rebuilt from the
+  Schur complement so ``Σ_k`` stays positive definite).
+
+Positions and velocities are divided by one common scale during the fit
+(``A_k`` is invariant to it); the stored parameters are in m and m/s.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.optimize import minimize
+from sklearn.mixture import GaussianMixture
+from threadpoolctl import threadpool_limits
+
+from cutpipe.vic.errors import VicError
+
+__all__ = ["SEDS", "seds_velocity"]
+
+Array = NDArray[np.float64]
+
+
+def _lse(a: Array, axis: int) -> Array:
+    """log Σ exp along ``axis`` (kept), numpy only: scipy's costs 0.6 ms a call here."""
+    m = a.max(axis=axis, keepdims=True)
+    out: Array = m + np.log(np.exp(a - m).sum(axis=axis, keepdims=True))
+    return out
+
+
+def seds_velocity(priors: Array, means: Array, covariances: Array, xi: Array) -> Array:
+    """``f(ξ)`` of a SEDS model, vectorised.
+
+    Parameters
+    ----------
+    priors : array, shape (K,)
+    means : array, shape (K, 2d), m and m/s
+    covariances : array, shape (K, 2d, 2d)
+    xi : array, shape (n, d), m, in the attractor's frame
+
+    Returns
+    -------
+    xi_dot : array, shape (n, d), m/s
+    """
+    d = xi.shape[1]
+    mu = means[:, :d]
+    s_x = covariances[:, :d, :d]
+    A = np.einsum("kij,kjl->kil", covariances[:, d:, :d], np.linalg.inv(s_x))
+    L = np.linalg.cholesky(s_x)
+    diff = xi[None] - mu[:, None]  # (K, n, d)
+    z = diff @ np.transpose(np.linalg.inv(L), (0, 2, 1))
+    logdet = 2.0 * np.log(np.diagonal(L, axis1=1, axis2=2)).sum(axis=1)
+    log_p = np.log(priors)[:, None] - 0.5 * (np.sum(z**2, axis=2) + logdet[:, None])
+    h = np.exp(log_p - _lse(log_p, 0))  # (K, n)
+    ax = xi @ np.transpose(A, (0, 2, 1))  # (K, n, d)
+    out: Array = np.sum(h[..., None] * ax, axis=0)
+    return out
+
+
+class SEDS:
+    """A SEDS model of one motion towards the origin.
+
+    Parameters
+    ----------
+    n_components : int
+    objective : "likelihood" or "mse"
+    margin : float, 1/s
+        ``A_k + A_kᵀ ≼ −margin I``.
+    max_iter : int
+        SLSQP iterations.
+    max_samples : int
+        Samples the objective is evaluated on (evenly subsampled).
+    reg_covar : float
+        Added to the diagonal of every Σ (in the scaled units).
+    random_state : int
+    n_init : int
+        Initialisations (GMMs of seeds ``random_state + i``); the best feasible fit is kept.
+    tol : float
+        SLSQP's ``ftol``.
+
+    Attributes
+    ----------
+    priors_ : array, shape (K,)
+    means_ : array, shape (K, 2d), m and m/s
+    covariances_ : array, shape (K, 2d, 2d)
+    A_ : array, shape (K, d, d), 1/s
+    objective_ : float
+        Final value of the objective (scaled units).
+    n_iter_ : int
+    success_ : bool
+        SLSQP's own verdict; the constraints hold in any case (checked; when
+        SLSQP ends outside them, its feasible starting point is kept).
+    """
+
+    def __init__(
+        self,
+        n_components: int = 3,
+        objective: str = "mse",
+        margin: float = 1e-3,
+        max_iter: int = 100,
+        max_samples: int = 200,
+        reg_covar: float = 1e-6,
+        random_state: int = 0,
+        n_init: int = 3,
+        tol: float = 1e-7,
+    ) -> None:
+        self.n_components = n_components
+        self.objective = objective
+        self.margin = margin
+        self.max_iter = max_iter
+        self.max_samples = max_samples
+        self.reg_covar = reg_covar
+        self.random_state = random_state
+        self.n_init = n_init
+        self.tol = tol
+
+    # -- parameterisation -------------------------------------------------
+    # θ = [log π (K), μ_ξ (K d), chol Σ_ξ (K t), A (K d²), chol S (K t)] with
+    # t = d(d+1)/2, log-diagonal Cholesky factors, and
+    # Σ = [[Σ_ξ, Σ_ξ Aᵀ], [A Σ_ξ, A Σ_ξ Aᵀ + S]], positive definite whenever
+    # Σ_ξ and the Schur complement S are; then A_k = Σ_ξ̇ξ Σ_ξ⁻¹ is the A of θ.
+    # The MSE does not depend on S: it is not optimised there (kept from the
+    # initialisation).
+    def _chol(self, tri: Array, d: int) -> Array:
+        K = tri.shape[0]
+        rows, cols = np.tril_indices(d)
+        L = np.zeros((K, d, d))
+        L[:, rows, cols] = tri
+        diag = np.arange(d)
+        L[:, diag, diag] = np.exp(np.clip(L[:, diag, diag], -12.0, 6.0))
+        return L
+
+    def _tri(self, sigma: Array) -> Array:
+        d = sigma.shape[1]
+        L = np.linalg.cholesky(sigma)
+        diag = np.arange(d)
+        L[:, diag, diag] = np.log(L[:, diag, diag])
+        rows, cols = np.tril_indices(d)
+        out: Array = np.asarray(L[:, rows, cols], dtype=np.float64)
+        return out
+
+    def _unpack(self, theta: Array, d: int) -> tuple[Array, Array, Array, Array]:
+        K, t = self.n_components, d * (d + 1) // 2
+        i = np.cumsum([0, K, K * d, K * t, K * d * d])
+        log_pi = np.clip(theta[: i[1]], -20.0, 20.0)
+        mu_x = theta[i[1] : i[2]].reshape(K, d)
+        Lx = self._chol(theta[i[2] : i[3]].reshape(K, t), d)
+        A = theta[i[3] : i[4]].reshape(K, d, d)
+        s_tri = theta[i[4] :].reshape(K, t) if len(theta) > i[4] else self._s_tri
+        Ls = self._chol(s_tri, d)
+        eye = self.reg_covar * np.eye(d)
+        s_x = Lx @ np.transpose(Lx, (0, 2, 1)) + eye
+        S = Ls @ np.transpose(Ls, (0, 2, 1)) + eye
+        s_vx = A @ s_x
+        sigma = np.concatenate(
+            [
+                np.concatenate([s_x, np.transpose(s_vx, (0, 2, 1))], axis=2),
+                np.concatenate([s_vx, s_vx @ np.transpose(A, (0, 2, 1)) + S], axis=2),
+            ],
+            axis=1,
+        )
+        mu = np.concatenate([mu_x, (A @ mu_x[..., None])[..., 0]], axis=1)
+        pi = np.exp(log_pi - _lse(log_pi, 0))
+        return pi, mu, sigma, A
+
+    def _init(self, data: Array, d: int, seed: int) -> Array:
+        gmm = GaussianMixture(
+            self.n_components, covariance_type="full", reg_covar=1e-4, random_state=seed
+        ).fit(data)
+        order = np.argsort(-np.linalg.norm(gmm.means_[:, :d], axis=1), kind="stable")
+        s_xs, As, Ss = [], [], []
+        for k in order:
+            c = gmm.covariances_[k]
+            s_x, s_vx = c[:d, :d], c[d:, :d]
+            A = s_vx @ np.linalg.inv(s_x)
+            lam = float(np.linalg.eigvalsh(A + A.T).max())
+            if lam > -4.0 * self.margin:  # shift into the feasible set
+                A = A - 0.5 * (lam + 4.0 * self.margin + 0.5) * np.eye(d)
+            s_xs.append(s_x)
+            As.append(A)
+            Ss.append(c[d:, d:] - s_vx @ np.linalg.inv(s_x) @ s_vx.T + 1e-4 * np.eye(d))
+        self._s_tri = self._tri(np.array(Ss))
+        parts = [
+            np.log(gmm.weights_[order]),
+            gmm.means_[order, :d].ravel(),
+            self._tri(np.array(s_xs)).ravel(),
+            np.array(As).ravel(),
+        ]
+        if self.objective == "likelihood":
+            parts.append(self._s_tri.ravel())
+        return np.concatenate(parts)
+
+    # -- objectives and constraints ---------------------------------------
+    def _loss(self, theta: Array, x: Array, v: Array) -> float:
+        d = x.shape[1]
+        pi, mu, sigma, A = self._unpack(theta, d)
+        if self.objective == "mse":
+            err = seds_velocity(pi, mu, sigma, x) - v
+            return float(0.5 * np.mean(np.sum(err**2, axis=1)))
+        # log N([ξ; ξ̇] | μ, Σ) = log N(ξ | μ_ξ, Σ_ξ) + log N(ξ̇ | A ξ, S): the block
+        # structure of Σ, exact and better conditioned than a 2d x 2d Cholesky
+        s_x = sigma[:, :d, :d]
+        S = sigma[:, d:, d:] - A @ s_x @ np.transpose(A, (0, 2, 1))
+        log_p = np.log(pi)[:, None] - d * np.log(2 * np.pi)
+        for cov, diff in (
+            (s_x, x[None] - mu[:, None, :d]),
+            (S, v[None] - x[None] @ np.transpose(A, (0, 2, 1))),
+        ):
+            L = np.linalg.cholesky(cov)
+            z = diff @ np.transpose(np.linalg.inv(L), (0, 2, 1))
+            logdet = 2.0 * np.log(np.diagonal(L, axis1=1, axis2=2)).sum(axis=1)
+            log_p = log_p - 0.5 * (np.sum(z**2, axis=2) + logdet[:, None])
+        return float(-np.mean(_lse(log_p, 0)))
+
+    def _mse_grad(self, theta: Array, x: Array, v: Array) -> Array:
+        """Analytic gradient of the MSE objective with respect to θ (checked by a test)."""
+        K, d = self.n_components, x.shape[1]
+        t = d * (d + 1) // 2
+        n = len(x)
+        i = np.cumsum([0, K, K * d, K * t, K * d * d])
+        log_pi = np.clip(theta[: i[1]], -20.0, 20.0)
+        pi = np.exp(log_pi - _lse(log_pi, 0))
+        mu = theta[i[1] : i[2]].reshape(K, d)
+        raw = theta[i[2] : i[3]].reshape(K, t)
+        L = self._chol(raw, d)
+        A = theta[i[3] : i[4]].reshape(K, d, d)
+        s_x = L @ np.transpose(L, (0, 2, 1)) + self.reg_covar * np.eye(d)
+        P = np.linalg.inv(s_x)  # (K, d, d)
+        delta = x[None] - mu[:, None]  # (K, n, d)
+        pd_ = delta @ P  # P symmetric: rows are (P δ)ᵀ
+        _s, logdet = np.linalg.slogdet(s_x)
+        log_p = np.log(pi)[:, None] - 0.5 * (np.sum(pd_ * delta, axis=2) + logdet[:, None])
+        h = np.exp(log_p - _lse(log_p, 0))  # (K, n)
+        ax = x[None] @ np.transpose(A, (0, 2, 1))  # (K, n, d)
+        r = np.sum(h[..., None] * ax, axis=0) - v  # (n, d)
+        g_A = np.einsum("kn,ni,nj->kij", h, r, x) / n
+        c = np.sum(ax * r[None], axis=2) / n  # (K, n)
+        g = h * (c - np.sum(h * c, axis=0, keepdims=True))  # dJ/dlog p_k(n)
+        g_mu = np.einsum("kn,knd->kd", g, pd_)
+        g_sig = 0.5 * (np.einsum("kn,kni,knj->kij", g, pd_, pd_) - g.sum(axis=1)[:, None, None] * P)
+        g_L = 2.0 * g_sig @ L
+        diag = np.arange(d)
+        g_L[:, diag, diag] *= L[:, diag, diag]
+        rows, cols = np.tril_indices(d)
+        g_raw = g_L[:, rows, cols]
+        clipped = (raw[:, rows == cols] < -12.0) | (raw[:, rows == cols] > 6.0)
+        g_raw[:, rows == cols] = np.where(clipped, 0.0, g_raw[:, rows == cols])
+        gs = g.sum(axis=1)
+        g_a = gs - pi * gs.sum()
+        return np.concatenate([g_a, g_mu.ravel(), g_raw.ravel(), g_A.ravel()])
+
+    def _stability_jac(self, theta: Array, d: int, margin: float) -> Array:
+        """Jacobian of :meth:`_stability`: ``−dλ_i/dA = −2 v_i v_iᵀ`` (symmetric eigenvectors)."""
+        K, t = self.n_components, d * (d + 1) // 2
+        i0 = K + K * d + K * t
+        A = theta[i0 : i0 + K * d * d].reshape(K, d, d)
+        _w, V = np.linalg.eigh(A + np.transpose(A, (0, 2, 1)))
+        jac = np.zeros((K * d, len(theta)))
+        for k in range(K):
+            for j in range(d):
+                vv = -2.0 * np.outer(V[k][:, j], V[k][:, j])
+                jac[k * d + j, i0 + k * d * d : i0 + (k + 1) * d * d] = vv.ravel()
+        return jac
+
+    def _stability(self, theta: Array, d: int, margin: float) -> Array:
+        _pi, _mu, _sigma, A = self._unpack(theta, d)
+        eig = np.linalg.eigvalsh(A + np.transpose(A, (0, 2, 1)))
+        out: Array = np.asarray(-eig - margin, dtype=np.float64).ravel()
+        return out
+
+    # -- public -----------------------------------------------------------
+    def fit(self, xi: Array, xi_dot: Array, name: str = "DS") -> SEDS:
+        """Fit on samples ``ξ (n, d)`` m (attractor at 0) and ``ξ̇ (n, d)`` m/s.
+
+        Raises
+        ------
+        VicError
+            Fewer samples than 5 per parameter block, or no feasible fit.
+        """
+        if self.objective not in ("mse", "likelihood"):
+            raise VicError(f"{name}: SEDS objective {self.objective!r}, expected mse or likelihood")
+        n, d = xi.shape
+        if n < 10 * self.n_components:
+            raise VicError(
+                f"{name}: {n} samples, too few to fit a DS of {self.n_components} components "
+                f"(need {10 * self.n_components})"
+            )
+        sel = np.unique(np.linspace(0, n - 1, min(n, self.max_samples)).round().astype(int))
+        scale = float(np.sqrt(np.mean(np.sum(xi**2, axis=1)))) or 1.0
+        x, v = xi[sel] / scale, xi_dot[sel] / scale
+        best: tuple[float, Array, Array, int, bool] | None = None
+        with threadpool_limits(limits=1):
+            for i in range(self.n_init):
+                theta0 = self._init(np.concatenate([x, v], axis=1), d, self.random_state + i)
+                s_tri = self._s_tri
+                res = minimize(
+                    self._loss,
+                    theta0,
+                    args=(x, v),
+                    jac=self._mse_grad if self.objective == "mse" else None,
+                    method="SLSQP",
+                    # twice the margin while solving: SLSQP may end slightly outside
+                    constraints=[
+                        {
+                            "type": "ineq",
+                            "fun": self._stability,
+                            "jac": self._stability_jac,
+                            "args": (d, 2 * self.margin),
+                        }
+                    ],
+                    options={"maxiter": self.max_iter, "ftol": self.tol},
+                )
+                for theta in (res.x, theta0):
+                    if np.all(self._stability(theta, d, self.margin) >= 0.0):
+                        f = self._loss(theta, x, v)
+                        if best is None or f < best[0]:
+                            best = (f, theta, s_tri, int(res.nit), bool(res.success))
+                        break
+        if best is None:
+            raise VicError(f"{name}: SEDS found no stable fit")
+        f, theta, self._s_tri, nit, success = best
+        pi, mu, sigma, A = self._unpack(theta, d)
+        self.priors_ = pi
+        self.means_ = mu * scale
+        self.covariances_ = sigma * scale**2
+        self.A_ = A
+        self.objective_ = float(f)
+        self.n_iter_ = nit
+        self.success_ = success
+        return self
+
+    def predict(self, xi: Array) -> Array:
+        """``ξ̇ = f(ξ)``, shape (n, d), m/s, for ``ξ (n, d)`` m in the attractor's frame."""
+        return seds_velocity(self.priors_, self.means_, self.covariances_, np.atleast_2d(xi))
+
+    def rollout(self, xi0: Array, dt: float, n_steps: int) -> Array:
+        """Euler rollout from ``ξ0 (d,)``: shape (n_steps + 1, d), m."""
+        out = np.empty((n_steps + 1, len(xi0)))
+        out[0] = xi0
+        for i in range(n_steps):
+            out[i + 1] = out[i] + dt * self.predict(out[i][None])[0]
+        return out
