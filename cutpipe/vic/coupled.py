@@ -1,0 +1,140 @@
+"""The coupled DS of Wu & Billard (their eqs. (4)–(6)): DS2 → DS1 ⇄ DS2 → DS3.
+
+Three SEDS velocity fields (any callables ``x (n, 3) -> v (n, 3)`` with an
+optional attractor) and a switch:
+
+* ``approach`` (phase 1): DS2 towards the cut start ``ξ*``; within
+  ``reach_m`` of it, the cut begins and the moving attractor ``ξ_m* = x``;
+* ``cut`` (phase 2): DS1 towards the cut end. Every step the moving
+  attractor follows the knife: forward along ``e1`` (the DS1 direction; it
+  never runs back) and along ``e3`` at once, along ``e2`` (``e1`` turned 90° about the normal of the cutting
+  plane, i.e. the depth direction) with the time constant ``follow_tau_s``;
+  eq. (6): when ``|(x − ξ_m*)ᵀ e2| ≥ φ`` a disturbance has pulled the knife
+  off, ``ξ_m*`` freezes and the DS switches to
+* ``return``: DS2 with the attractor ``ξ_m*`` (eq. (5), ``b_2`` from the
+  target); within ``return_tol_m`` of it the cut resumes (the distance then
+  is the *return error*);
+* ``leave`` (phase 3): DS3, once DS1 is within ``reach_m`` of its target.
+
+``e_target`` (the VA strategy's correction ``x_contact − x_r*``, eq. (11)'s
+context) shifts DS1's and DS3's attractors. The command is capped at
+``v_max`` (0.2 m/s, the paper's limit). The slow follow along ``e2`` is this
+implementation's reading of eq. (6): with ``ξ_m*`` reset to the last
+position every loop, a push at 1 kHz would never exceed ``φ`` in one step.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+
+__all__ = ["CoupledDS", "CoupledParams", "VelocityField"]
+
+Array = NDArray[np.float64]
+VelocityField = Callable[[Array, Array], Array]
+
+
+@dataclass(frozen=True)
+class CoupledParams:
+    """Switch parameters of the coupled DS.
+
+    Attributes
+    ----------
+    phi_m : float, m
+        φ of eq. (6): the disturbance threshold along ``e2``.
+    reach_m : float, m
+        A DS "has arrived" within this distance of its attractor.
+    return_tol_m : float, m
+        The return to the point of disturbance ends within this distance.
+    follow_tau_s : float, s
+        Time constant of the moving attractor along ``e2``.
+    v_max : float, m/s
+        Cap of the commanded speed.
+    """
+
+    phi_m: float = 0.005
+    reach_m: float = 0.002
+    return_tol_m: float = 0.001
+    follow_tau_s: float = 0.5
+    v_max: float = 0.2
+
+
+@dataclass
+class CoupledDS:
+    """The switching DS; :meth:`step` gives the desired velocity at one control step.
+
+    Attributes
+    ----------
+    ds1, ds2, ds3 : VelocityField
+        ``f(x (n, 3), attractor (3,)) -> v (n, 3)``.
+    cut_start, cut_end, leave_end : array, shape (3,), m, W
+        Attractors of DS2 (approach), DS1 and DS3.
+    cut_dir : array, shape (3,)
+        Unit horizontal cut direction (for the cutting plane's normal).
+    """
+
+    ds1: VelocityField
+    ds2: VelocityField
+    ds3: VelocityField
+    cut_start: Array
+    cut_end: Array
+    leave_end: Array
+    cut_dir: Array
+    params: CoupledParams = field(default_factory=CoupledParams)
+    mode: str = "approach"
+    e_target: Array = field(default_factory=lambda: np.zeros(3))
+    xi_m: Array = field(default_factory=lambda: np.zeros(3))
+    disturbances: list[Array] = field(default_factory=list)
+    return_errors: list[float] = field(default_factory=list)
+    done: bool = False
+
+    def frame(self, x: Array) -> tuple[Array, Array, Array]:
+        """``e1, e2, e3`` at ``x`` (eq. (3)'s basis): e1 along DS1, e2 in the cutting plane."""
+        f = self.ds1(x[None], self.cut_end + self.e_target)[0]
+        nf = float(np.linalg.norm(f))
+        e1 = f / nf if nf > 1e-9 else self.cut_dir
+        normal = np.cross(self.cut_dir, np.array([0.0, 0.0, 1.0]))
+        e2 = np.cross(normal, e1)
+        n2 = float(np.linalg.norm(e2))
+        e2 = e2 / n2 if n2 > 1e-9 else np.array([0.0, 0.0, 1.0])
+        return e1, e2, np.cross(e1, e2)
+
+    def step(self, x: Array, dt: float) -> Array:
+        """Desired velocity (3,) m/s at ``x (3,)`` m; advances the switch state by ``dt`` s."""
+        p = self.params
+        target1 = self.cut_end + self.e_target
+        if self.mode == "approach":
+            goal = self.cut_start + self.e_target
+            if np.linalg.norm(x - goal) < p.reach_m:
+                self.mode, self.xi_m = "cut", x.copy()
+        if self.mode == "return" and np.linalg.norm(x - self.xi_m) < p.return_tol_m:
+            self.return_errors.append(float(np.linalg.norm(x - self.xi_m)))
+            self.mode = "cut"
+        if self.mode == "cut":
+            e1, e2, e3 = self.frame(x)
+            d = x - self.xi_m
+            if abs(float(d @ e2)) >= p.phi_m:
+                self.mode = "return"
+                self.disturbances.append(self.xi_m.copy())
+            else:
+                a = min(1.0, dt / p.follow_tau_s)
+                progress = max(float(d @ e1), 0.0)  # the cut's progress never runs back
+                self.xi_m = self.xi_m + progress * e1 + (d @ e3) * e3 + a * (d @ e2) * e2
+                if np.linalg.norm(x - target1) < p.reach_m:
+                    self.mode = "leave"
+        if self.mode == "leave" and np.linalg.norm(x - self.leave_end - self.e_target) < p.reach_m:
+            self.done = True
+        if self.mode == "approach":
+            v = self.ds2(x[None], self.cut_start + self.e_target)[0]
+        elif self.mode == "return":
+            v = self.ds2(x[None], self.xi_m)[0]
+        elif self.mode == "cut":
+            v = self.ds1(x[None], target1)[0]
+        else:
+            v = self.ds3(x[None], self.leave_end + self.e_target)[0]
+        speed = float(np.linalg.norm(v))
+        out: Array = v * (p.v_max / speed) if speed > p.v_max else v
+        return out

@@ -1,0 +1,54 @@
+"""The coupled DS returns the knife to the point of a disturbance and completes the cut."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from cutpipe.vic.coupled import CoupledDS
+
+
+def _linear(gain: float):
+    return lambda x, att: -gain * (x - att)
+
+
+def _run(push_at: float | None, push: np.ndarray) -> tuple[CoupledDS, list[str], np.ndarray]:
+    ds = CoupledDS(
+        _linear(2.0),
+        _linear(3.0),
+        _linear(2.0),
+        cut_start=np.array([0.0, -0.05, 0.0]),
+        cut_end=np.array([0.0, 0.05, 0.0]),
+        leave_end=np.array([0.0, 0.06, 0.08]),
+        cut_dir=np.array([0.0, 1.0, 0.0]),
+    )
+    x, dt, modes, path = np.array([0.0, -0.06, 0.1]), 0.001, [], []
+    pushed_since = None
+    for k in range(20000):
+        v = ds.step(x, dt)
+        if push_at is not None and ds.mode == "cut" and x[1] > push_at and pushed_since is None:
+            pushed_since = k
+        if pushed_since is not None and k - pushed_since < 100:  # a 0.1 s push overrides the DS
+            v = push / 0.1
+        x = x + dt * v
+        if not modes or modes[-1] != ds.mode:
+            modes.append(ds.mode)
+        path.append(x.copy())
+        if ds.done:
+            break
+    return ds, modes, np.array(path)
+
+
+def test_without_disturbance_the_modes_run_approach_cut_leave() -> None:
+    ds, modes, _ = _run(None, np.zeros(3))
+    assert modes == ["approach", "cut", "leave"] and ds.done
+    assert not ds.disturbances
+
+
+def test_a_push_mid_cut_returns_to_the_point_of_disturbance_and_the_cut_completes() -> None:
+    ds, modes, path = _run(0.0, np.array([0.0, -0.01, 0.015]))  # up and back by 18 mm
+    assert modes == ["approach", "cut", "return", "cut", "leave"] and ds.done
+    (xi_d,) = ds.disturbances
+    assert abs(xi_d[1]) < 0.002  # the point of disturbance is where the push began
+    assert ds.return_errors and max(ds.return_errors) <= 0.002
+    # after the return the knife passes the point of disturbance at cut depth
+    assert np.min(np.linalg.norm(path - xi_d, axis=1)) < 0.0011
