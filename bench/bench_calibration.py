@@ -98,7 +98,9 @@ def evaluate(art: Artifact, truth: dict[str, Any], config: Config) -> dict[str, 
     assert d.flange_t_ns is not None and d.T_world_flange is not None
     wins = [
         w
-        for w in find_static_windows(d.flange_t_ns, d.T_world_flange, params, d.observations)
+        for w in find_static_windows(
+            d.flange_t_ns, d.T_world_flange, params, d.observations
+        ).windows
         if not w.too_short and any(w.n_detections(c) for c in d.observations)
     ]
     he = calibrate_hand_eye(

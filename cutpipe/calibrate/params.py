@@ -18,16 +18,20 @@ class CalibrateParams:
 
     Attributes
     ----------
-    max_speed_m_s : float, m/s
-        The flange counts as still below this linear speed.
-    max_angular_speed_deg_s : float, deg/s
-        ... and below this angular speed.
-    speed_window_s : float, s
-        Span of the central differences the speeds are measured over.
-    min_static_s : float, s
-        Least duration of a static window, after trimming.
-    trim_s : float, s
-        Cut from both ends of every static window (settling, motion onset).
+    max_speed_m_s : float or None, m/s
+        The flange counts as still below this linear speed; None (default):
+        estimated from the session's speed noise (:mod:`cutpipe.calibrate.static`).
+    max_angular_speed_deg_s : float or None, deg/s
+        ... and below this angular speed; None: estimated likewise.
+    speed_window_s : float or None, s
+        Span of the differences the speeds are measured over; None: five
+        flange sample periods (0.02-0.1 s).
+    min_static_s : float or None, s
+        Least duration of a static window, after trimming; None: long enough
+        for 3 camera frames and 5 flange samples at the session's rates.
+    trim_s : float or None, s
+        Cut from both ends of every static window; None: the unsettled ends
+        seen in the data and 10 % of the window's length at each end.
     min_poses_hand_eye : int
         Least static poses with the marker seen (per camera) for hand-eye.
     min_poses_gravity : int
@@ -42,19 +46,23 @@ class CalibrateParams:
         Largest condition number of the column-scaled gravity design matrix.
     robust_scale_px : float, px
         ``f_scale`` of the soft-L1 loss of the reprojection refinement.
+    max_time_offset_s : float, s
+        Bound of the search for each camera's clock offset; 0 turns the
+        estimate off (offsets 0).
     """
 
-    max_speed_m_s: float = 0.002
-    max_angular_speed_deg_s: float = 0.5
-    speed_window_s: float = 0.1
-    min_static_s: float = 0.5
-    trim_s: float = 0.1
+    max_speed_m_s: float | None = None
+    max_angular_speed_deg_s: float | None = None
+    speed_window_s: float | None = None
+    min_static_s: float | None = None
+    trim_s: float | None = None
     min_poses_hand_eye: int = 6
     min_poses_gravity: int = 6
     min_rotation_spread_deg: float = 5.0
     min_gravity_cone_deg: float = 30.0
     max_condition: float = 50.0
     robust_scale_px: float = 1.0
+    max_time_offset_s: float = 0.2
 
     def as_dict(self) -> dict[str, Any]:
         """The parameters as plain JSON data (for manifests and hashing)."""
@@ -62,7 +70,7 @@ class CalibrateParams:
 
 
 _INTS = ("min_poses_hand_eye", "min_poses_gravity")
-_NONNEG = ("trim_s", "min_rotation_spread_deg", "min_gravity_cone_deg")
+_NONNEG = ("trim_s", "max_time_offset_s", "min_rotation_spread_deg", "min_gravity_cone_deg")
 
 
 def calibrate_params(config: Config) -> CalibrateParams:

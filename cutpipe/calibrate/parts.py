@@ -14,12 +14,51 @@ from cutpipe.calibrate.gravity import GravityResult, identify_gravity
 from cutpipe.calibrate.handeye import HandEyeResult, calibrate_hand_eye, rotation_spread_deg
 from cutpipe.calibrate.inputs import SessionData
 from cutpipe.calibrate.params import CalibrateParams
-from cutpipe.calibrate.static import StaticWindow
+from cutpipe.calibrate.static import MIN_WRENCH_SAMPLES, StaticWindow
 from cutpipe.core.camera import CAMERAS
 from cutpipe.core.config import Config
 from cutpipe.core.errors import CalibrationError
 
-__all__ = ["run_gravity", "run_hand_eye"]
+__all__ = ["census", "run_gravity", "run_hand_eye"]
+
+
+def census(windows: list[StaticWindow], cams: list[str] | None, wrench: bool) -> str:
+    """Counts of the windows per reason, with numbers and the key to change.
+
+    Parameters
+    ----------
+    windows : list of StaticWindow
+    cams : cameras whose detections count (hand-eye), or None
+    wrench : count windows with too few wrench samples (gravity)
+    """
+    short = [w for w in windows if w.reject.startswith("too short")]
+    moving = [w for w in windows if w.reject.startswith("moving")]
+    ok = [w for w in windows if not w.reject]
+    parts = []
+    if short:
+        lo, hi = min(w.duration_s for w in short), max(w.duration_s for w in short)
+        m = short[0].reject.rsplit("min_static_s ", 1)[-1].rstrip(")")
+        parts.append(
+            f"{len(short)} too short ({lo:.2f}-{hi:.2f} s < {m}; [calibrate] min_static_s)"
+        )
+    if moving:
+        parts.append(
+            f"{len(moving)} moving ({moving[0].reject[len('moving (') : -1]}; [calibrate] "
+            "max_speed_m_s, max_angular_speed_deg_s)"
+        )
+    if cams is not None:
+        blind = [w for w in ok if not any(w.n_detections(c) for c in cams)]
+        if blind:
+            per = ", ".join(f"{c} {sum(1 for w in ok if not w.n_detections(c))}" for c in cams)
+            parts.append(f"{len(blind)} without a marker detection (per camera: {per})")
+    if wrench:
+        few = [w for w in ok if w.n_wrench < MIN_WRENCH_SAMPLES]
+        if few:
+            parts.append(
+                f"{len(few)} with too few wrench samples (< {MIN_WRENCH_SAMPLES}, "
+                f"fewest {min(w.n_wrench for w in few)})"
+            )
+    return f"{len(windows)} static windows" + (": " + ", ".join(parts) if parts else "")
 
 
 def run_hand_eye(
@@ -41,8 +80,9 @@ def run_hand_eye(
     if len(seen) < need:
         raise CalibrationError(
             f"{where}: hand-eye needs at least {need} static poses with the marker seen, found "
-            f"{len(seen)} (of {len(windows)} static windows): record at least {need} "
-            "(15-20 recommended) still poses, tilted about two axes, in view of the cameras"
+            f"{len(seen)} (of {census(windows, list(data.observations), False)}): record at "
+            f"least {need} (15-20 recommended) still poses, tilted about two axes, in view of "
+            "the cameras"
         )
     spread = rotation_spread_deg(np.stack([windows[i].T_world_flange[:3, :3] for i in seen]))
     if spread[1] < params.min_rotation_spread_deg:
@@ -81,13 +121,17 @@ def run_gravity(
     windows: list[StaticWindow], T_flange_sensor: np.ndarray, params: CalibrateParams, where: str
 ) -> tuple[GravityResult, list[int]]:
     """Gravity and bias identification; returns the result and the windows used."""
-    used = [i for i, w in enumerate(windows) if not w.too_short and w.wrench_sensor is not None]
+    used = [
+        i
+        for i, w in enumerate(windows)
+        if not w.reject and w.wrench_sensor is not None and w.n_wrench >= MIN_WRENCH_SAMPLES
+    ]
     need = params.min_poses_gravity
     if len(used) < need:
         raise CalibrationError(
             f"{where}: gravity identification needs at least {need} static poses with wrench "
-            f"samples, found {len(used)}: record at least {need} (15 recommended) still poses "
-            "in well-spread orientations"
+            f"samples, found {len(used)} (of {census(windows, None, True)}): record at least "
+            f"{need} (15 recommended) still poses in well-spread orientations"
         )
     R_world_sensor = (
         np.stack([windows[i].T_world_flange for i in used])[:, :3, :3] @ (T_flange_sensor[:3, :3])

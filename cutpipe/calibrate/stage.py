@@ -29,7 +29,13 @@ import pyarrow as pa
 from cutpipe.calibrate.inputs import SessionData, read_session, source_name
 from cutpipe.calibrate.params import CalibrateParams
 from cutpipe.calibrate.parts import run_gravity, run_hand_eye
-from cutpipe.calibrate.static import StaticWindow, find_static_windows
+from cutpipe.calibrate.static import (
+    MIN_WRENCH_SAMPLES,
+    Observations,
+    StaticWindow,
+    find_static_windows,
+)
+from cutpipe.calibrate.timeoffset import TimeOffset, estimate_time_offset
 from cutpipe.core.artifacts import Artifact, ArtifactData
 from cutpipe.core.camera import CAMERAS
 from cutpipe.core.config import Config
@@ -123,13 +129,14 @@ def _windows_table(
     for i, w in enumerate(windows):
         p, q = pq_from_transform(w.T_world_flange)
         reasons = []
-        if w.too_short:
-            reasons.append(f"too short ({w.duration_s:.2f} s < {params.min_static_s:g} s)")
+        if w.reject:
+            reasons.append(w.reject)
         else:
             if run_he and i not in he:
-                reasons.append("no marker detection in a calibrated camera")
+                per = ", ".join(f"{c} {w.n_detections(c)}" for c in w.detections)
+                reasons.append(f"no marker detection in a calibrated camera ({per})")
             if run_g and i not in g:
-                reasons.append("no wrench samples")
+                reasons.append(f"too few wrench samples ({w.n_wrench} < {MIN_WRENCH_SAMPLES})")
         vals = [
             w.t_start_ns,
             w.t_end_ns,
@@ -153,6 +160,48 @@ def _windows_table(
         "n_wrench": pa.int32(),
     }
     return pa.table({k: pa.array(v, type=types.get(k)) for k, v in rows.items()})
+
+
+def _shifted(
+    observations: dict[str, Observations], offsets: dict[str, TimeOffset]
+) -> dict[str, Observations]:
+    """Observations with their stamps moved onto the robot clock (``t − δ``)."""
+    out = {}
+    for cam, o in observations.items():
+        d = int(round(offsets[cam].offset_s * 1e9)) if cam in offsets else 0
+        out[cam] = Observations(o.t_ns - d, o.corners_px, o.T_cam_marker)
+    return out
+
+
+def _with_observations(data: SessionData, obs: dict[str, Observations]) -> SessionData:
+    return SessionData(
+        data.flange_t_ns, data.T_world_flange, data.cameras, obs,
+        data.wrench_t_ns, data.wrench_sensor, data.wrench_frames,
+    )  # fmt: skip
+
+
+def _time_offsets(
+    data: SessionData,
+    T_world_cam: dict[str, np.ndarray],
+    T_marker_flange: np.ndarray,
+    config: Config,
+    params: CalibrateParams,
+) -> dict[str, TimeOffset]:
+    assert data.flange_t_ns is not None and data.T_world_flange is not None
+    return {
+        cam: estimate_time_offset(
+            data.observations[cam],
+            data.cameras[cam],
+            data.flange_t_ns,
+            data.T_world_flange,
+            T,
+            T_marker_flange,
+            config.marker.size_m,
+            params.max_time_offset_s,
+            params.robust_scale_px,
+        )  # fmt: skip
+        for cam, T in T_world_cam.items()
+    }
 
 
 def calibrate(
@@ -189,7 +238,7 @@ def calibrate(
             "needs the robot's T_world_flange; record the flange pose topic"
         )
     run_he, run_g = _check_inputs(data, config, only, where, warnings)
-    windows = find_static_windows(
+    search = find_static_windows(
         data.flange_t_ns,
         data.T_world_flange,
         params,
@@ -197,6 +246,7 @@ def calibrate(
         data.wrench_t_ns if run_g else None,
         data.wrench_sensor if run_g else None,
     )
+    windows = search.windows
     arrays: dict[str, np.ndarray] = {}
     residuals: dict[str, float | None] = {}
     report: dict[str, Any] = {"parts": {}}
@@ -208,8 +258,31 @@ def calibrate(
             arrays[f"K{k}"] = m.K.astype(np.float64)
             arrays[f"D{k}"] = m.D.astype(np.float64)
             arrays[f"image_size{k}"] = np.array([m.width, m.height], dtype=np.int64)
+    offsets: dict[str, TimeOffset] = {}
     if run_he:
         he, he_used = run_hand_eye(windows, data, config, params, where, warnings)
+        if params.max_time_offset_s > 0:
+            offsets = _time_offsets(data, he.T_world_cam, he.T_marker_flange, config, params)
+            if any(o.offset_s for o in offsets.values()):
+                # Again with the detections on the robot clock.
+                search = find_static_windows(
+                    data.flange_t_ns,
+                    data.T_world_flange,
+                    params,
+                    _shifted(data.observations, offsets),
+                    data.wrench_t_ns if run_g else None,
+                    data.wrench_sensor if run_g else None,
+                )
+                windows = search.windows
+                shifted = _with_observations(data, _shifted(data.observations, offsets))
+                he, he_used = run_hand_eye(windows, shifted, config, params, where, warnings)
+        for cam, o in offsets.items():
+            arrays[f"time_offset_s_{cam}"] = np.array(o.offset_s)
+            if not o.observable:
+                warnings.append(
+                    f"{cam}: time offset unobservable ({o.n_moving} detections while moving, "
+                    "need 10): set to 0; record the marker in view during the moves"
+                )
         for cam, T in he.T_world_cam.items():
             arrays[f"T_world_{cam}"] = T
             residuals[f"reproj_rms_px_{cam}"] = he.reproj_rms_px[cam]
@@ -219,6 +292,16 @@ def calibrate(
         deg = np.sqrt(sum(he.pose_residual_deg[c] ** 2 * n[c] for c in n) / sum(n.values()))
         residuals["pose_residual_mm"] = float(mm)
         residuals["pose_residual_deg"] = float(deg)
+        report["time_offsets"] = {
+            c: {
+                "offset_s": o.offset_s,
+                "observable": o.observable,
+                "n_moving": o.n_moving,
+                "rms_px_at_zero": _finite(o.rms_px_zero),
+                "rms_px": _finite(o.rms_px),
+            }
+            for c, o in offsets.items()
+        }
         report["hand_eye"] = {
             "cameras": sorted(he.T_world_cam),
             "start": he.start,
@@ -258,6 +341,7 @@ def calibrate(
         if not ran
     }
     report["windows"] = {
+        "thresholds": search.as_dict(),
         "found": len(windows),
         "used": used,
         "rejected": len(windows) - used,

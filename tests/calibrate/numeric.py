@@ -82,6 +82,7 @@ def make_session(
     wrench_rate_hz: float = 200.0,
     pose_rate_hz: float = 100.0,
     size_m: float = 0.06,
+    camera_offset_s: tuple[float, float] = (0.0, 0.0),
 ) -> Session:
     rng = np.random.default_rng(seed)
     center = np.array([0.55, 0.0, 0.35])
@@ -203,6 +204,8 @@ def make_session(
             t, t_ns = t_ns_of(camera_rate_hz)
             t = t + (0.013 if c == "cam2" else 0.0)
             t_ns = t_ns + (13_000_000 if c == "cam2" else 0)
+            # The camera stamps its frames late by its clock offset.
+            t_ns = t_ns + int(round(camera_offset_s[int(c == "cam2")] * 1e9))
             T_cm = invert_transform(cams[c]) @ flange_at(t) @ invert_transform(T_marker_flange)
             for i in range(t.size):
                 row = {"t_ns": int(t_ns[i]), "camera": c}

@@ -76,7 +76,9 @@ def test_closed_forms_are_kept_and_close(session16, recording_of) -> None:  # ty
 
     d = read_session(recording_of(session16))
     assert d.flange_t_ns is not None and d.T_world_flange is not None
-    w = find_static_windows(d.flange_t_ns, d.T_world_flange, CalibrateParams(), d.observations)
+    w = find_static_windows(
+        d.flange_t_ns, d.T_world_flange, CalibrateParams(), d.observations
+    ).windows
     he = calibrate_hand_eye(w, {c: (d.cameras[c], d.observations[c]) for c in d.cameras}, 0.06)
     assert set(he.closed_forms) == set(CLOSED_FORMS)
     for method, per_cam in he.closed_forms.items():
