@@ -10,6 +10,7 @@ with a warning (DTW needs two).
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -107,6 +108,24 @@ def _calibration(cal: Mapping[str, Any], config: Config) -> dict[str, Array]:
     return out
 
 
+def _span(t_ns: NDArray[np.int64]) -> str:
+    return f"{int(t_ns[0])}-{int(t_ns[-1])} ns"
+
+
+def _overlap_warnings(grid: NDArray[np.int64], w_ns: NDArray[np.int64], step_ns: int) -> list[str]:
+    """Say where the wrench and the cameras do not cover each other (cropped to the overlap)."""
+    out = []
+    head = (int(w_ns[0]) - int(grid[0])) * 1e-9
+    tail = (int(grid[-1]) - int(w_ns[-1])) * 1e-9
+    for what, late, dt in (("starts", "after", head), ("stops", "before", tail)):
+        if abs(dt) * 1e9 > step_ns:
+            first, second = (
+                ("the wrench", "the cameras") if dt > 0 else ("the cameras", "the wrench")
+            )
+            out.append(f"{first} {what} {abs(dt):.2f} s {late} {second}: cropped to their overlap")
+    return out
+
+
 def align_demo(
     recording: Artifact, calibration: Mapping[str, Any], config: Config, params: AlignParams
 ) -> ArtifactData:
@@ -133,7 +152,15 @@ def align_demo(
         cal["T_marker_flange"],
         config.marker.size_m,
     )
-    streams = [s for s in streams if len(s.t_ns)]
+    # Camera stamps onto the robot clock (the offsets calibrate estimated).
+    offsets = {
+        s.camera: float(np.asarray(cal.get(f"time_offset_s_{s.camera}", 0.0))) for s in streams
+    }
+    streams = [
+        replace(s, t_ns=s.t_ns - int(round(offsets[s.camera] * 1e9)))
+        for s in streams
+        if len(s.t_ns)
+    ]
     if not streams:
         raise AlignError(f"{demo_name(recording)}: no detection from a calibrated camera")
     sigmas = {
@@ -161,6 +188,12 @@ def align_demo(
         w_ns, raw, params.wrench_cutoff_hz, params.wrench_filter_order, demo_name(recording)
     )
     inside = (grid >= w_ns[0]) & (grid <= w_ns[-1])
+    warnings = _overlap_warnings(grid, w_ns, step_ns)
+    if inside.sum() < 2:
+        raise AlignError(
+            f"{demo_name(recording)}: the wrench ({_span(w_ns)}) and the marker detections "
+            f"({_span(grid)}) do not overlap"
+        )
     wrench = compensated_wrench_flange(
         w_ns, filtered, grid[inside], fused.R_world_flange[inside], cal["T_flange_sensor"],
         cal["force_bias"], cal["torque_bias"], float(cal["mass_kg"]), cal["com_sensor_m"],
@@ -206,10 +239,11 @@ def align_demo(
         "trimmed_head_s": float(a / params.rate_hz),
         "trimmed_tail_s": float((int(inside.sum()) - b) / params.rate_hz),
         "corner_noise_px": {k: float(v) for k, v in sigmas.items()},
+        "time_offset_s": offsets,
         "rejected": {
             s.camera: int((~fused.accepted[meas.camera == k]).sum()) for k, s in enumerate(streams)
         },
-        "warnings": [],
+        "warnings": warnings,
     }
     return ArtifactData("demo", {"demo": pa.table(cols), "camera_poses": camera_poses}, {}, report)
 

@@ -29,12 +29,16 @@ GRAVITY_WORLD = np.array([0.0, 0.0, -9.81])
 def lowpass_wrench(
     t_ns: NDArray[np.int64], wrench: Array, cutoff_hz: float, order: int, where: str = "wrench"
 ) -> Array:
-    """Zero-phase Butterworth low-pass of a wrench series.
+    """Zero-phase Butterworth low-pass of a wrench series, on any sampling.
+
+    The series is interpolated onto a uniform grid at its median rate (the
+    filter's design rate), filtered there and read back at its own stamps, so
+    dropped samples and jittered stamps do not bend the filter's time axis.
 
     Parameters
     ----------
     t_ns : array, shape (n,), int64 ns
-        Sample stamps (nearly uniform; the rate is their median).
+        Sample stamps, increasing (any spacing; the rate is the median period).
     wrench : array, shape (n, 6), N and N·m
     cutoff_hz : float
     order : int
@@ -45,15 +49,20 @@ def lowpass_wrench(
     """
     if len(t_ns) < 2:
         raise AlignError(f"{where}: {len(t_ns)} wrench samples, need at least 2")
-    fs = 1e9 / float(np.median(np.diff(t_ns)))
+    d = np.diff(t_ns)
+    fs = 1e9 / float(np.median(d[d > 0])) if np.any(d > 0) else float("nan")
     if cutoff_hz >= 0.5 * fs:
         raise AlignError(
             f"{where}: [align] wrench_cutoff_hz = {cutoff_hz:g} Hz is not below the Nyquist "
             f"frequency {0.5 * fs:g} Hz of the {fs:g} Hz wrench"
         )
     sos = butter(order, cutoff_hz, btype="low", fs=fs, output="sos")
-    padlen = min(3 * (2 * len(sos) + 1) * 2, len(t_ns) - 1)
-    out: Array = sosfiltfilt(sos, wrench, axis=0, padlen=padlen)
+    t = (t_ns - t_ns[0]).astype(np.float64) * 1e-9
+    uniform = np.arange(0.0, t[-1] + 0.5 / fs, 1.0 / fs)
+    w = np.column_stack([np.interp(uniform, t, wrench[:, i]) for i in range(wrench.shape[1])])
+    padlen = min(3 * (2 * len(sos) + 1) * 2, len(uniform) - 1)
+    f = sosfiltfilt(sos, w, axis=0, padlen=padlen)
+    out: Array = np.column_stack([np.interp(t, uniform, f[:, i]) for i in range(f.shape[1])])
     return out
 
 

@@ -21,6 +21,8 @@ SUMMARY_KEYS = (
     "torque_bias",
     "mass_kg",
     "com_sensor_m",
+    "time_offset_s_cam1",
+    "time_offset_s_cam2",
     "residuals",
 )
 
@@ -38,7 +40,8 @@ def summarize(art: Artifact) -> dict[str, Any]:
     dict
         Exactly :data:`SUMMARY_KEYS`: transforms as 4x4 nested lists (m), biases
         as 3-lists (N, N·m, in S), ``mass_kg`` a float, ``com_sensor_m`` a 3-list
-        (m, in S), ``residuals`` an object of named figures; ``None`` for what
+        (m, in S), ``time_offset_s_camK`` floats (s; 0 for a calibration written
+        before offsets were estimated), ``residuals`` an object of named figures; ``None`` for what
         the session could not calibrate (the report says why).
     """
     if art.kind != "calibration":
@@ -48,6 +51,10 @@ def summarize(art: Artifact) -> dict[str, Any]:
     for key in SUMMARY_KEYS[:-1]:
         a = arrays.get(key)
         out[key] = None if a is None else (float(a) if a.ndim == 0 else np.asarray(a).tolist())
+    for k in (1, 2):
+        key = f"time_offset_s_cam{k}"
+        if out[key] is None and f"T_world_cam{k}" in arrays:
+            out[key] = 0.0
     residuals = dict(art.report.get("residuals", {}))
     out["residuals"] = residuals
     return out

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import argparse
 import json
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -331,6 +331,29 @@ CALIBRATION_V1 = KindSpec(
     ),
 )
 
+#: Version 2 adds each camera's clock offset (estimated by calibrate, applied by
+#: align); a version-1 calibration reads as offsets of 0.
+CALIBRATION_V2 = replace(
+    CALIBRATION_V1,
+    version=2,
+    npz=(
+        replace(
+            CALIBRATION_V1.npz[0],
+            arrays=(
+                *CALIBRATION_V1.npz[0].arrays,
+                *(
+                    _scalar(
+                        f"time_offset_s_cam{k}",
+                        "s",
+                        f"cam{k} stamp minus robot-clock time of its image (align subtracts it)",
+                    )
+                    for k in (1, 2)
+                ),
+            ),
+        ),
+    ),
+)
+
 #: Every kind this cutpipe reads and writes, by name, at its current version.
 
 _DEMO_FIELDS = (
@@ -475,11 +498,15 @@ SKILL_V1 = KindSpec(
 )
 
 KINDS: dict[str, KindSpec] = {
-    spec.kind: spec for spec in (RECORDING_V1, CALIBRATION_V1, DEMO_V1, ALIGNED_SET_V1, SKILL_V1)
+    spec.kind: spec for spec in (RECORDING_V1, CALIBRATION_V2, DEMO_V1, ALIGNED_SET_V1, SKILL_V1)
 }
 
-#: Earlier versions still read (none yet), by kind.
+#: Earlier versions still read, by kind.
 READABLE_VERSIONS: dict[str, tuple[int, ...]] = {k: (v.version,) for k, v in KINDS.items()}
+READABLE_VERSIONS["calibration"] = (1, 2)
+
+#: Earlier versions whose schema files stay published in ``schemas/``.
+PUBLISHED_EARLIER: tuple[KindSpec, ...] = (CALIBRATION_V1,)
 
 
 def _table2_fields() -> tuple[Field, ...]:
@@ -630,7 +657,7 @@ def manifest_json_schema() -> dict[str, Any]:
 def generate_schema_files() -> dict[str, str]:
     """File name -> text of every file in ``schemas/``."""
     files = {"manifest.schema.json": manifest_json_schema()}
-    for spec in KINDS.values():
+    for spec in (*PUBLISHED_EARLIER, *KINDS.values()):
         files[f"{spec.kind}.v{spec.version}.json"] = spec.describe()
     return {name: json.dumps(obj, indent=2, sort_keys=True) + "\n" for name, obj in files.items()}
 

@@ -8,14 +8,23 @@ for the stage to report instead.
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
 
 import numpy as np
-from numpy.typing import ArrayLike
+from numpy.typing import ArrayLike, NDArray
 
 from cutpipe.core.errors import IngestError
 from cutpipe.ingest.containers import TopicInfo
 
-__all__ = ["check_finite", "check_stamps", "check_type", "count_gaps", "expected_types"]
+__all__ = [
+    "StampOrder",
+    "check_finite",
+    "check_stamps",
+    "check_type",
+    "count_gaps",
+    "expected_types",
+    "order_stamps",
+]
 
 IMAGE_TYPES = ("sensor_msgs/msg/CompressedImage", "sensor_msgs/msg/Image")
 _INFO = ("sensor_msgs/msg/CameraInfo",)
@@ -52,6 +61,74 @@ def check_stamps(t_ns: ArrayLike, topic: str, path: str) -> None:
             f"{topic} in {path}: column t_ns: {kind} header stamp at index {i} "
             f"({t[i - 1]} ns then {t[i]} ns)"
         )
+
+
+@dataclass(frozen=True)
+class StampOrder:
+    """How to put a topic's samples in stamp order.
+
+    Attributes
+    ----------
+    index : array, shape (m,), int64
+        The samples to keep, in increasing stamp order.
+    out_of_order : int
+        Samples whose stamp is earlier than the one received before it.
+    duplicates : int
+        Exact duplicates dropped (same stamp and same values as a kept sample).
+    """
+
+    index: NDArray[np.int64]
+    out_of_order: int
+    duplicates: int
+
+    def as_dict(self) -> dict[str, int]:
+        return {"out_of_order": self.out_of_order, "duplicates": self.duplicates}
+
+
+def order_stamps(t_ns: ArrayLike, values: ArrayLike, topic: str, path: str) -> StampOrder:
+    """Sort a topic's samples by header stamp and drop exact duplicates.
+
+    Messages may arrive out of stamp order (transport reordering): they are
+    sorted and counted. A sample repeated with the same stamp and the same
+    values is dropped and counted. Two *different* samples with one stamp
+    cannot be ordered and are refused.
+
+    Parameters
+    ----------
+    t_ns : array, shape (n,), int64 ns, in arrival order
+    values : array, shape (n, ...), the samples (compared for duplicates; NaN equals NaN)
+
+    Raises
+    ------
+    IngestError
+        For two different samples with the same stamp, naming both indices.
+    """
+    t = np.asarray(t_ns, dtype=np.int64)
+    v = np.asarray(values).reshape(len(t), -1)
+    out_of_order = int(np.count_nonzero(np.diff(t) < 0))
+    order = np.argsort(t, kind="stable")
+    ts = t[order]
+    same = np.flatnonzero(np.diff(ts) == 0)
+    if same.size:
+        a, b = v[order[same]], v[order[same + 1]]
+        equal = (a == b) | (_isnan(a) & _isnan(b))
+        bad = np.flatnonzero(~equal.all(axis=1))
+        if bad.size:
+            i, j = sorted((int(order[same[bad[0]]]), int(order[same[bad[0]] + 1])))
+            raise IngestError(
+                f"{topic} in {path}: column t_ns: samples {i} and {j} have the same header "
+                f"stamp ({int(ts[same[bad[0]]])} ns) but different values"
+            )
+    keep = np.ones(len(t), dtype=bool)
+    keep[same + 1] = False
+    return StampOrder(order[keep].astype(np.int64), out_of_order, int(same.size))
+
+
+def _isnan(a: NDArray[np.generic]) -> NDArray[np.bool_]:
+    out: NDArray[np.bool_] = (
+        np.isnan(a) if np.issubdtype(a.dtype, np.floating) else np.zeros(a.shape, dtype=bool)
+    )
+    return out
 
 
 def check_finite(

@@ -27,6 +27,7 @@ from cutpipe.ingest.checks import (
     check_type,
     count_gaps,
     expected_types,
+    order_stamps,
 )
 from cutpipe.ingest.wrench import WRENCH_COLUMNS, WrenchColumns, decode_wrench, stamp_ns
 
@@ -45,6 +46,7 @@ __all__ = [
     "decode_wrench",
     "expected_types",
     "image_job_from_msg",
+    "order_stamps",
     "stamp_ns",
 ]
 

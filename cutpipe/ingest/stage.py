@@ -7,8 +7,10 @@ nothing else is held but the raw wrench bytes.
 
 Fatal (IngestError): an unreadable container, no topic of the map present, a
 required role absent, a topic of an unexpected type, a camera without
-camera_info, duplicate or non-monotonic stamps, NaN or infinite samples.
-Counted: images without the marker, images that do not decode, wrench gaps.
+camera_info, two different samples with one stamp, NaN or infinite samples.
+Counted: images without the marker, images that do not decode, wrench gaps,
+and per topic the samples that arrived out of stamp order (sorted) and the
+exact duplicates (dropped); each table is in increasing stamp order.
 """
 
 from __future__ import annotations
@@ -25,6 +27,7 @@ from cutpipe.core.artifacts import ArtifactData
 from cutpipe.core.camera import CAMERAS, CameraModel, ImageJob
 from cutpipe.core.config import Config
 from cutpipe.core.errors import IngestError
+from cutpipe.core.frames import continuous_quat_signs
 from cutpipe.ingest import decode
 from cutpipe.ingest.containers import Recording, open_recording
 from cutpipe.ingest.detect_pool import detect_jobs
@@ -32,7 +35,7 @@ from cutpipe.ingest.detect_pool import detect_jobs
 __all__ = ["INGEST_VERSION", "Progress", "ingest_params", "ingest_recording"]
 
 #: Bumped when ingest's output changes for the same input (part of the cache key).
-INGEST_VERSION = 1
+INGEST_VERSION = 2
 
 
 @dataclass
@@ -178,18 +181,35 @@ def ingest_recording(path: Path, config: Config, progress: Progress | None = Non
             tables["wrench"], report["wrench"] = _wrench_table(
                 raw_wrench, rec.topics[roles["wrench"]].encoding, roles["wrench"], where
             )
+        timing: dict[str, dict[str, int]] = {}
+        if "wrench" in roles:
+            timing[roles["wrench"]] = {
+                k: report["wrench"][k] for k in ("out_of_order", "duplicates")
+            }
         if "flange_pose" in roles:
-            tables["flange_pose"] = _pose_table(poses, roles["flange_pose"], where)
+            tables["flange_pose"], timing[roles["flange_pose"]] = _pose_table(
+                poses, roles["flange_pose"], where
+            )
         if "joint_states" in roles:
-            tables["joint_states"] = _joint_table(joints, roles["joint_states"], where)
+            tables["joint_states"], timing[roles["joint_states"]] = _joint_table(
+                joints, roles["joint_states"], where
+            )
     if cameras:
         tables["camera_info"] = _camera_table(cameras)
         tables["marker_observations"], report["cameras"] = _observations(rows, roles, where)
         for cam, counts in report["cameras"].items():
+            timing[roles[cam]] = {k: counts.pop(k) for k in ("out_of_order", "duplicates")}
             if counts["detected"] == 0:
                 report["warnings"].append(
                     f"{roles[cam]}: marker {config.marker.marker_id} never detected"
                 )
+    report["timing"] = timing
+    for topic, c in timing.items():
+        if c["out_of_order"] or c["duplicates"]:
+            report["warnings"].append(
+                f"{topic}: {c['out_of_order']} samples out of stamp order (sorted), "
+                f"{c['duplicates']} exact duplicates (dropped)"
+            )
     return ArtifactData(kind="recording", tables=tables, report=report)
 
 
@@ -198,49 +218,55 @@ def _wrench_table(
 ) -> tuple[pa.Table, dict[str, Any]]:
     cols = decode.decode_wrench(raws, encoding, topic=topic, path=where)
     names = ("fx", "fy", "fz", "tx", "ty", "tz")
-    decode.check_stamps(cols.t_ns, topic, where)
     decode.check_finite(cols.values, names, topic, where, t_ns=cols.t_ns)
+    order = decode.order_stamps(cols.t_ns, cols.values, topic, where)
+    t_ns, values = cols.t_ns[order.index], cols.values[order.index]
     table = pa.table(
         {
-            "t_ns": cols.t_ns,
-            **{n: cols.values[:, i] for i, n in enumerate(names)},
-            "frame_id": pa.array([cols.frame_id] * len(cols.t_ns), pa.string()),
+            "t_ns": t_ns,
+            **{n: values[:, i] for i, n in enumerate(names)},
+            "frame_id": pa.array([cols.frame_id] * len(t_ns), pa.string()),
         }
     )
-    gaps = decode.count_gaps(cols.t_ns)
-    period = float(np.median(np.diff(cols.t_ns))) * 1e-9 if len(cols.t_ns) > 1 else float("nan")
+    gaps = decode.count_gaps(t_ns)
+    period = float(np.median(np.diff(t_ns))) * 1e-9 if len(t_ns) > 1 else float("nan")
     return table, {
-        "samples": len(cols.t_ns),
+        "samples": len(t_ns),
         "gaps": gaps,
         "rate_hz": 1.0 / period,
         "frame_id": cols.frame_id,
+        **order.as_dict(),
     }
 
 
-def _pose_table(msgs: list[Any], topic: str, where: str) -> pa.Table:
+def _pose_table(msgs: list[Any], topic: str, where: str) -> tuple[pa.Table, dict[str, int]]:
     t_ns, p, q = decode.decode_pose_stamped(msgs, topic=topic, path=where)
-    decode.check_stamps(t_ns, topic, where)
     decode.check_finite(
         np.hstack([p, q]), ("x", "y", "z", "qw", "qx", "qy", "qz"), topic, where, t_ns=t_ns
     )
+    order = decode.order_stamps(t_ns, np.hstack([p, q]), topic, where)
+    t_ns, p = t_ns[order.index], p[order.index]
+    q = continuous_quat_signs(q[order.index])
     cols = {"t_ns": t_ns, "x": p[:, 0], "y": p[:, 1], "z": p[:, 2]}
     cols.update({a: q[:, j] for j, a in enumerate(("qw", "qx", "qy", "qz"))})
-    return pa.table(cols)
+    return pa.table(cols), order.as_dict()
 
 
-def _joint_table(msgs: list[Any], topic: str, where: str) -> pa.Table:
+def _joint_table(msgs: list[Any], topic: str, where: str) -> tuple[pa.Table, dict[str, int]]:
     js = decode.decode_joint_states(msgs, topic=topic, path=where)
-    decode.check_stamps(js.t_ns, topic, where)
-    n = len(js.t_ns)
+    values = np.hstack([js.position, js.velocity, js.effort])
+    order = decode.order_stamps(js.t_ns, values, topic, where)
+    i = order.index
+    n = len(i)
     return pa.table(
         {
-            "t_ns": js.t_ns,
+            "t_ns": js.t_ns[i],
             "name": [list(js.names)] * n,
-            "position": list(js.position),
-            "velocity": list(js.velocity),
-            "effort": list(js.effort),
+            "position": list(js.position[i]),
+            "velocity": list(js.velocity[i]),
+            "effort": list(js.effort[i]),
         }
-    )
+    ), order.as_dict()
 
 
 def _camera_table(cameras: dict[str, CameraModel]) -> pa.Table:
@@ -265,14 +291,28 @@ def _observations(
     table = _observation_table(rows)
     counts: dict[str, dict[str, int]] = {}
     cams = np.asarray(table.column("camera").to_pylist())
-    status = np.asarray(table.column("status").to_pylist())
     t = table.column("t_ns").to_numpy()
+    corners = np.column_stack(
+        [table.column(f"{a}{i}").to_numpy() for i in range(4) for a in ("u", "v")]
+    ).reshape(len(t), 8)
+    keep: list[np.ndarray] = []
+    orders = {}
+    for cam in CAMERAS:
+        sel = np.flatnonzero(cams == cam)
+        if cam in roles:
+            orders[cam] = decode.order_stamps(t[sel], corners[sel], roles[cam], where)
+            keep.append(sel[orders[cam].index])
+    idx = np.concatenate(keep) if keep else np.zeros(0, np.int64)
+    idx = idx[np.lexsort((cams[idx], t[idx]))]
+    table = table.take(pa.array(idx))
+    cams = np.asarray(table.column("camera").to_pylist())
+    status = np.asarray(table.column("status").to_pylist())
     for cam in CAMERAS:
         if cam not in roles:
             continue
         sel = cams == cam
-        decode.check_stamps(t[sel], roles[cam], where)
         counts[cam] = {
+            **orders[cam].as_dict(),
             "images": int(sel.sum()),
             "detected": int(np.sum(sel & (status == "ok"))),
             "no_marker": int(np.sum(sel & (status == "no_marker"))),

@@ -93,6 +93,26 @@ def test_json_output_for_scripts(cli, tmp_path):
     assert Path(doc["path"]).is_dir() and doc["report"]["wrench"]["samples"] == 50
 
 
+def test_out_of_order_and_duplicate_stamps_are_sorted_dropped_and_counted(cli, tmp_path):
+    stamps = (0, 1, 3, 2, 4, 4, 6, 5, 7)  # two swapped pairs, one exact duplicate
+    msgs = [wrench(t * MS, force=(t, 0, 0), log_ns=i * MS) for i, t in enumerate(stamps)]
+    msgs += [pose(t * MS, position=(t, 0, 0), log_ns=i * MS) for i, t in enumerate(stamps)]
+    rec = write_foreign(tmp_path / "r.mcap", "mcap-ros2", msgs)
+    r = cli("ingest", rec, "--out", tmp_path / "s", "-q", "--json")
+    assert r.code == 0, r.err
+    doc = json.loads(r.out)
+    art = Path(doc["path"])
+    for table in ("wrench", "flange_pose"):
+        t = pq.read_table(art / f"{table}.parquet")
+        assert t.column("t_ns").to_pylist() == [i * MS for i in range(8)]
+        col = "fx" if table == "wrench" else "x"
+        assert t.column(col).to_pylist() == [float(i) for i in range(8)]
+    timing = doc["report"]["timing"]
+    for topic in ("/ft_sensor/wrench", "/robot/flange_pose"):
+        assert timing[topic] == {"out_of_order": 2, "duplicates": 1}
+    assert any("2 samples out of stamp order" in w for w in doc["report"]["warnings"])
+
+
 def bad_case(tmp_path: Path, name: str) -> tuple[Path, list[str], str | None]:
     """(recording, words the error must contain, config text or None)."""
     mcap = tmp_path / f"{name}.mcap"
@@ -127,13 +147,10 @@ def bad_case(tmp_path: Path, name: str) -> tuple[Path, list[str], str | None]:
         msgs = [wrench(i * MS, force=(0, bad if i == 7 else 0, 0)) for i in range(20)]
         write_foreign(mcap, "mcap-ros2", msgs)
         return mcap, [mcap.name, "/ft_sensor/wrench", "fy"], None
-    if name == "duplicate":
-        write_foreign(mcap, "mcap-ros2", [wrench(t * MS) for t in (0, 1, 2, 2, 3)])
-        return mcap, [mcap.name, "/ft_sensor/wrench", "duplicate"], None
-    if name == "non_monotonic":
-        msgs = [wrench(t * MS, log_ns=i * MS) for i, t in enumerate((0, 1, 3, 2, 4))]
+    if name == "conflicting_stamps":
+        msgs = [wrench(t * MS, force=(i, 0, 0)) for i, t in enumerate((0, 1, 2, 2, 3))]
         write_foreign(mcap, "mcap-ros2", msgs)
-        return mcap, [mcap.name, "/ft_sensor/wrench", "non-monotonic"], None
+        return mcap, [mcap.name, "/ft_sensor/wrench", "samples 2 and 3", "same header stamp"], None
     if name == "no_camera_info":
         write_foreign(mcap, "mcap-ros2", [wrench(0), compressed_image(MS)])
         return mcap, [mcap.name, "/cam1/camera_info"], None
@@ -149,8 +166,7 @@ BAD = [
     "wrong_type",
     "nan",
     "inf",
-    "duplicate",
-    "non_monotonic",
+    "conflicting_stamps",
     "no_camera_info",
 ]
 

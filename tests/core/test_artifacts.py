@@ -266,8 +266,9 @@ def test_two_processes_on_one_key_compute_it_once(tmp_path):
 
     ctx = mp.get_context("spawn")
     marker = tmp_path / "count.txt"
-    jobs = [ctx.Process(target=_slow_job, args=(str(tmp_path / "s"), str(marker)))
-            for _ in range(2)]
+    jobs = [
+        ctx.Process(target=_slow_job, args=(str(tmp_path / "s"), str(marker))) for _ in range(2)
+    ]
     for j in jobs:
         j.start()
     for j in jobs:

@@ -29,17 +29,22 @@ def test_one_row_per_message_of_each_topic(session):
     topics = data.report["topics"]
     assert data.tables["wrench"].num_rows == topics["/ft_sensor/wrench"]["count"]
     assert data.tables["flange_pose"].num_rows == topics["/robot/flange_pose"]["count"]
-    n_images = topics["/cam1/image_raw/compressed"]["count"] + topics[
-        "/cam2/image_raw/compressed"]["count"]
+    n_images = (
+        topics["/cam1/image_raw/compressed"]["count"]
+        + topics["/cam2/image_raw/compressed"]["count"]
+    )
     assert data.tables["marker_observations"].num_rows == n_images == len(truth["image_t_ns"])
 
 
 def observations_against_truth(data, truth):
     obs = data.tables["marker_observations"].to_pydict()
-    index = {(int(t), int(c)): i for i, (t, c) in
-             enumerate(zip(truth["image_t_ns"], truth["image_camera"], strict=True))}
-    rows = [index[(t, 0 if c == "cam1" else 1)] for t, c in zip(obs["t_ns"], obs["camera"],
-                                                                 strict=True)]
+    index = {
+        (int(t), int(c)): i
+        for i, (t, c) in enumerate(zip(truth["image_t_ns"], truth["image_camera"], strict=True))
+    }
+    rows = [
+        index[(t, 0 if c == "cam1" else 1)] for t, c in zip(obs["t_ns"], obs["camera"], strict=True)
+    ]
     return obs, np.array(rows)
 
 
@@ -73,8 +78,11 @@ def test_wrench_is_raw_and_matches_the_generated_load(session):
     import json
 
     info = json.loads(truth_paths(session[0])[0].read_text())
-    model = (truth["gravity_wrench_sensor"] + truth["inertial_wrench_sensor"]
-             + np.r_[info["force_bias"], info["torque_bias"]])
+    model = (
+        truth["gravity_wrench_sensor"]
+        + truth["inertial_wrench_sensor"]
+        + np.r_[info["force_bias"], info["torque_bias"]]
+    )
     resid = f - model
     assert np.all(np.abs(resid.mean(axis=0)) < 0.01)
     assert 0.02 < resid[:, 0].std() < 0.1  # the generator's white noise, nothing else
@@ -92,8 +100,9 @@ def test_flange_pose_is_the_true_trajectory(session):
     assert np.all(np.sum(q[1:] * q[:-1], axis=1) > 0)  # sign continuous
 
 
-SMALL = CalibrationParams(n_poses=2, dwell_s=0.5, move_s=0.5, camera_rate_hz=4.0, scale=0.5,
-                          wrench_rate_hz=200.0)
+SMALL = CalibrationParams(
+    n_poses=2, dwell_s=0.5, move_s=0.5, camera_rate_hz=4.0, scale=0.5, wrench_rate_hz=200.0
+)
 
 
 def test_every_container_gives_the_same_tables(tmp_path):
@@ -103,8 +112,11 @@ def test_every_container_gives_the_same_tables(tmp_path):
         rec = generate_calibration(tmp_path / fmt, seed=5, fmt=fmt, params=SMALL)
         data = ingest_recording(rec, Config())
         art = Store(tmp_path / "store").write(
-            data, key=f"{i:064x}",
-            params=ingest_params(Config()), inputs={"recording": InputRef.of_file(rec)})
+            data,
+            key=f"{i:064x}",
+            params=ingest_params(Config()),
+            inputs={"recording": InputRef.of_file(rec)},
+        )
         assert all(isinstance(t, pa.Table) for t in data.tables.values())
         hashes[fmt] = art.content_hash
     assert len(set(hashes.values())) == 1, hashes
