@@ -38,8 +38,10 @@ class AlignParams:
     gate_chi2 : float
         Mahalanobis gate (squared, 6 degrees of freedom) of a detection against
         the prediction; detections beyond it (IPPE flips) are rejected.
-    wrench_cutoff_hz : float
-        Cut-off of the zero-phase Butterworth low-pass of the raw wrench, Hz.
+    wrench_cutoff_hz : float or None
+        Cut-off of the zero-phase Butterworth low-pass of the raw wrench, Hz;
+        None (default): 80 Hz, or 0.4 times the F/T rate where that is lower
+        (a 100 Hz sensor is filtered at 40 Hz).
     wrench_filter_order : int
         Order of that Butterworth filter (applied forward and backward).
     trim_speed_m_s, trim_force_n : float
@@ -60,7 +62,7 @@ class AlignParams:
     accel_noise: float = 0.01
     ang_accel_noise: float = 1.0
     gate_chi2: float = 30.0
-    wrench_cutoff_hz: float = 80.0
+    wrench_cutoff_hz: float | None = None
     wrench_filter_order: int = 4
     trim_speed_m_s: float = 0.03
     trim_force_n: float = 0.3

@@ -19,7 +19,7 @@ from cutpipe.ingest.stage import Progress
 __all__ = ["ALIGN_VERSION", "load_calibration", "run_align"]
 
 #: Bumped when the stage's output changes for the same inputs and parameters.
-ALIGN_VERSION = 3
+ALIGN_VERSION = 4
 
 
 def load_calibration(path: Path) -> tuple[dict[str, np.ndarray], Artifact]:

@@ -18,7 +18,11 @@ from scipy.signal import butter, sosfiltfilt
 
 from cutpipe.align.errors import AlignError
 
-__all__ = ["GRAVITY_WORLD", "compensated_wrench_flange", "lowpass_wrench"]
+__all__ = ["DEFAULT_CUTOFF_HZ", "GRAVITY_WORLD", "compensated_wrench_flange", "lowpass_wrench"]
+
+#: Default cut-off of the wrench low-pass, Hz, and its largest share of the F/T rate.
+DEFAULT_CUTOFF_HZ = 80.0
+MAX_CUTOFF_SHARE = 0.4
 
 Array = NDArray[np.float64]
 
@@ -27,7 +31,11 @@ GRAVITY_WORLD = np.array([0.0, 0.0, -9.81])
 
 
 def lowpass_wrench(
-    t_ns: NDArray[np.int64], wrench: Array, cutoff_hz: float, order: int, where: str = "wrench"
+    t_ns: NDArray[np.int64],
+    wrench: Array,
+    cutoff_hz: float | None,
+    order: int,
+    where: str = "wrench",
 ) -> Array:
     """Zero-phase Butterworth low-pass of a wrench series, on any sampling.
 
@@ -40,7 +48,8 @@ def lowpass_wrench(
     t_ns : array, shape (n,), int64 ns
         Sample stamps, increasing (any spacing; the rate is the median period).
     wrench : array, shape (n, 6), N and N·m
-    cutoff_hz : float
+    cutoff_hz : float or None
+        None: :data:`DEFAULT_CUTOFF_HZ`, at most ``MAX_CUTOFF_SHARE`` times the rate.
     order : int
 
     Returns
@@ -51,6 +60,8 @@ def lowpass_wrench(
         raise AlignError(f"{where}: {len(t_ns)} wrench samples, need at least 2")
     d = np.diff(t_ns)
     fs = 1e9 / float(np.median(d[d > 0])) if np.any(d > 0) else float("nan")
+    if cutoff_hz is None:
+        cutoff_hz = min(DEFAULT_CUTOFF_HZ, MAX_CUTOFF_SHARE * fs)
     if cutoff_hz >= 0.5 * fs:
         raise AlignError(
             f"{where}: [align] wrench_cutoff_hz = {cutoff_hz:g} Hz is not below the Nyquist "

@@ -11,7 +11,7 @@ moves ``move_s`` between poses with minimum jerk.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import cv2
@@ -19,12 +19,13 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.spatial.transform import Rotation
 
-from cutpipe.core.camera import CameraModel
+from cutpipe.core.camera import CameraModel, MarkerSpec
 from cutpipe.core.frames import quat_from_matrix, transform_from_rt
 from cutpipe.synth.motion import WaypointMotion
 from cutpipe.synth.scene import R_WORLD_FLANGE_NOMINAL, Scene, SceneParams, make_scene
 from cutpipe.synth.sensors import ImageRenderParams, T_cam_marker_series
 from cutpipe.synth.session import Progress, SessionSpec, record_session
+from cutpipe.synth.timing import TimingParams
 from cutpipe.synth.truth import scene_truth, write_truth
 from cutpipe.synth.writers import recording_path, write_recording
 
@@ -144,6 +145,8 @@ def generate_calibration(
     params: CalibrationParams | None = None,
     progress: Progress | None = None,
     stem: str | None = None,
+    timing: TimingParams | None = None,
+    marker: MarkerSpec | None = None,
 ) -> Path:
     """Write a synthetic calibration session and its truth files.
 
@@ -161,6 +164,10 @@ def generate_calibration(
     progress : Progress, optional
     stem : str, optional
         Recording name; default ``calibration_seed<seed>``.
+    timing : TimingParams, optional
+        Clock offsets, jitter, drops, reordering, late starts (default: ideal).
+    marker : MarkerSpec, optional
+        Dictionary, id and size of the marker (default: DESIGN.md's).
 
     Returns
     -------
@@ -169,7 +176,10 @@ def generate_calibration(
         ``<stem>.truth.npz`` lie beside it.
     """
     p = params or CalibrationParams()
-    scene = make_scene(seed, SceneParams(scale=p.scale))
+    scene_params = SceneParams(scale=p.scale)
+    if marker is not None:
+        scene_params = replace(scene_params, marker=marker)
+    scene = make_scene(seed, scene_params)
     motion = calibration_motion(scene, p, seed)
     spec = SessionSpec(
         key=(seed, 1),
@@ -183,6 +193,7 @@ def generate_calibration(
         render=ImageRenderParams(jpeg_quality=p.jpeg_quality),
         inertial=p.inertial,
         flange_pose_topic=True,
+        timing=timing or TimingParams(),
     )
     name = stem or f"calibration_seed{seed}"
     path = recording_path(Path(out_dir), name, fmt)

@@ -16,7 +16,7 @@ the tissue pushes the blade up with ``k1 d + k2 d²`` and drags it with
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -24,11 +24,13 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.spatial.transform import Rotation
 
+from cutpipe.core.camera import MarkerSpec
 from cutpipe.synth.calibration import CALIBRATION_T0_NS
 from cutpipe.synth.motion import min_jerk
 from cutpipe.synth.scene import R_WORLD_FLANGE_NOMINAL, Scene, SceneParams, make_scene
 from cutpipe.synth.sensors import ImageRenderParams
 from cutpipe.synth.session import Progress, SessionSpec, record_session
+from cutpipe.synth.timing import TimingParams
 from cutpipe.synth.truth import scene_truth, write_truth
 from cutpipe.synth.writers import recording_path, write_recording
 
@@ -231,15 +233,23 @@ def generate_demos(
     n_demos: int = 4,
     params: DemoParams | None = None,
     progress: Progress | None = None,
+    timing: TimingParams | None = None,
+    marker: MarkerSpec | None = None,
 ) -> list[Path]:
     """Write ``n_demos`` synthetic demos of one scenario and their truth files.
 
     Demo ``i`` is ``demo_seed<seed>_<i:02d>``; it uses the scene of ``seed``
     (as the calibration session of that seed does) and ``[seed, 3, i]`` for its
-    own variation. Returns the recordings (files or bag directories).
+    own variation. ``timing`` and ``marker`` as in
+    :func:`cutpipe.synth.calibration.generate_calibration` (one rig: the same
+    clock offsets as its calibration session). Returns the recordings (files
+    or bag directories).
     """
     p = params or DemoParams()
-    scene = make_scene(seed, SceneParams(scale=p.scale))
+    scene_params = SceneParams(scale=p.scale)
+    if marker is not None:
+        scene_params = replace(scene_params, marker=marker)
+    scene = make_scene(seed, scene_params)
     paths = []
     for i in range(n_demos):
         motion = demo_motion(scene, p, seed, i)
@@ -266,6 +276,7 @@ def generate_demos(
             render=ImageRenderParams(jpeg_quality=p.jpeg_quality),
             contact_force_world=motion.contact_force_world,
             occluded=occluded,
+            timing=timing or TimingParams(),
         )
         name = f"demo_seed{seed}_{i:02d}"
         path = recording_path(Path(out_dir), name, fmt)

@@ -31,6 +31,7 @@ from cutpipe.synth.sensors import (
     load_wrench_sensor,
     make_background,
 )
+from cutpipe.synth.timing import TimingParams, disorder, sample_times
 from cutpipe.synth.writers import (
     CAMERA_INFO,
     IMAGE,
@@ -82,7 +83,10 @@ class SessionSpec:
     flange_pose_topic : bool
         Publish ``/robot/flange_pose`` (calibration sessions).
     occluded : callable or None
-        ``(camera index, t_ns (n,)) -> bool (n,)``: frames hidden by a hand.
+        ``(camera index, t_ns (n,)) -> bool (n,)``: frames hidden by a hand
+        (true robot-clock times).
+    timing : TimingParams
+        Clock offsets, jitter, drops, reordering, late starts (default: none).
     """
 
     key: tuple[int, ...]
@@ -99,6 +103,27 @@ class SessionSpec:
     inertial: bool = False
     flange_pose_topic: bool = False
     occluded: OcclusionFn | None = None
+    timing: TimingParams = TimingParams()
+
+
+def _times(
+    spec: SessionSpec, rate_hz: float, phase_s: float, tag: int, start_s: float, stop_s: float
+) -> NDArray[np.int64]:
+    """True sample times of one stream (the ideal grid when the timing is ideal)."""
+    duration = spec.motion.duration_s
+    if spec.timing == TimingParams():
+        return camera_frame_times_ns(spec.t0_ns, duration, rate_hz, phase_s)
+    rng = np.random.default_rng([*spec.key, 2, tag])
+    return sample_times(spec.t0_ns, duration, rate_hz, phase_s, spec.timing, rng, start_s, stop_s)
+
+
+def _delivered(
+    spec: SessionSpec, items: Iterator[tuple[int, Payload]], tag: int
+) -> Iterator[tuple[int, Payload]] | Iterator[tuple[int, int, Payload]]:
+    """The items as the transport delivers them (reordered, duplicated if asked)."""
+    if not spec.timing.disordered:
+        return items
+    return disorder(items, spec.timing, np.random.default_rng([*spec.key, 2, 100 + tag]))
 
 
 def _items(t_ns: NDArray[np.int64], payloads: Iterator[Payload]) -> Iterator[tuple[int, Payload]]:
@@ -163,21 +188,30 @@ def record_session(
         )
 
     # F/T sensor.
-    w_ns = camera_frame_times_ns(spec.t0_ns, duration, spec.wrench_rate_hz, 0.0)
+    tm = spec.timing
+    w_ns = _times(spec, spec.wrench_rate_hz, 0.0, 0, tm.wrench_late_s, tm.wrench_late_s)
     w = _raw_wrench(scene, spec, _seconds(w_ns, spec.t0_ns))
     noise_rng = np.random.default_rng([*spec.key, 0])
     w = w + noise_rng.normal(size=w.shape) * np.repeat(
         [spec.force_noise_n, spec.torque_noise_nm], 3
     )
     wrench_items = (WrenchPayload(row[:3], row[3:]) for row in w)
-    streams.append(Stream("/ft_sensor/wrench", WRENCH, "ft_sensor", _items(w_ns, wrench_items)))
+    streams.append(
+        Stream(
+            "/ft_sensor/wrench",
+            WRENCH,
+            "ft_sensor",
+            _delivered(spec, _items(w_ns, wrench_items), 0),
+        )
+    )
 
     if spec.flange_pose_topic:
-        p_ns = camera_frame_times_ns(spec.t0_ns, duration, spec.pose_rate_hz, 0.0)
+        p_ns = _times(spec, spec.pose_rate_hz, 0.0, 1, 0.0, 0.0)
         px, pR = spec.motion.pose(_seconds(p_ns, spec.t0_ns))
         pq = continuous_quat_signs(quat_from_matrix(pR))
         pose_items = (PosePayload(px[i], pq[i]) for i in range(len(p_ns)))
-        streams.append(Stream("/robot/flange_pose", POSE, "world", _items(p_ns, pose_items)))
+        p_items = _delivered(spec, _items(p_ns, pose_items), 1)
+        streams.append(Stream("/robot/flange_pose", POSE, "world", p_items))
 
     # Cameras: own phase each, asynchronous.
     phase_rng = np.random.default_rng([*spec.key, 1])
@@ -188,7 +222,7 @@ def record_session(
     for k, name in enumerate(CAMERAS):
         phase = float(np.round(phase_rng.uniform(0.0, period), 6))
         phases.append(phase)
-        c_ns = camera_frame_times_ns(spec.t0_ns, duration, spec.camera_rate_hz, phase)
+        c_ns = _times(spec, spec.camera_rate_hz, phase, 2 + k, tm.cameras_late_s, 0.0)
         cx, cR = spec.motion.pose(_seconds(c_ns, spec.t0_ns))
         T = T_cam_marker_series(scene, k, cx, cR)
         vis = np.array(
@@ -197,7 +231,7 @@ def record_session(
         )
         occ = spec.occluded(k, c_ns) if spec.occluded is not None else np.zeros(len(c_ns), bool)
         shown = vis & ~occ
-        img["t"].append(c_ns)
+        img["t"].append(c_ns + int(round(tm.camera_offset_s[k] * 1e9)))  # the camera's stamps
         img["cam"].append(np.full(len(c_ns), k, dtype=np.int8))
         img["vis"].append(shown)
         img["occ"].append(occ)
@@ -214,7 +248,7 @@ def record_session(
             spec.render,
             progress.advance if progress is not None else None,
         )
-        frame_gens.append((c_ns, frames))
+        frame_gens.append((img["t"][-1], frames))
         info_ns = spec.t0_ns + np.arange(0, dur_ns + 1, 10**9, dtype=np.int64)
         info_items = iter([CameraInfoPayload(cam)] * len(info_ns))
         streams.append(
@@ -229,7 +263,7 @@ def record_session(
                 f"/{CAMERAS[k]}/image_raw/compressed",
                 IMAGE,
                 f"{CAMERAS[k]}_optical",
-                _items(c_ns, items),
+                _delivered(spec, _items(c_ns, items), 2 + k),
             )
         )
     order = np.lexsort((np.concatenate(img["cam"]), np.concatenate(img["t"])))
@@ -258,4 +292,7 @@ def record_session(
         "n_wrench": int(len(w_ns)),
         "jpeg_quality": spec.render.jpeg_quality,
     }
+    if tm != TimingParams():
+        info["timing"] = tm.as_dict()
+        info["camera_offset_s"] = list(tm.camera_offset_s)
     return streams, info, arrays

@@ -89,13 +89,15 @@ Payload = PosePayload | WrenchPayload | ImagePayload | CameraInfoPayload
 class Stream:
     """One topic: ``(t_ns, payload)`` items in non-decreasing time order.
 
+    An item may also be ``(log_ns, stamp_ns, payload)``: written at log time
+    ``log_ns`` (non-decreasing) with header stamp ``stamp_ns`` (any order).
     ``items`` may be a generator; it is consumed once, while writing.
     """
 
     topic: str
     msgtype: str
     frame_id: str
-    items: Iterable[tuple[int, Payload]]
+    items: Iterable[tuple[int, Payload] | tuple[int, int, Payload]]
 
 
 def recording_path(out_dir: Path, stem: str, fmt: str) -> Path:
@@ -169,10 +171,15 @@ class _Builder:
         )
 
 
-def _merged(streams: list[Stream]) -> Iterator[tuple[int, int, Payload]]:
-    def tagged(i: int, s: Stream) -> Iterator[tuple[int, int, Payload]]:
-        for t_ns, payload in s.items:
-            yield int(t_ns), i, payload
+def _merged(streams: list[Stream]) -> Iterator[tuple[int, int, int, Payload]]:
+    """``(log time, stream index, header stamp, payload)`` in log-time order."""
+
+    def tagged(i: int, s: Stream) -> Iterator[tuple[int, int, int, Payload]]:
+        for item in s.items:
+            if len(item) == 3:
+                yield int(item[0]), i, int(item[1]), item[2]
+            else:
+                yield int(item[0]), i, int(item[0]), item[1]
 
     gens = [tagged(i, s) for i, s in enumerate(streams)]
     return heapq.merge(*gens, key=lambda item: (item[0], item[1]))
@@ -198,8 +205,8 @@ def _write_mcap(path: Path, streams: list[Stream], ros1: bool) -> None:
                 writer.register_channel(s.topic, "ros1" if ros1 else "cdr", schemas[s.msgtype])
             )
         seqs = [0] * len(streams)
-        for t_ns, i, payload in _merged(streams):
-            msg = builder.build(streams[i], t_ns, payload)
+        for t_ns, i, stamp, payload in _merged(streams):
+            msg = builder.build(streams[i], stamp, payload)
             if ros1:
                 data = bytes(store.serialize_ros1(msg, streams[i].msgtype))
             else:
@@ -216,8 +223,8 @@ def _write_bag1(path: Path, streams: list[Stream]) -> None:
     builder = _Builder(store, ros1=True)
     with Bag1Writer(path) as writer:
         conns = [writer.add_connection(s.topic, s.msgtype, typestore=store) for s in streams]
-        for t_ns, i, payload in _merged(streams):
-            msg = builder.build(streams[i], t_ns, payload)
+        for t_ns, i, stamp, payload in _merged(streams):
+            msg = builder.build(streams[i], stamp, payload)
             writer.write(conns[i], t_ns, store.serialize_ros1(msg, streams[i].msgtype))
 
 
@@ -226,8 +233,8 @@ def _write_bag2(path: Path, streams: list[Stream], plugin: StoragePlugin) -> Non
     builder = _Builder(store, ros1=False)
     with Bag2Writer(path, version=9, storage_plugin=plugin) as writer:
         conns = [writer.add_connection(s.topic, s.msgtype, typestore=store) for s in streams]
-        for t_ns, i, payload in _merged(streams):
-            msg = builder.build(streams[i], t_ns, payload)
+        for t_ns, i, stamp, payload in _merged(streams):
+            msg = builder.build(streams[i], stamp, payload)
             writer.write(conns[i], t_ns, store.serialize_cdr(msg, streams[i].msgtype))
 
 
