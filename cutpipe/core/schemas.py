@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import argparse
 import json
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -331,6 +331,29 @@ CALIBRATION_V1 = KindSpec(
     ),
 )
 
+#: Version 2 adds each camera's clock offset (estimated by calibrate, applied by
+#: align); a version-1 calibration reads as offsets of 0.
+CALIBRATION_V2 = replace(
+    CALIBRATION_V1,
+    version=2,
+    npz=(
+        replace(
+            CALIBRATION_V1.npz[0],
+            arrays=(
+                *CALIBRATION_V1.npz[0].arrays,
+                *(
+                    _scalar(
+                        f"time_offset_s_cam{k}",
+                        "s",
+                        f"cam{k} stamp minus robot-clock time of its image (align subtracts it)",
+                    )
+                    for k in (1, 2)
+                ),
+            ),
+        ),
+    ),
+)
+
 #: Every kind this cutpipe reads and writes, by name, at its current version.
 
 _DEMO_FIELDS = (
@@ -509,15 +532,20 @@ SKILL_V1 = KindSpec(
 )
 
 KINDS: dict[str, KindSpec] = {
-    spec.kind: spec for spec in (RECORDING_V1, CALIBRATION_V1, DEMO_V2, ALIGNED_SET_V2, SKILL_V1)
+    spec.kind: spec
+    for spec in (RECORDING_V1, CALIBRATION_V2, DEMO_V2, ALIGNED_SET_V2, SKILL_V1)
 }
 
-#: Earlier versions still read, by kind (an older version lacks only optional parts).
+#: Earlier versions still read and still published in schemas/ (an older
+#: version lacks only optional parts).
+OLDER_SPECS: tuple[KindSpec, ...] = (CALIBRATION_V1, DEMO_V1, ALIGNED_SET_V1)
+
+#: Every version still read, by kind.
 READABLE_VERSIONS: dict[str, tuple[int, ...]] = {k: (v.version,) for k, v in KINDS.items()}
-#: Earlier versions still read and still published in schemas/.
-OLDER_SPECS: tuple[KindSpec, ...] = (DEMO_V1, ALIGNED_SET_V1)
-READABLE_VERSIONS["demo"] = (1, 2)
-READABLE_VERSIONS["aligned_set"] = (1, 2)
+for _older in OLDER_SPECS:
+    READABLE_VERSIONS[_older.kind] = tuple(
+        sorted({*READABLE_VERSIONS[_older.kind], _older.version})
+    )
 
 
 def _table2_fields() -> tuple[Field, ...]:
