@@ -182,6 +182,8 @@ def run(
 
 def _finish(rows: list[dict[str, Any]], root: Path, total: float, as_json: bool) -> None:
     """The summary of a run: JSON, or the table, the skill to open and the store's path."""
+    from cutpipe.core.artifacts import Store
+
     store = Store(root)
     skills = [r["artifact"] for r in rows if r["stage"] == "fit"]
     if as_json:
