@@ -72,8 +72,20 @@ def main() -> None:
         typer.echo(f"error: {err}", err=True)
         sys.exit(1)
     except KeyboardInterrupt:
-        typer.echo("error: interrupted", err=True)
-        sys.exit(130)
+        _interrupted()
+    except SystemExit as err:
+        if err.code == 130:  # typer turns Ctrl-C into exit code 130, silently
+            _interrupted()
+        raise
+
+
+def _interrupted() -> None:
+    """Ctrl-C: one line; every artifact finished so far is kept, a rerun resumes."""
+    from cutpipe.core.artifacts import artifacts_written
+
+    n = artifacts_written()
+    typer.echo(f"interrupted; {n} artifact{'s' * (n != 1)} kept, rerun to resume", err=True)
+    sys.exit(130)
 
 
 if __name__ == "__main__":

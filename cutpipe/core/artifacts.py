@@ -39,12 +39,14 @@ from cutpipe.core.fingerprint import code_fingerprint
 from cutpipe.core.npz import npz_bytes
 from cutpipe.core.outdir import check_store_root
 from cutpipe.core.schemas import KINDS, READABLE_VERSIONS, KindSpec
+from cutpipe.core.sweep import OWNER, sweep_dead_writes, write_owner
 
 __all__ = [
     "Artifact",
     "ArtifactData",
     "InputRef",
     "Store",
+    "artifacts_written",
     "canonical_json",
     "hash_path",
     "open_artifact",
@@ -54,6 +56,14 @@ MANIFEST = "manifest.json"
 #: The suffixes of an artifact's data files: what the content hash covers.
 DATA_SUFFIXES = (".parquet", ".npz")
 _BLOCK = 1 << 20
+
+
+_WRITTEN = [0]
+
+
+def artifacts_written() -> int:
+    """How many artifacts this process has written (completed and renamed into place)."""
+    return _WRITTEN[0]
 
 
 def canonical_json(obj: Any) -> str:
@@ -367,6 +377,8 @@ class Store:
     def __init__(self, root: Path) -> None:
         self.root = Path(root)
         check_store_root(self.root)
+        #: The temporary folders of dead writers removed on opening (:mod:`cutpipe.core.sweep`).
+        self.swept = sweep_dead_writes(self.root)
 
     def artifact_paths(self) -> list[Path]:
         """The artifact folders of the store, sorted (hidden temporary and lock folders aside)."""
@@ -447,6 +459,7 @@ class Store:
         self.root.mkdir(parents=True, exist_ok=True)
         tmp = self.root / f".tmp-{data.kind}-{os.getpid()}-{uuid.uuid4().hex[:8]}"
         tmp.mkdir()
+        write_owner(tmp)
         try:
             tables: dict[str, Any] = {}
             for name, table in sorted(data.tables.items()):
@@ -479,6 +492,7 @@ class Store:
             }
             text = json.dumps(manifest, indent=2, sort_keys=True, allow_nan=False) + "\n"
             (tmp / MANIFEST).write_text(text)
+            (tmp / OWNER).unlink()
             for p in tmp.iterdir():
                 with p.open("rb") as fh:
                     os.fsync(fh.fileno())
@@ -487,6 +501,7 @@ class Store:
                 final.rename(final.with_name(f".damaged-{final.name}-{uuid.uuid4().hex[:8]}"))
             try:
                 os.rename(tmp, final)
+                _WRITTEN[0] += 1
             except OSError:
                 if not (final / MANIFEST).is_file():
                     raise

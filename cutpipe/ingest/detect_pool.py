@@ -10,91 +10,67 @@ found in one image of a camera tells where to look first in its next image
 (:func:`~cutpipe.ingest.aruco.detect_marker` ``near_px``); the first image of
 each camera in a batch is searched whole. Batches are cut the same way inline
 and in the pool, so both give the same rows.
+
+The pool is started only when it pays for itself (the first batch, detected
+inline, measures the cost per image). Its workers import only the detector
+(:mod:`cutpipe.ingest.worker`), die with the parent, and are killed at once
+when the parent fails or is interrupted.
 """
 
 from __future__ import annotations
 
 import os
+import sys
+import time
+import types
 from collections import deque
 from collections.abc import Callable, Iterable, Iterator, Mapping
 from concurrent.futures import Future, ProcessPoolExecutor
-from dataclasses import dataclass
+from contextlib import contextmanager
 from itertools import islice
 from multiprocessing import get_context
 
-import cv2
-import numpy as np
-from numpy.typing import NDArray
-
 from cutpipe.core.camera import CameraModel, ImageJob, MarkerSpec
 from cutpipe.core.errors import IngestError
-from cutpipe.ingest.aruco import MarkerObservation, detect_marker
-from cutpipe.ingest.images import decode_gray
+from cutpipe.ingest.worker import DetectionRow, detect_one, init_worker, ping, run_batch
 
-__all__ = ["DetectionRow", "detect_jobs", "detect_one"]
+__all__ = ["DetectionRow", "choose_workers", "detect_jobs", "detect_one", "start_pool"]
 
 #: Images per batch sent to a worker.
 BATCH_SIZE = 32
 #: Batches in flight per worker.
 IN_FLIGHT_PER_WORKER = 3
+#: What starting the pool costs, s: a spawned interpreter importing the detector
+#: (numpy, OpenCV, scipy's rotations); bench/bench_pool.py measures it.
+WORKER_START_S = 0.8
 
 
-@dataclass(frozen=True, eq=False)
-class DetectionRow:
-    """The detection result of one image (the image bytes are not kept).
+def choose_workers(cost_s: float, remaining: int | None, cores: int) -> int:
+    """The number of workers that finishes soonest; 1 (inline) unless a pool pays for itself.
 
-    Attributes
+    Parameters
     ----------
-    t_ns : int
-        Stamp of the image, nanoseconds.
-    camera : str
-    status : str
-        ``ok``, ``no_marker`` or ``undecodable``.
-    detected : bool
-    corners_px : array, shape (4, 2), pixels (NaN unless detected)
-    p_cam_marker : array, shape (3,), metres (NaN unless detected)
-    quat_wxyz : array, shape (4,) (NaN unless detected)
-    reproj_px : float, pixels (NaN unless detected)
+    cost_s : measured seconds per image, inline
+    remaining : images still to detect (None: unknown, assume a long recording)
+    cores : usable cores
+
+    Returns
+    -------
+    int
+        ``W`` minimising ``WORKER_START_S + remaining * cost_s / W`` over
+        ``2..cores``, or 1 when none beats ``remaining * cost_s`` inline.
     """
-
-    t_ns: int
-    camera: str
-    status: str
-    detected: bool
-    corners_px: NDArray[np.float64]
-    p_cam_marker: NDArray[np.float64]
-    quat_wxyz: NDArray[np.float64]
-    reproj_px: float
-
-    @classmethod
-    def of(cls, job: ImageJob, obs: MarkerObservation) -> DetectionRow:
-        return cls(
-            job.t_ns,
-            job.camera,
-            obs.status,
-            obs.detected,
-            obs.corners_px,
-            obs.p_cam_marker,
-            obs.quat_wxyz,
-            obs.reproj_px,
-        )
-
-
-def detect_one(
-    job: ImageJob,
-    camera: CameraModel,
-    spec: MarkerSpec,
-    near_px: NDArray[np.float64] | None = None,
-) -> DetectionRow:
-    """Decode and detect one image; status ``undecodable`` when the bytes do not decode.
-
-    ``near_px`` (4, 2), pixels: the marker's corners in a recent image of the
-    same camera, where to look first (see :func:`detect_marker`).
-    """
-    gray = decode_gray(job)
-    if gray is None:
-        return DetectionRow.of(job, MarkerObservation.missing("undecodable"))
-    return DetectionRow.of(job, detect_marker(gray, camera, spec, near_px=near_px))
+    if cores <= 1:
+        return 1
+    if remaining is None:
+        return cores
+    work = remaining * cost_s
+    best, best_t = 1, work
+    for w in range(2, cores + 1):
+        t = WORKER_START_S + work / w
+        if t < best_t:
+            best, best_t = w, t
+    return best
 
 
 def _camera_of(job: ImageJob, cameras: Mapping[str, CameraModel]) -> CameraModel:
@@ -115,28 +91,44 @@ def usable_cores() -> int:
         return os.cpu_count() or 1
 
 
-def _init_worker() -> None:
-    cv2.setNumThreads(1)
-
-
-def _run_batch(
-    jobs: list[ImageJob], cameras: Mapping[str, CameraModel], spec: MarkerSpec
-) -> list[DetectionRow]:
-    """Rows of one batch, each camera's last marker guiding the search in its next image."""
-    last: dict[str, NDArray[np.float64]] = {}
-    rows = []
-    for j in jobs:
-        row = detect_one(j, cameras[j.camera], spec, last.get(j.camera))
-        if row.detected:
-            last[j.camera] = row.corners_px
-        rows.append(row)
-    return rows
-
-
 def _batches(jobs: Iterable[ImageJob], size: int) -> Iterator[list[ImageJob]]:
     it = iter(jobs)
     while batch := list(islice(it, size)):
         yield batch
+
+
+@contextmanager
+def _no_main_module() -> Iterator[None]:
+    """Spawned workers import no main module: not the CLI nor what it imported."""
+    main = sys.modules.get("__main__")
+    sys.modules["__main__"] = types.ModuleType("__main__")
+    try:
+        yield
+    finally:
+        if main is not None:
+            sys.modules["__main__"] = main
+
+
+def _kill_workers(pool: ProcessPoolExecutor) -> None:
+    """Stop the workers now (an error or Ctrl-C in the parent): no batch is finished first."""
+    for proc in list((getattr(pool, "_processes", None) or {}).values()):
+        proc.kill()
+    pool.shutdown(wait=True, cancel_futures=True)
+
+
+def start_pool(n_workers: int) -> ProcessPoolExecutor:
+    """A pool of ``n_workers`` detection workers, every one started now (see the module doc)."""
+    pool = ProcessPoolExecutor(
+        n_workers, mp_context=get_context("spawn"), initializer=init_worker, initargs=(os.getpid(),)
+    )
+    try:
+        with _no_main_module():
+            for _ in range(n_workers):  # start every worker now, while no main module is set
+                pool.submit(ping)
+    except BaseException:
+        _kill_workers(pool)
+        raise
+    return pool
 
 
 def detect_jobs(
@@ -145,9 +137,14 @@ def detect_jobs(
     spec: MarkerSpec,
     *,
     workers: int | None = None,
+    n_jobs: int | None = None,
     on_done: Callable[[int], None] | None = None,
 ) -> list[DetectionRow]:
-    """Decode and detect the marker in every image, over all cores.
+    """Decode and detect the marker in every image, inline or over the cores.
+
+    Without ``workers``, the first batch is detected inline and its measured
+    cost per image, with ``n_jobs``, chooses the number of workers
+    (:func:`choose_workers`): a pool is started only when it finishes sooner.
 
     Parameters
     ----------
@@ -156,7 +153,9 @@ def detect_jobs(
     cameras : mapping of camera name to CameraModel
     spec : MarkerSpec
     workers : int, optional
-        Worker processes; default all cores; 1 runs inline without a pool.
+        Worker processes; default chosen as above; 1 runs inline without a pool.
+    n_jobs : int, optional
+        How many jobs there are (for the choice of workers); unknown: a long recording.
     on_done : callable, optional
         Called with the number of images of each finished batch (progress).
 
@@ -170,29 +169,46 @@ def detect_jobs(
     IngestError
         For an image of a camera without model or of an unsupported format.
     """
-    n_workers = workers if workers is not None else usable_cores()
     cams = dict(cameras)
     out: list[DetectionRow] = []
+    batches = _batches(jobs, BATCH_SIZE)
+
+    def inline(batch: list[ImageJob]) -> None:
+        for j in batch:
+            _camera_of(j, cams)
+        out.extend(run_batch(batch, cams, spec))
+        if on_done is not None:
+            on_done(len(batch))
+
+    n_workers = workers if workers is not None else usable_cores()
+    if workers is None and n_workers > 1:
+        first = next(batches, None)
+        if first is None:
+            return out
+        t0 = time.perf_counter()
+        inline(first)
+        cost = (time.perf_counter() - t0) / len(first)
+        n_workers = choose_workers(cost, None if n_jobs is None else n_jobs - len(first), n_workers)
     if n_workers <= 1:
-        for batch in _batches(jobs, BATCH_SIZE):
-            for j in batch:
-                _camera_of(j, cams)
-            out.extend(_run_batch(batch, cams, spec))
-            if on_done is not None:
-                on_done(len(batch))
+        for batch in batches:
+            inline(batch)
         return out
-    ctx = get_context("spawn")
     pending: deque[Future[list[DetectionRow]]] = deque()
     limit = IN_FLIGHT_PER_WORKER * n_workers
-    with ProcessPoolExecutor(n_workers, mp_context=ctx, initializer=_init_worker) as pool:
-        for batch in _batches(jobs, BATCH_SIZE):
+    pool = start_pool(n_workers)
+    try:
+        for batch in batches:
             for j in batch:
                 _camera_of(j, cams)
-            pending.append(pool.submit(_run_batch, batch, cams, spec))
+            pending.append(pool.submit(run_batch, batch, cams, spec))
             while len(pending) >= limit:
                 _collect(pending.popleft(), out, on_done)
         while pending:
             _collect(pending.popleft(), out, on_done)
+    except BaseException:
+        _kill_workers(pool)
+        raise
+    pool.shutdown(wait=True)
     return out
 
 

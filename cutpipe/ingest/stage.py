@@ -158,13 +158,13 @@ def ingest_recording(path: Path, config: Config, progress: Progress | None = Non
                         msg, rec.topics[topic].msgtype, role, topic, where
                     )
 
-        # A pool costs a second to start: not worth it for a handful of images.
-        workers = config.ingest.workers or (1 if n_images < 32 else None)
+        # Without a configured count, the pool is started only when it pays for itself.
         rows = detect_jobs(
             images(),
             cameras,
             config.marker,
-            workers=workers,
+            workers=config.ingest.workers or None,
+            n_jobs=n_images,
             on_done=progress.advance,
         )
         tables: dict[str, pa.Table] = {}
