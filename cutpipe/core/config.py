@@ -52,7 +52,8 @@ class IngestParams:
 
     ``require`` lists roles (``wrench``, ``flange_pose``, ``joint_states``,
     ``cam1``, ``cam2``) whose absence is fatal; by default a recording only
-    needs one of them. ``workers`` = 0 uses every core.
+    needs one of them. ``workers`` = 0 chooses: a pool of up to every core, started only
+    when the measured cost per image says it finishes sooner than inline.
     """
 
     require: tuple[str, ...] = ()

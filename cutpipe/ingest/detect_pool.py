@@ -12,9 +12,10 @@ each camera in a batch is searched whole. Batches are cut the same way inline
 and in the pool, so both give the same rows.
 
 The pool is started only when it pays for itself (the first batch, detected
-inline, measures the cost per image). Its workers import only the detector
-(:mod:`cutpipe.ingest.worker`), die with the parent, and are killed at once
-when the parent fails or is interrupted.
+inline, measures the cost per image), and while its workers start the parent
+goes on detecting inline, so the pool is never slower than inline. Its
+workers import only the detector (:mod:`cutpipe.ingest.worker`), die with the
+parent, and are killed at once when the parent fails or is interrupted.
 """
 
 from __future__ import annotations
@@ -42,7 +43,7 @@ BATCH_SIZE = 32
 IN_FLIGHT_PER_WORKER = 3
 #: What starting the pool costs, s: a spawned interpreter importing the detector
 #: (numpy, OpenCV, scipy's rotations); bench/bench_pool.py measures it.
-WORKER_START_S = 0.8
+WORKER_START_S = 1.0
 
 
 def choose_workers(cost_s: float, remaining: int | None, cores: int) -> int:
@@ -116,19 +117,24 @@ def _kill_workers(pool: ProcessPoolExecutor) -> None:
     pool.shutdown(wait=True, cancel_futures=True)
 
 
-def start_pool(n_workers: int) -> ProcessPoolExecutor:
-    """A pool of ``n_workers`` detection workers, every one started now (see the module doc)."""
+def start_pool(n_workers: int) -> tuple[ProcessPoolExecutor, list[Future[int]]]:
+    """A pool of ``n_workers`` detection workers, each being started now (see the module doc).
+
+    Returns
+    -------
+    pool, ready : ``ready`` holds one future per worker, done once it has started
+    """
     pool = ProcessPoolExecutor(
         n_workers, mp_context=get_context("spawn"), initializer=init_worker, initargs=(os.getpid(),)
     )
     try:
         with _no_main_module():
-            for _ in range(n_workers):  # start every worker now, while no main module is set
-                pool.submit(ping)
+            # Start every worker now, while no main module is set.
+            ready = [pool.submit(ping) for _ in range(n_workers)]
     except BaseException:
         _kill_workers(pool)
         raise
-    return pool
+    return pool, ready
 
 
 def detect_jobs(
@@ -195,11 +201,17 @@ def detect_jobs(
         return out
     pending: deque[Future[list[DetectionRow]]] = deque()
     limit = IN_FLIGHT_PER_WORKER * n_workers
-    pool = start_pool(n_workers)
+    pool, ready = start_pool(n_workers)
     try:
         for batch in batches:
             for j in batch:
                 _camera_of(j, cams)
+            if not pending and not all(f.done() for f in ready):
+                # The workers are still starting: detect here meanwhile, lose no time.
+                out.extend(run_batch(batch, cams, spec))
+                if on_done is not None:
+                    on_done(len(batch))
+                continue
             pending.append(pool.submit(run_batch, batch, cams, spec))
             while len(pending) >= limit:
                 _collect(pending.popleft(), out, on_done)

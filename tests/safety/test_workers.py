@@ -15,7 +15,7 @@ from cutpipe.ingest import detect_pool, worker
 def test_workers_import_only_the_detector() -> None:
     import sklearn  # noqa: F401  the parent has heavy modules loaded; the workers must not
 
-    pool = detect_pool.start_pool(1)
+    pool, _ = detect_pool.start_pool(1)
     try:
         mods = set(pool.submit(worker.loaded_modules).result(timeout=60))
     finally:
@@ -56,7 +56,7 @@ import sys, time
 from cutpipe.core.camera import CameraModel, ImageJob, MarkerSpec
 from cutpipe.ingest.detect_pool import start_pool
 from cutpipe.ingest.worker import ping
-pool = start_pool(2)
+pool, _ = start_pool(2)
 pids = {pool.submit(ping).result() for _ in range(8)}
 print("ready", flush=True)
 time.sleep(600)
