@@ -3,7 +3,9 @@
 ROS 2 (``cdr``) and ROS 1 (``ros1``) message encodings are both read here:
 rosbags' own MCAP reader would take ros1-encoded channels for CDR. Message
 types come from the schema names (ROS 1 ``pkg/Type`` becomes ``pkg/msg/Type``),
-the typestore of each topic from its embedded schema.
+the typestore of each topic from its embedded schema. A file without footer
+or summary is read through; if it is cut short, its complete CRC-valid chunks
+are recovered (:mod:`cutpipe.ingest.mcap_recover`) and the loss is reported.
 """
 
 from __future__ import annotations
@@ -14,7 +16,6 @@ from pathlib import Path
 from typing import IO
 
 from mcap.data_stream import ReadDataStream
-from mcap.exceptions import InvalidMagic
 from mcap.reader import McapReader, make_reader
 from mcap.records import Channel, Chunk, ChunkIndex, Message, Schema
 from mcap.stream_reader import breakup_chunk
@@ -23,11 +24,13 @@ from rosbags.typesys import Stores, get_types_from_idl, get_types_from_msg, get_
 from rosbags.typesys.store import Typestore
 
 from cutpipe.core.errors import IngestError
+from cutpipe.ingest.mcap_recover import recover
 from cutpipe.ingest.recording import Encoding, Raw, Recording, TopicInfo, normalize_msgtype
 
 __all__ = ["McapRecording"]
 
 _IDL_SEP = "=" * 80 + "\n"
+_MAGIC = b"\x89MCAP0\r\n"
 
 
 class McapRecording(Recording):
@@ -37,23 +40,44 @@ class McapRecording(Recording):
         super().__init__(path)
         self._file: IO[bytes] = path.open("rb")
         try:
-            self._reader: McapReader = make_reader(self._file, validate_crcs=True)
-            summary = self._reader.get_summary()
-            if summary is None or not summary.chunk_indexes:
-                summary, counts = self._scan()
-                self._indexed = False
-            else:
-                counts = self._counts(summary)
-                self._indexed = True
-        except InvalidMagic as err:
+            summary, counts, self._indexed = self._open()
+        except IngestError:
             self._file.close()
-            raise IngestError(f"{self.name}: not an MCAP file (invalid magic bytes)") from err
+            raise
         except Exception as err:  # EndOfFile, RecordLengthLimitExceeded, struct.error, zstd, ...
             self._file.close()
             msg = f"{self.name}: truncated or corrupt MCAP, no readable footer/summary ({err!r})"
             raise IngestError(msg) from err
         self._summary = summary
         self._describe(summary, counts)
+
+    def _open(self) -> tuple[Summary, dict[int, int], bool]:
+        """The summary (read, scanned or recovered), message counts, and whether it is indexed."""
+        if self._file.read(len(_MAGIC)) != _MAGIC:
+            raise IngestError(f"{self.name}: not an MCAP file (invalid magic bytes)")
+        self._file.seek(0)
+        self._reader: McapReader = make_reader(self._file, validate_crcs=True)
+        try:
+            summary = self._reader.get_summary()
+        except Exception:  # no readable footer or summary: a recorder that was cut short
+            summary = None
+        if summary is not None and summary.chunk_indexes:
+            return summary, self._counts(summary), True
+        try:
+            scanned, counts = self._scan()
+            return scanned, counts, False
+        except Exception:  # incomplete: keep what is complete and intact
+            pass
+        size = self.path.stat().st_size
+        recovered, counts, recovery = recover(self._file, size)
+        if not recovered.chunk_indexes:
+            raise IngestError(
+                f"{self.name}: truncated or corrupt MCAP with no complete chunk to recover "
+                f"({recovery.chunks_lost} damaged, {size} bytes)"
+            )
+        self.recovery = recovery.as_dict()
+        self.warnings.append(f"{self.name}: {recovery.describe()}")
+        return recovered, counts, True
 
     def close(self) -> None:
         self._file.close()

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 from functools import cache
 from pathlib import Path
 from types import TracebackType
-from typing import Literal, Self
+from typing import Any, Literal, Self
 
 from rosbags.typesys import Stores, get_typestore
 from rosbags.typesys.store import Typestore
@@ -79,6 +79,10 @@ class Recording:
         self.topics: dict[str, TopicInfo] = {}
         self._refused: dict[str, str] = {}
         self._stores: dict[str, Typestore] = {}
+        #: What the container reader had to say (recovered data, dropped values), for the report.
+        self.warnings: list[str] = []
+        #: The recovery of a damaged container (what was kept and lost), None if intact.
+        self.recovery: dict[str, Any] | None = None
 
     def __enter__(self) -> Self:
         return self

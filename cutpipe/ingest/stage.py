@@ -172,8 +172,10 @@ def ingest_recording(path: Path, config: Config, progress: Progress | None = Non
             "source": str(path),
             "topics": {t: {"type": i.msgtype, "count": i.count} for t, i in rec.topics.items()},
             "roles_present": sorted(roles),
-            "warnings": [],
+            "warnings": list(rec.warnings),
         }
+        if rec.recovery is not None:
+            report["recovered"] = rec.recovery
         if "wrench" in roles:
             tables["wrench"], report["wrench"] = _wrench_table(
                 raw_wrench, rec.topics[roles["wrench"]].encoding, roles["wrench"], where

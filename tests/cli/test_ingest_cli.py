@@ -98,7 +98,8 @@ def bad_case(tmp_path: Path, name: str) -> tuple[Path, list[str], str | None]:
     mcap = tmp_path / f"{name}.mcap"
     if name == "truncated":
         full = write_foreign(tmp_path / "full.mcap", "mcap-ros2", good_messages(400))
-        mcap.write_bytes(full.read_bytes()[: full.stat().st_size // 2])
+        # cut inside its one chunk: nothing complete to recover (see tests/safety)
+        mcap.write_bytes(full.read_bytes()[: full.stat().st_size // 8])
         return mcap, [mcap.name], None
     if name == "random":
         mcap.write_bytes(bytes(range(256)) * 40)

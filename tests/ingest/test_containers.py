@@ -238,7 +238,8 @@ def test_directory_without_metadata_is_refused(tmp_path: Path) -> None:
         open_recording(tmp_path / "session")
 
 
-@pytest.mark.parametrize("fmt", ["mcap-ros2", "mcap-ros1", "bag1"])
+# A truncated MCAP gives its complete chunks instead: tests/safety/test_mcap_recover.py.
+@pytest.mark.parametrize("fmt", ["bag1"])
 @pytest.mark.parametrize("keep", [0.3, 0.7, 0.97])
 def test_truncated_file_is_refused(tmp_path: Path, fmt: str, keep: float) -> None:
     path = write(tmp_path, fmt, demo_messages())
