@@ -54,10 +54,14 @@ class IngestParams:
     ``cam1``, ``cam2``) whose absence is fatal; by default a recording only
     needs one of them. ``workers`` = 0 chooses: a pool of up to every core, started only
     when the measured cost per image says it finishes sooner than inline.
+    ``force_range_n`` and ``torque_range_nm``: the F/T sensor's range; a sample
+    beyond it is implausible, dropped and counted (:mod:`cutpipe.ingest.plausible`).
     """
 
     require: tuple[str, ...] = ()
     workers: int = 0
+    force_range_n: float = 2000.0
+    torque_range_nm: float = 200.0
 
 
 @dataclass(frozen=True)
@@ -193,7 +197,7 @@ def _topics(c: _Checker, doc: Mapping[str, Any]) -> TopicMap:
 
 
 def _ingest(c: _Checker, doc: Mapping[str, Any]) -> IngestParams:
-    raw = c.table(doc, "ingest", ("require", "workers"))
+    raw = c.table(doc, "ingest", ("require", "workers", "force_range_n", "torque_range_nm"))
     params = IngestParams()
     if "require" in raw:
         req = raw["require"]
@@ -202,6 +206,12 @@ def _ingest(c: _Checker, doc: Mapping[str, Any]) -> IngestParams:
         params = replace(params, require=tuple(req))
     if "workers" in raw:
         params = replace(params, workers=c.integer("ingest", "workers", raw["workers"]))
+    if "force_range_n" in raw:
+        f = c.positive("ingest", "force_range_n", raw["force_range_n"])
+        params = replace(params, force_range_n=f)
+    if "torque_range_nm" in raw:
+        t = c.positive("ingest", "torque_range_nm", raw["torque_range_nm"])
+        params = replace(params, torque_range_nm=t)
     return params
 
 

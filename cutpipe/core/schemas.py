@@ -224,7 +224,7 @@ RECORDING_V1 = KindSpec(
                 T_NS,
                 Field("camera", STR, "", "", "cam1 or cam2"),
                 Field("detected", pa.bool_(), "", "", "marker found and its pose solved"),
-                Field("status", STR, "", "", "ok, no_marker or undecodable"),
+                Field("status", STR, "", "", "ok, no_marker, undecodable or corrupt"),
                 *(
                     Field(f"{a}{i}", F64, "px", "image", f"corner {i} {a} (detectMarkers order)")
                     for i in range(4)

@@ -2,6 +2,11 @@
 
 from __future__ import annotations
 
+import os
+import sys
+import tempfile
+from typing import Any
+
 import cv2
 import numpy as np
 from numpy.typing import NDArray
@@ -9,7 +14,13 @@ from numpy.typing import NDArray
 from cutpipe.core.camera import ImageJob
 from cutpipe.core.errors import IngestError
 
-__all__ = ["COMPRESSED_FORMATS", "RAW_ENCODINGS", "SUPPORTED_FORMATS", "decode_gray"]
+__all__ = [
+    "COMPRESSED_FORMATS",
+    "RAW_ENCODINGS",
+    "SUPPORTED_FORMATS",
+    "decode_gray",
+    "decode_gray_checked",
+]
 
 #: ``CompressedImage.format`` values (after normalisation, see :func:`_normalise`).
 COMPRESSED_FORMATS: tuple[str, ...] = ("jpeg", "png")
@@ -28,6 +39,55 @@ def _normalise(fmt: str) -> str:
     if "png" in f:
         return "png"
     return f
+
+
+#: What libjpeg writes to stderr for damaged data it decodes anyway (jerror.h warnings).
+_LIBJPEG_WARNINGS = (b"Corrupt JPEG data", b"Premature end of JPEG file", b"JPEG datastream")
+_capture: list[Any] = []
+
+
+def _imdecode_reporting(buf: NDArray[np.uint8]) -> tuple[NDArray[np.uint8] | None, bool]:
+    """``cv2.imdecode`` to gray, and whether libjpeg reported the data corrupt.
+
+    libjpeg decodes damaged data with a warning on stderr (fd 2) and no error
+    OpenCV would pass on, so fd 2 is redirected to a file for the call; any
+    other output caught meanwhile (a progress bar) is written back.
+    """
+    if not _capture:
+        _capture.append(tempfile.TemporaryFile())
+    tmp = _capture[0]
+    tmp.seek(0)
+    tmp.truncate()
+    sys.stderr.flush()
+    saved = os.dup(2)
+    try:
+        os.dup2(tmp.fileno(), 2)
+        img = cv2.imdecode(buf, cv2.IMREAD_GRAYSCALE)
+    finally:
+        os.dup2(saved, 2)
+        os.close(saved)
+    tmp.seek(0)
+    said = tmp.read()
+    corrupt = any(w in said for w in _LIBJPEG_WARNINGS)
+    if said and not corrupt:
+        os.write(2, said)
+    return (None if img is None else np.asarray(img, dtype=np.uint8)), corrupt
+
+
+def is_jpeg(data: bytes | memoryview) -> bool:
+    """The bytes start with a JPEG start-of-image marker."""
+    return bytes(data[:2]) == b"\xff\xd8"
+
+
+def decode_gray_checked(job: ImageJob) -> tuple[NDArray[np.uint8] | None, bool]:
+    """:func:`decode_gray`, and whether the image is corrupt (a JPEG libjpeg reported).
+
+    A corrupt JPEG also decodes (libjpeg fills in what it could not read); its
+    pixels must not be used.
+    """
+    if _normalise(job.fmt) == "jpeg" and len(job.data) and is_jpeg(job.data):
+        return _imdecode_reporting(np.frombuffer(job.data, dtype=np.uint8))
+    return decode_gray(job), False
 
 
 def decode_gray(job: ImageJob) -> NDArray[np.uint8] | None:

@@ -25,7 +25,7 @@ from cutpipe.core.artifacts import ArtifactData
 from cutpipe.core.camera import CAMERAS, CameraModel, ImageJob
 from cutpipe.core.config import Config
 from cutpipe.core.errors import IngestError
-from cutpipe.ingest import decode
+from cutpipe.ingest import decode, plausible
 from cutpipe.ingest.containers import Recording, open_recording
 from cutpipe.ingest.detect_pool import detect_jobs
 
@@ -46,7 +46,12 @@ class Progress:
 def ingest_params(config: Config) -> dict[str, Any]:
     """The parameters that determine ingest's output (hashed into the artifact key)."""
     params = config.params_of("marker", "topics")
-    params["ingest"] = {"require": list(config.ingest.require), "version": INGEST_VERSION}
+    params["ingest"] = {
+        "require": list(config.ingest.require),
+        "force_range_n": config.ingest.force_range_n,
+        "torque_range_nm": config.ingest.torque_range_nm,
+        "version": INGEST_VERSION,
+    }
     return params
 
 
@@ -176,18 +181,29 @@ def ingest_recording(path: Path, config: Config, progress: Progress | None = Non
         }
         if rec.recovery is not None:
             report["recovered"] = rec.recovery
+        limits = plausible.Limits(
+            force_range_n=config.ingest.force_range_n, torque_range_nm=config.ingest.torque_range_nm
+        )
         if "wrench" in roles:
             tables["wrench"], report["wrench"] = _wrench_table(
-                raw_wrench, rec.topics[roles["wrench"]].encoding, roles["wrench"], where
+                raw_wrench, rec.topics[roles["wrench"]].encoding, roles["wrench"], where, limits
             )
+            _warn_dropped(report, roles["wrench"], report["wrench"]["dropped"])
         if "flange_pose" in roles:
-            tables["flange_pose"] = _pose_table(poses, roles["flange_pose"], where)
+            tables["flange_pose"], dropped = _pose_table(poses, roles["flange_pose"], where, limits)
+            report["flange_pose"] = {"samples": tables["flange_pose"].num_rows, "dropped": dropped}
+            _warn_dropped(report, roles["flange_pose"], dropped)
         if "joint_states" in roles:
             tables["joint_states"] = _joint_table(joints, roles["joint_states"], where)
     if cameras:
         tables["camera_info"] = _camera_table(cameras)
         tables["marker_observations"], report["cameras"] = _observations(rows, roles, where)
         for cam, counts in report["cameras"].items():
+            if counts["corrupt"]:
+                report["warnings"].append(
+                    f"{roles[cam]}: {counts['corrupt']} corrupt JPEG images (libjpeg reported "
+                    "damaged data) not used"
+                )
             if counts["detected"] == 0:
                 report["warnings"].append(
                     f"{roles[cam]}: marker {config.marker.marker_id} never detected"
@@ -195,39 +211,66 @@ def ingest_recording(path: Path, config: Config, progress: Progress | None = Non
     return ArtifactData(kind="recording", tables=tables, report=report)
 
 
+def _warn_dropped(report: dict[str, Any], topic: str, dropped: dict[str, int]) -> None:
+    if n := sum(dropped.values()):
+        why = ", ".join(f"{c} {r}" for r, c in dropped.items() if c)
+        report["warnings"].append(f"{topic}: {n} implausible samples dropped ({why})")
+
+
 def _wrench_table(
-    raws: list[bytes | memoryview], encoding: str, topic: str, where: str
+    raws: list[bytes | memoryview], encoding: str, topic: str, where: str, limits: plausible.Limits
 ) -> tuple[pa.Table, dict[str, Any]]:
     cols = decode.decode_wrench(raws, encoding, topic=topic, path=where)
     names = ("fx", "fy", "fz", "tx", "ty", "tz")
     decode.check_stamps(cols.t_ns, topic, where)
     decode.check_finite(cols.values, names, topic, where, t_ns=cols.t_ns)
+    ranges = np.array([limits.force_range_n] * 3 + [limits.torque_range_nm] * 3)
+    keep, dropped = _plausible(cols.values, ranges, limits)
+    t_ns, values = cols.t_ns[keep], cols.values[keep]
     table = pa.table(
         {
-            "t_ns": cols.t_ns,
-            **{n: cols.values[:, i] for i, n in enumerate(names)},
-            "frame_id": pa.array([cols.frame_id] * len(cols.t_ns), pa.string()),
+            "t_ns": t_ns,
+            **{n: values[:, i] for i, n in enumerate(names)},
+            "frame_id": pa.array([cols.frame_id] * len(t_ns), pa.string()),
         }
     )
-    gaps = decode.count_gaps(cols.t_ns)
-    period = float(np.median(np.diff(cols.t_ns))) * 1e-9 if len(cols.t_ns) > 1 else float("nan")
+    gaps = decode.count_gaps(t_ns)
+    period = float(np.median(np.diff(t_ns))) * 1e-9 if len(t_ns) > 1 else float("nan")
     return table, {
-        "samples": len(cols.t_ns),
+        "samples": len(t_ns),
         "gaps": gaps,
         "rate_hz": 1.0 / period,
         "frame_id": cols.frame_id,
+        "dropped": dropped,
     }
 
 
-def _pose_table(msgs: list[Any], topic: str, where: str) -> pa.Table:
+def _plausible(
+    values: np.ndarray, ranges: np.ndarray, limits: plausible.Limits, quat_norm: Any = None
+) -> tuple[np.ndarray, dict[str, int]]:
+    """The rows to keep and the count of implausible ones dropped, per reason."""
+    bad = plausible.implausible(values, ranges, limits, quat_norm)
+    drop = np.zeros(len(values), dtype=bool)
+    for b in bad.values():
+        drop |= b
+    return ~drop, {reason: int(b.sum()) for reason, b in bad.items()}
+
+
+def _pose_table(
+    msgs: list[Any], topic: str, where: str, limits: plausible.Limits
+) -> tuple[pa.Table, dict[str, int]]:
     t_ns, p, q = decode.decode_pose_stamped(msgs, topic=topic, path=where)
     decode.check_stamps(t_ns, topic, where)
     decode.check_finite(
         np.hstack([p, q]), ("x", "y", "z", "qw", "qx", "qy", "qz"), topic, where, t_ns=t_ns
     )
+    o = [m.pose.orientation for m in msgs]
+    norm = np.linalg.norm(np.array([(a.x, a.y, a.z, a.w) for a in o]).reshape(-1, 4), axis=1)
+    keep, dropped = _plausible(p, np.full(3, limits.position_range_m), limits, norm)
+    t_ns, p, q = t_ns[keep], p[keep], q[keep]
     cols = {"t_ns": t_ns, "x": p[:, 0], "y": p[:, 1], "z": p[:, 2]}
     cols.update({a: q[:, j] for j, a in enumerate(("qw", "qx", "qy", "qz"))})
-    return pa.table(cols)
+    return pa.table(cols), dropped
 
 
 def _joint_table(msgs: list[Any], topic: str, where: str) -> pa.Table:
@@ -279,5 +322,6 @@ def _observations(
             "detected": int(np.sum(sel & (status == "ok"))),
             "no_marker": int(np.sum(sel & (status == "no_marker"))),
             "undecodable": int(np.sum(sel & (status == "undecodable"))),
+            "corrupt": int(np.sum(sel & (status == "corrupt"))),
         }
     return table, counts

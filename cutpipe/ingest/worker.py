@@ -29,7 +29,7 @@ from numpy.typing import NDArray
 
 from cutpipe.core.camera import CameraModel, ImageJob, MarkerSpec
 from cutpipe.ingest.aruco import MarkerObservation, detect_marker
-from cutpipe.ingest.images import decode_gray
+from cutpipe.ingest.images import decode_gray_checked
 
 __all__ = ["DetectionRow", "detect_one", "init_worker", "loaded_modules", "ping", "run_batch"]
 
@@ -83,12 +83,15 @@ def detect_one(
     spec: MarkerSpec,
     near_px: NDArray[np.float64] | None = None,
 ) -> DetectionRow:
-    """Decode and detect one image; status ``undecodable`` when the bytes do not decode.
+    """Decode and detect one image; ``undecodable`` if the bytes do not decode, ``corrupt``
+    if they are a JPEG libjpeg reports damaged.
 
     ``near_px`` (4, 2), pixels: the marker's corners in a recent image of the
     same camera, where to look first (see :func:`detect_marker`).
     """
-    gray = decode_gray(job)
+    gray, corrupt = decode_gray_checked(job)
+    if corrupt:  # libjpeg filled in what it could not read: not a picture to measure
+        return DetectionRow.of(job, MarkerObservation.missing("corrupt"))
     if gray is None:
         return DetectionRow.of(job, MarkerObservation.missing("undecodable"))
     return DetectionRow.of(job, detect_marker(gray, camera, spec, near_px=near_px))
