@@ -14,12 +14,27 @@ from cutpipe.calibrate.gravity import GravityResult, identify_gravity
 from cutpipe.calibrate.handeye import HandEyeResult, calibrate_hand_eye, rotation_spread_deg
 from cutpipe.calibrate.inputs import SessionData
 from cutpipe.calibrate.params import CalibrateParams
-from cutpipe.calibrate.static import MIN_WRENCH_SAMPLES, StaticWindow
+from cutpipe.calibrate.static import MIN_WRENCH_SAMPLES, StaticSearch, StaticWindow
 from cutpipe.core.camera import CAMERAS
 from cutpipe.core.config import Config
 from cutpipe.core.errors import CalibrationError
 
-__all__ = ["census", "run_gravity", "run_hand_eye"]
+__all__ = ["census", "never_still", "run_gravity", "run_hand_eye"]
+
+
+def never_still(search: StaticSearch, t_ns: np.ndarray) -> str:
+    """The refusal of a session without one usable static window, with its numbers."""
+    dur = (int(t_ns[-1]) - int(t_ns[0])) * 1e-9
+    head = (
+        f"no static pose in {dur:.1f} s of flange poses: the flange is never still for "
+        f"{search.min_static_s:.2f} s ([calibrate] min_static_s) below "
+        f"{search.max_speed_m_s * 1e3:.2f} mm/s and {search.max_angular_speed_deg_s:.2f} deg/s "
+        "([calibrate] max_speed_m_s, max_angular_speed_deg_s; estimated from its speed "
+        f"noise {search.speed_noise_m_s * 1e3:.3f} mm/s)"
+    )
+    if search.windows:
+        head += f"; {census(search.windows, None, False)}"
+    return head + ": record still poses (hold each for 0.3 s or more)"
 
 
 def census(windows: list[StaticWindow], cams: list[str] | None, wrench: bool) -> str:

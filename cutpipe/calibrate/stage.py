@@ -28,7 +28,7 @@ import pyarrow as pa
 
 from cutpipe.calibrate.inputs import SessionData, read_session, source_name
 from cutpipe.calibrate.params import CalibrateParams
-from cutpipe.calibrate.parts import run_gravity, run_hand_eye
+from cutpipe.calibrate.parts import never_still, run_gravity, run_hand_eye
 from cutpipe.calibrate.static import (
     MIN_WRENCH_SAMPLES,
     Observations,
@@ -247,6 +247,8 @@ def calibrate(
         data.wrench_sensor if run_g else None,
     )
     windows = search.windows
+    if not any(not w.reject for w in windows):
+        raise CalibrationError(f"{where}: {never_still(search, data.flange_t_ns)}")
     arrays: dict[str, np.ndarray] = {}
     residuals: dict[str, float | None] = {}
     report: dict[str, Any] = {"parts": {}}

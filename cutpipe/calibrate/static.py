@@ -296,14 +296,21 @@ def find_static_windows(
             continue  # a slow-down inside a move, not a hold
         elif found and (dur < min_s or still[sel].mean() >= 0.5):
             windows.append(max(found, key=lambda w: w.duration_s))
-        else:
+            continue
+        # Slow but not still for long: a drift, reported as moving.
+        for a, b in _runs(~still[sel]) if good else [(0, j1 - j0)]:
+            a, b = a + j0, b + j0
+            if (t_ns[b] - t_ns[a]) * 1e-9 < min_s:
+                continue
+            part = slice(a, b + 1)
             reject = (
-                f"moving (median speed {np.median(speed[sel]) * 1e3:.2f} mm/s, "
-                f"{np.rad2deg(np.median(ang[sel])):.2f} deg/s; max_speed_m_s "
+                f"moving (median speed {np.median(speed[part]) * 1e3:.2f} mm/s, "
+                f"{np.rad2deg(np.median(ang[part])):.2f} deg/s; max_speed_m_s "
                 f"{v_max * 1e3:.2f} mm/s, max_angular_speed_deg_s {w_max:.2f} deg/s)"
             )
-            T_mean = mean_transform(T_world_flange[sel])
-            windows.append(StaticWindow(int(t_ns[j0]), int(t_ns[j1]), T_mean, reject=reject))
+            T_mean = mean_transform(T_world_flange[part])
+            windows.append(StaticWindow(int(t_ns[a]), int(t_ns[b]), T_mean, reject=reject))
+    windows.sort(key=lambda w: w.t_start_ns)
     windows = [_contents(w, observations, wrench_t_ns, wrench_sensor) for w in windows]
     return StaticSearch(windows, v_max, w_max, span, float(min_s), v_noise, w_noise)
 

@@ -79,11 +79,8 @@ def test_short_windows_are_rejected_and_said_why(recording_of) -> None:  # type:
     s = make_session(seed=24, n_poses=8)
     data = calibrate(recording_of(s), config_for(s), CalibrateParams(min_static_s=0.6))
     assert data.report["windows"]["rejected"] == 0
-    with pytest.raises(
-        CalibrationError,
-        match=r"found 0 \(of 8 static windows: 8 too short \(0\.9\d-0\.9\d s < 2\.00 s; "
-        r"\[calibrate\] min_static_s\)\)",
-    ):
+    msg = r"8 static windows: 8 too short \(0\.9\d-0\.9\d s < 2\.00 s; \[calibrate\] min_st"
+    with pytest.raises(CalibrationError, match=msg):
         calibrate(recording_of(s), config_for(s), CalibrateParams(min_static_s=2.0))
 
 
