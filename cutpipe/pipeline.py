@@ -18,6 +18,7 @@ differ in one setting.
 
 from __future__ import annotations
 
+import glob
 import tomllib
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
@@ -25,7 +26,7 @@ from pathlib import Path
 from typing import Any
 
 from cutpipe.core.config import Config, config_from_dict
-from cutpipe.core.errors import ConfigError
+from cutpipe.core.errors import ConfigError, library_reason
 
 __all__ = ["SCENARIO_TABLES", "Pipeline", "Scenario", "load_pipeline"]
 
@@ -93,7 +94,10 @@ def _merge(base: dict[str, Any], over: Mapping[str, Any]) -> dict[str, Any]:
 
 def _expand(base: Path, pattern: str, where: str) -> list[Path]:
     if any(ch in pattern for ch in "*?["):
-        found = sorted(base.glob(pattern))
+        # Path.glob refuses absolute patterns; glob.glob takes both (relative to base).
+        root = Path(glob.escape(str(base)))
+        full = pattern if Path(pattern).is_absolute() else str(root / pattern)
+        found = sorted(Path(p) for p in glob.glob(full, recursive=True))
         if not found:
             raise ConfigError(f"{where}: {pattern!r} matches no recording")
         return found
@@ -109,7 +113,7 @@ def _read_toml(path: Path, what: str) -> dict[str, Any]:
     except FileNotFoundError:
         raise ConfigError(f"{path}: {what} not found") from None
     except (OSError, tomllib.TOMLDecodeError, UnicodeDecodeError) as err:
-        raise ConfigError(f"{path}: unreadable {what} ({err})") from err
+        raise ConfigError(f"{path}: unreadable {what} ({library_reason(err)})") from err
 
 
 def _scenario(base: Path, sc: Any, where: str) -> Scenario:
@@ -141,6 +145,13 @@ def load_pipeline(path: Path) -> Pipeline:
     known = {"config", "store", "calibration", "scenario"}
     if unknown := sorted(set(doc) - known):
         raise ConfigError(f"{path}: unknown key {unknown[0]!r}; known: {', '.join(sorted(known))}")
+    for key in ("config", "store", "calibration"):
+        if key in doc and (not isinstance(doc[key], str) or not doc[key]):
+            raise ConfigError(f"{path}: {key}: expected a path in quotes, got {doc[key]!r}")
+    if not isinstance(doc.get("scenario", []), list):
+        raise ConfigError(
+            f"{path}: scenario: expected [[scenario]] tables, got {doc['scenario']!r}"
+        )
     base = path.parent
     config = base / doc["config"] if "config" in doc else None
     config_doc = _read_toml(config, "config file") if config is not None else {}
@@ -154,7 +165,9 @@ def load_pipeline(path: Path) -> Pipeline:
         raise ConfigError(f"{path}: scenario name {dupes[0]!r} used twice")
     store = base / doc.get("store", "store")
     pipe = Pipeline(path, config, store, calibration, tuple(scenarios), config_doc)
-    pipe.base_config()
+    from cutpipe.config_check import check_config
+
+    check_config(pipe.base_config())
     for sc in scenarios:
-        pipe.config_for(sc)
+        check_config(pipe.config_for(sc))
     return pipe

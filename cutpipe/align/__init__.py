@@ -1,17 +1,27 @@
 """cutpipe.align: fused tool pose, compensated wrench, DTW alignment of the demos."""
 
-from cutpipe.align.errors import AlignError
-from cutpipe.align.params import AlignParams, align_params
-from cutpipe.align.run import load_calibration, run_align
-from cutpipe.align.stage import align_demo, align_set, check_recording
+from __future__ import annotations
 
-__all__ = [
-    "AlignError",
-    "AlignParams",
-    "align_demo",
-    "align_params",
-    "align_set",
-    "check_recording",
-    "load_calibration",
-    "run_align",
-]
+import importlib
+from typing import Any
+
+#: Where each name lives; imported on first use (PEP 562), so that a light
+#: module of the package does not load the whole stage.
+_HOMES = {
+    "AlignError": "cutpipe.align.errors",
+    "AlignParams": "cutpipe.align.params",
+    "align_params": "cutpipe.align.params",
+    "load_calibration": "cutpipe.align.run",
+    "run_align": "cutpipe.align.run",
+    "align_demo": "cutpipe.align.stage",
+    "align_set": "cutpipe.align.stage",
+    "check_recording": "cutpipe.align.stage",
+}
+
+__all__ = sorted(_HOMES)
+
+
+def __getattr__(name: str) -> Any:
+    if name not in _HOMES:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    return getattr(importlib.import_module(_HOMES[name]), name)

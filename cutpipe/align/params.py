@@ -6,7 +6,7 @@ from collections.abc import Mapping
 from dataclasses import asdict, dataclass, fields, replace
 from typing import Any
 
-from cutpipe.core.config import Config
+from cutpipe.core.config import Config, check_params, unknown_key
 from cutpipe.core.errors import ConfigError
 
 __all__ = ["DTW_FEATURES", "AlignParams", "align_params"]
@@ -75,6 +75,13 @@ class AlignParams:
 
 
 _SHARES = ("min_visible_share",)
+
+#: Ranges a type cannot say (see :func:`cutpipe.core.config.check_params`).
+BOUNDS = {
+    "rate_hz": (None, 10_000.0, "a memory bound: samples per second of demo"),
+    "wrench_cutoff_hz": (None, 1e6, "Hz"),
+    "max_gap_s": (None, 3600.0, "s"),
+}
 _NONNEG = ("corner_noise_px", "trim_margin_s", "trim_speed_m_s", "trim_force_n")
 
 
@@ -87,7 +94,7 @@ def params_from_mapping(raw: Mapping[str, Any], source: str = "config") -> Align
     known = tuple(f.name for f in fields(AlignParams))
     unknown = sorted(set(raw) - set(known))
     if unknown:
-        raise _fail(source, unknown[0], f"unknown key; known keys: {', '.join(known)}")
+        raise _fail(source, unknown[0], unknown_key(unknown[0], known))
     values: dict[str, Any] = {}
     for key, value in raw.items():
         if key == "dtw_features":
@@ -114,7 +121,9 @@ def params_from_mapping(raw: Mapping[str, Any], source: str = "config") -> Align
         if key not in _SHARES and key not in _NONNEG and not v > 0.0:
             raise _fail(source, key, f"expected a positive number, got {value!r}")
         values[key] = v
-    return replace(AlignParams(), **values)
+    params = replace(AlignParams(), **values)
+    check_params(params, "align", source, BOUNDS)
+    return params
 
 
 def align_params(config: Config) -> AlignParams:

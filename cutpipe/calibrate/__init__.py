@@ -5,27 +5,34 @@ artifact data), ``run_calibrate`` its runner, ``summarize`` the summary that
 ``cutpipe inspect CAL --json`` prints.
 """
 
-from cutpipe.calibrate.gravity import GravityResult, identify_gravity
-from cutpipe.calibrate.handeye import CLOSED_FORMS, HandEyeResult, calibrate_hand_eye
-from cutpipe.calibrate.params import CalibrateParams, calibrate_params
-from cutpipe.calibrate.run import run_calibrate
-from cutpipe.calibrate.stage import ONLY, calibrate
-from cutpipe.calibrate.static import StaticWindow, find_static_windows
-from cutpipe.calibrate.summary import SUMMARY_KEYS, summarize
+from __future__ import annotations
 
-__all__ = [
-    "CLOSED_FORMS",
-    "ONLY",
-    "SUMMARY_KEYS",
-    "CalibrateParams",
-    "GravityResult",
-    "HandEyeResult",
-    "StaticWindow",
-    "calibrate",
-    "calibrate_hand_eye",
-    "calibrate_params",
-    "find_static_windows",
-    "identify_gravity",
-    "run_calibrate",
-    "summarize",
-]
+import importlib
+from typing import Any
+
+#: Where each name lives; imported on first use (PEP 562), so that a light
+#: module of the package does not load the whole stage.
+_HOMES = {
+    "GravityResult": "cutpipe.calibrate.gravity",
+    "identify_gravity": "cutpipe.calibrate.gravity",
+    "CLOSED_FORMS": "cutpipe.calibrate.handeye",
+    "HandEyeResult": "cutpipe.calibrate.handeye",
+    "calibrate_hand_eye": "cutpipe.calibrate.handeye",
+    "CalibrateParams": "cutpipe.calibrate.params",
+    "calibrate_params": "cutpipe.calibrate.params",
+    "run_calibrate": "cutpipe.calibrate.run",
+    "ONLY": "cutpipe.calibrate.stage",
+    "calibrate": "cutpipe.calibrate.stage",
+    "StaticWindow": "cutpipe.calibrate.static",
+    "find_static_windows": "cutpipe.calibrate.static",
+    "SUMMARY_KEYS": "cutpipe.calibrate.summary",
+    "summarize": "cutpipe.calibrate.summary",
+}
+
+__all__ = sorted(_HOMES)
+
+
+def __getattr__(name: str) -> Any:
+    if name not in _HOMES:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    return getattr(importlib.import_module(_HOMES[name]), name)

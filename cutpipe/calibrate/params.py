@@ -6,7 +6,7 @@ from collections.abc import Mapping
 from dataclasses import asdict, dataclass, fields
 from typing import Any
 
-from cutpipe.core.config import Config
+from cutpipe.core.config import Config, check_params, unknown_key
 from cutpipe.core.errors import ConfigError
 
 __all__ = ["CalibrateParams", "calibrate_params"]
@@ -62,6 +62,14 @@ class CalibrateParams:
 
 
 _INTS = ("min_poses_hand_eye", "min_poses_gravity")
+
+#: Ranges a type cannot say (see :func:`cutpipe.core.config.check_params`).
+BOUNDS = {
+    "min_rotation_spread_deg": (0.0, 180.0, "an angle, deg"),
+    "min_gravity_cone_deg": (0.0, 180.0, "an angle, deg"),
+    "min_poses_hand_eye": (3, 100_000, "static poses"),
+    "min_poses_gravity": (3, 100_000, "static poses"),
+}
 _NONNEG = ("trim_s", "min_rotation_spread_deg", "min_gravity_cone_deg")
 
 
@@ -81,7 +89,7 @@ def calibrate_params(config: Config) -> CalibrateParams:
     for key, value in raw.items():
         if key not in known:
             raise ConfigError(
-                f"{where}: [calibrate] {key}: unknown key; known keys: {', '.join(known)}"
+                f"{where}: [calibrate] {key}: {unknown_key(key, known)}"
             )
         if key in _INTS:
             if isinstance(value, bool) or not isinstance(value, int) or value < 3:
@@ -99,4 +107,6 @@ def calibrate_params(config: Config) -> CalibrateParams:
             kind = "a number >= 0" if key in _NONNEG else "a positive number"
             raise ConfigError(f"{where}: [calibrate] {key}: expected {kind}, got {value!r}")
         values[key] = float(value)
-    return CalibrateParams(**values)
+    params = CalibrateParams(**values)
+    check_params(params, "calibrate", where, BOUNDS)
+    return params

@@ -7,7 +7,7 @@ from typing import Annotated
 
 import typer
 
-from cutpipe.cli.common import ConfigOpt, JsonOpt, OutOpt, emit, progress_bar
+from cutpipe.cli.common import ConfigOpt, JsonOpt, OutOpt, emit, load_checked_config, progress_bar
 
 
 def align(
@@ -29,13 +29,14 @@ def align(
 
     Example:
 
-        cutpipe align sample_data/demos/*.mcap --calibration store/calibration-1234 --out store
+    \b
+        cutpipe align sample_data/demos/*.mcap --calibration out/store/calibration-* \\
+            --out out/store --config sample_data/cutpipe.toml
     """
     from cutpipe.align.run import run_align
     from cutpipe.core.artifacts import Store
-    from cutpipe.core.config import load_config
 
-    cfg = load_config(config)
+    cfg = load_checked_config(config)
     with progress_bar(quiet) as progress:
         demo_arts, aligned = run_align(Store(out), demos, calibration, cfg, progress)
     lines = []

@@ -7,7 +7,7 @@ from typing import Annotated
 
 import typer
 
-from cutpipe.cli.common import ConfigOpt, JsonOpt, OutOpt, emit, progress_bar
+from cutpipe.cli.common import ConfigOpt, JsonOpt, OutOpt, emit, load_checked_config, progress_bar
 from cutpipe.core.errors import CalibrationError
 
 
@@ -35,16 +35,17 @@ def calibrate(
 
     Example:
 
-        cutpipe calibrate sample_data/calibration/calib.mcap --out store --config cell.toml
+    \b
+        cutpipe calibrate sample_data/calibration/calibration_seed7.mcap --out out/store \\
+            --config sample_data/cutpipe.toml
     """
     from cutpipe.calibrate.run import run_calibrate
     from cutpipe.calibrate.summary import summarize
     from cutpipe.core.artifacts import Store
-    from cutpipe.core.config import load_config
 
     if only is not None and only not in ("hand-eye", "gravity"):
         raise CalibrationError(f"--only must be hand-eye or gravity, got {only!r}")
-    cfg = load_config(config)
+    cfg = load_checked_config(config)
     with progress_bar(quiet) as progress:
         art, skipped = run_calibrate(Store(out), recording, cfg, only, progress)
     report = art.report

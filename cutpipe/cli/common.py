@@ -7,7 +7,7 @@ import sys
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Annotated, Any
+from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
 from rich.console import Console
@@ -15,7 +15,18 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, T
 
 from cutpipe.core.progress import Progress as StageProgress
 
-__all__ = ["ConfigOpt", "JsonOpt", "OutOpt", "emit", "progress_bar", "stderr"]
+if TYPE_CHECKING:
+    from cutpipe.core.config import Config
+
+__all__ = [
+    "ConfigOpt",
+    "JsonOpt",
+    "OutOpt",
+    "emit",
+    "load_checked_config",
+    "progress_bar",
+    "stderr",
+]
 
 stderr = Console(stderr=True)
 
@@ -37,6 +48,14 @@ ConfigOpt = Annotated[
     ),
 ]
 JsonOpt = Annotated[bool, typer.Option("--json", help="Print a JSON summary for scripts.")]
+
+
+def load_checked_config(path: Path | None) -> Config:
+    """Read ``--config`` and check every table of it before any stage runs."""
+    from cutpipe.config_check import check_config
+    from cutpipe.core.config import load_config
+
+    return check_config(load_config(path))
 
 
 @contextmanager
@@ -63,7 +82,11 @@ def progress_bar(quiet: bool = False) -> Iterator[StageProgress]:
             bar.advance(task[-1], n)
 
     with bar:
-        yield StageProgress(start=start, advance=advance)
+        try:
+            yield StageProgress(start=start, advance=advance)
+        except BaseException:
+            bar.live.transient = True  # the error line alone, not a half-drawn bar above it
+            raise
 
 
 def emit(summary: dict[str, Any], path: Path, as_json: bool, lines: list[str]) -> None:

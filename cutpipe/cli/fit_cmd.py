@@ -7,7 +7,7 @@ from typing import Annotated
 
 import typer
 
-from cutpipe.cli.common import ConfigOpt, JsonOpt, OutOpt, emit, progress_bar
+from cutpipe.cli.common import ConfigOpt, JsonOpt, OutOpt, emit, load_checked_config, progress_bar
 
 
 def fit(
@@ -42,14 +42,14 @@ def fit(
 
     Example:
 
-        cutpipe fit out/store/aligned_set-0123abcd --out out/store --latent-dim auto --components 10
+    \b
+        cutpipe fit out/store/aligned_set-* --out out/store --latent-dim auto --components 10
     """
     from cutpipe.core.artifacts import Store
-    from cutpipe.core.config import load_config
     from cutpipe.learn.run import run_fit
     from cutpipe.learn.summary import summarize
 
-    cfg = load_config(config)
+    cfg = load_checked_config(config)
     with progress_bar(quiet) as progress:
         art, skipped = run_fit(Store(out), aligned, cfg, latent_dim, components, progress)
     s = summarize(art)

@@ -7,7 +7,7 @@ from typing import Annotated
 
 import typer
 
-from cutpipe.cli.common import ConfigOpt, JsonOpt, OutOpt, emit, progress_bar
+from cutpipe.cli.common import ConfigOpt, JsonOpt, OutOpt, emit, load_checked_config, progress_bar
 
 
 def ingest(
@@ -26,13 +26,13 @@ def ingest(
 
     Example:
 
-        cutpipe ingest sample_data/calibration/calib.mcap --out store
+    \b
+        cutpipe ingest sample_data/calibration/calibration_seed7.mcap --out out/store
     """
     from cutpipe.core.artifacts import Store
-    from cutpipe.core.config import load_config
     from cutpipe.ingest.run import run_ingest
 
-    cfg = load_config(config)
+    cfg = load_checked_config(config)
     with progress_bar(quiet) as progress:
         art, skipped = run_ingest(Store(out), recording, cfg, progress)
     report = art.report

@@ -11,6 +11,7 @@ from typing import TYPE_CHECKING, Annotated, Any
 import typer
 
 from cutpipe.cli.common import JsonOpt
+from cutpipe.core.errors import ArtifactError
 
 if TYPE_CHECKING:
     from cutpipe.core.artifacts import Artifact
@@ -65,7 +66,12 @@ def _artifact_summary(path: Path) -> tuple[dict[str, Any], list[str]]:
 
     art = open_artifact(path)
     m = art.manifest
-    extra = _summarizer(art.kind)(art) if art.kind in SUMMARIES else {}
+    extra: dict[str, Any] = {}
+    if art.kind in SUMMARIES:
+        try:
+            extra = _summarizer(art.kind)(art)
+        except ArtifactError as err:  # another program's artifact: no figures, the rest stands
+            extra = {"figures": f"none ({err})"}
     return extra | {
         "kind": m["kind"],
         "path": str(art.path),
@@ -89,7 +95,8 @@ def inspect(
 
     Example:
 
-        cutpipe inspect store/recording-1a2b3c4d5e6f7a8b --json
+    \b
+        cutpipe inspect out/store/skill-* --json
     """
     is_artifact = (path / MANIFEST).is_file() or path.name == MANIFEST
     summary, figures = _artifact_summary(path) if is_artifact else (_recording_summary(path), [])

@@ -21,16 +21,17 @@ from cutpipe.cli import (
     synth,
     view_cmd,
 )
-from cutpipe.core.errors import CutpipeError
+from cutpipe.core.errors import CutpipeError, one_line
 
 app = typer.Typer(
     name="cutpipe",
     help=(
         "From sensorised-knife cutting demonstrations to robot skill files.\n\n"
-        "Example: cutpipe ingest sample_data/calibration/calib.mcap --out store"
+        "Example: cutpipe run sample_data/pipeline.toml --out out/store"
     ),
     no_args_is_help=True,
     pretty_exceptions_enable=False,
+    rich_markup_mode=None,
     add_completion=False,
 )
 app.command("ingest")(ingest_cmd.ingest)
@@ -69,7 +70,7 @@ def main() -> None:
     except CutpipeError as err:
         if os.environ.get("CUTPIPE_DEBUG") == "1":
             raise
-        typer.echo(f"error: {err}", err=True)
+        typer.echo(one_line(f"error: {err}"), err=True)
         sys.exit(1)
     except KeyboardInterrupt:
         typer.echo("error: interrupted", err=True)

@@ -19,10 +19,11 @@ def report(
 
     Example:
 
-        cutpipe report out/store/skill-0123abcd4567ef89 -o out/report && open out/report/index.html
+    \b
+        cutpipe report out/store/skill-* -o out/report   # then open out/report/index.html
     """
     from cutpipe.core.artifacts import open_artifact
-    from cutpipe.report import write_report
+    from cutpipe.report.page import write_report
 
     art = open_artifact(artifact)
     result = write_report(art, out)

@@ -31,6 +31,7 @@ def rollout(
 
     Example:
 
+    \b
         cutpipe rollout out/store/skill-0123abcd --tau 10 --goal 0.5 0.1 0.2 --out cut.parquet
     """
     import numpy as np

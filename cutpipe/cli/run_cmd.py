@@ -68,6 +68,7 @@ def run(
 
     Example:
 
+    \b
         cutpipe run sample_data/pipeline.toml --out out/store
     """
     from cutpipe.align.run import run_align

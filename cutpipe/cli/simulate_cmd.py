@@ -7,7 +7,7 @@ from typing import Annotated
 
 import typer
 
-from cutpipe.cli.common import ConfigOpt, JsonOpt, OutOpt, emit, progress_bar
+from cutpipe.cli.common import ConfigOpt, JsonOpt, OutOpt, emit, load_checked_config, progress_bar
 
 
 def simulate(
@@ -40,14 +40,14 @@ def simulate(
 
     Example:
 
-        cutpipe simulate out/store/skill-0123abcd --plate-offset -0.03:0.03:0.01 --out out/store
+    \b
+        cutpipe simulate out/store/skill-* --plate-offset -0.03:0.03:0.01 --out out/store
     """
     from cutpipe.core.artifacts import Store
-    from cutpipe.core.config import load_config
     from cutpipe.sim.run import run_simulate
     from cutpipe.sim.summary import summarize
 
-    cfg = load_config(config)
+    cfg = load_checked_config(config)
     with progress_bar(quiet) as progress:
         art, skipped = run_simulate(
             Store(out), skill, cfg, robot, plate_offset, controller, progress

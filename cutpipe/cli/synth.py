@@ -70,9 +70,10 @@ def calibration(
 
     Example:
 
+    \b
         cutpipe synth calibration --out sample_data --seed 7 --format mcap --poses 18
     """
-    from cutpipe.synth import CalibrationParams, generate_calibration
+    from cutpipe.synth.calibration import CalibrationParams, generate_calibration
 
     params = CalibrationParams(
         n_poses=poses, camera_rate_hz=camera_rate, scale=scale, jpeg_quality=jpeg_quality
@@ -100,9 +101,10 @@ def demos(
 
     Example:
 
+    \b
         cutpipe synth demos --out sample_data --seed 7 --format mcap --count 4
     """
-    from cutpipe.synth import DemoParams, generate_demos
+    from cutpipe.synth.demos import DemoParams, generate_demos
 
     params = DemoParams(camera_rate_hz=camera_rate, scale=scale, jpeg_quality=jpeg_quality)
     with progress_bar(quiet) as progress:

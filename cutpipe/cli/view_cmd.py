@@ -30,10 +30,11 @@ def view(
 
     Example:
 
-        cutpipe view out/store/skill-0123abcd4567ef89 -o skill.rrd && rerun skill.rrd
+    \b
+        cutpipe view out/store/skill-* -o out/skill.rrd   # then: rerun out/skill.rrd
     """
     from cutpipe.core.artifacts import open_artifact
-    from cutpipe.viz import write_rrd
+    from cutpipe.viz.view import write_rrd
 
     arts = [open_artifact(p) for p in artifacts]
     target = out or arts[0].path.with_suffix(".rrd")

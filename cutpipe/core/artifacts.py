@@ -21,6 +21,7 @@ import json
 import os
 import shutil
 import uuid
+import zipfile
 from collections.abc import Callable, Collection, Iterator, Mapping
 from dataclasses import dataclass, field
 from datetime import UTC, datetime
@@ -32,7 +33,7 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from cutpipe import __version__
-from cutpipe.core.errors import ArtifactError, SchemaVersionError
+from cutpipe.core.errors import ArtifactError, SchemaVersionError, library_reason
 from cutpipe.core.npz import npz_bytes
 from cutpipe.core.schemas import KINDS, READABLE_VERSIONS, KindSpec
 
@@ -152,7 +153,9 @@ class Artifact:
         try:
             table = pq.read_table(file)
         except (OSError, pa.ArrowException) as err:
-            raise ArtifactError(f"{file}: unreadable Parquet table ({err})") from err
+            raise ArtifactError(
+                f"{file}: unreadable Parquet table ({library_reason(err)})"
+            ) from err
         return conform_table(table, self.spec, name, str(file))
 
     def arrays(self, name: str) -> dict[str, np.ndarray]:
@@ -160,11 +163,18 @@ class Artifact:
         file = self.path / f"{name}.npz"
         if not file.is_file():
             raise ArtifactError(f"{self.path}: {self.kind} artifact has no arrays {name!r}")
+        if not zipfile.is_zipfile(file):
+            raise ArtifactError(
+                f"{file}: not an npz (a zip of .npy arrays); write it with numpy.savez"
+            )
         try:
             with np.load(file, allow_pickle=False) as npz:
                 arrays = {k: npz[k] for k in npz.files}
-        except (OSError, ValueError) as err:
-            raise ArtifactError(f"{file}: unreadable npz ({err})") from err
+        except (OSError, ValueError, zipfile.BadZipFile) as err:
+            reason = "object arrays" if "pickle" in str(err) else str(err).splitlines()[0][:80]
+            raise ArtifactError(
+                f"{file}: unreadable npz ({reason}); arrays must be numeric"
+            ) from err
         check_arrays(arrays, self.spec, name, str(file))
         return arrays
 
@@ -211,10 +221,37 @@ def conform_table(table: pa.Table, spec: KindSpec, name: str, where: str) -> pa.
     return pa.Table.from_arrays(cols, schema=tspec.arrow_schema())
 
 
+#: The manifest's optional entries and the JSON type each must have when present.
+_MANIFEST_TYPES: dict[str, tuple[type, str]] = {
+    "files": (dict, "an object of file name -> sha256"),
+    "tables": (dict, "an object of table name -> {rows, fields}"),
+    "npz": (dict, "an object of npz name -> arrays"),
+    "inputs": (dict, "an object of input name -> {path, content_hash}"),
+    "params": (dict, "an object"),
+    "report": (dict, "an object"),
+    "key": (str, "a string"),
+    "content_hash": (str, "a string"),
+    "created": (str, "a string"),
+    "cutpipe_version": (str, "a string"),
+}
+
+
 def _check_manifest(path: Path, manifest: Any) -> KindSpec:
     where = str(path / MANIFEST)
     if not isinstance(manifest, dict) or "kind" not in manifest:
         raise ArtifactError(f"{where}: not a cutpipe manifest (no 'kind')")
+    for key, (typ, what) in _MANIFEST_TYPES.items():
+        if key in manifest and not isinstance(manifest[key], typ):
+            got = type(manifest[key]).__name__
+            raise ArtifactError(f"{where}: '{key}' must be {what}, got a JSON {got}")
+    for key in ("files", "tables", "inputs", "npz"):
+        for name, entry in manifest.get(key, {}).items():
+            want = str if key == "files" else (list if key == "npz" else dict)
+            if not isinstance(entry, want):
+                raise ArtifactError(
+                    f"{where}: '{key}' entry {name!r} must be a JSON {want.__name__}, "
+                    f"got {type(entry).__name__}"
+                )
     spec = _spec(str(manifest["kind"]), where)
     version = manifest.get("schema_version")
     if not isinstance(version, int):
@@ -247,7 +284,7 @@ def open_artifact(path: Path, kind: str | Collection[str] | None = None) -> Arti
     try:
         manifest = json.loads(mfile.read_text())
     except (OSError, ValueError) as err:
-        raise ArtifactError(f"{mfile}: unreadable manifest ({err})") from err
+        raise ArtifactError(f"{mfile}: unreadable manifest ({library_reason(err)})") from err
     spec = _check_manifest(path, manifest)
     if kind is not None:
         kinds = {kind} if isinstance(kind, str) else set(kind)

@@ -7,8 +7,10 @@ stages this version does not have yet are kept as they are for those stages.
 
 from __future__ import annotations
 
+import difflib
+import math
 import tomllib
-from collections.abc import Mapping
+from collections.abc import Iterable, Iterator, Mapping
 from dataclasses import asdict, dataclass, field, fields, replace
 from pathlib import Path
 from typing import Any
@@ -16,9 +18,25 @@ from typing import Any
 import numpy as np
 
 from cutpipe.core.camera import MarkerSpec
-from cutpipe.core.errors import ConfigError
+from cutpipe.core.errors import ConfigError, library_reason
 
-__all__ = ["ROLES", "Config", "IngestParams", "TopicMap", "load_config"]
+__all__ = [
+    "MAX_SAMPLES",
+    "ROLES",
+    "Config",
+    "IngestParams",
+    "TopicMap",
+    "check_params",
+    "load_config",
+    "unknown_key",
+]
+
+#: The memory bound of the arrays a config value implies (samples x basis
+#: functions, bins): 2e7 float64, 160 MB; a stage that would allocate more
+#: refuses the value, naming the key, instead.
+MAX_SAMPLES = 20_000_000
+
+Bounds = Mapping[str, tuple[float | None, float | None, str]]
 
 #: Roles of a recording whose topic ingest looks for (docs/contract.md, Recordings).
 ROLES: tuple[str, ...] = ("wrench", "flange_pose", "joint_states", "cam1", "cam2")
@@ -90,6 +108,56 @@ class Config:
         return plain
 
 
+def _numbers(value: Any) -> Iterator[float]:
+    if isinstance(value, bool) or value is None or isinstance(value, str):
+        return
+    if isinstance(value, int | float):
+        yield float(value)
+    elif isinstance(value, tuple | list):
+        for v in value:
+            yield from _numbers(v)
+
+
+def check_params(params: Any, table: str, where: str, bounds: Bounds | None = None) -> None:
+    """Check every number of a stage's params dataclass: finite, and within ``bounds``.
+
+    Runs over the dataclass's fields, so a key added to a stage's params later is
+    checked for finiteness without more code; ``bounds`` maps a field to
+    ``(lowest, highest, why)`` (either end ``None``) for ranges a type cannot say,
+    such as the memory bound of a sample count.
+
+    Raises
+    ------
+    ConfigError
+        ``<where>: [table] key: ...``, naming the value and what is allowed.
+    """
+    for f in fields(params):
+        for x in _numbers(getattr(params, f.name)):
+            if not math.isfinite(x):
+                raise ConfigError(f"{where}: [{table}] {f.name}: expected a finite number, got {x}")
+            lo, hi, why = (bounds or {}).get(f.name, (None, None, ""))
+            if (lo is not None and x < lo) or (hi is not None and x > hi):
+                span = (
+                    f"{lo:g}..{hi:g}"
+                    if lo is not None and hi is not None
+                    else (f">= {lo:g}" if lo is not None else f"<= {hi:g}")
+                )
+                reason = f" ({why})" if why else ""
+                raise ConfigError(
+                    f"{where}: [{table}] {f.name}: expected {span}{reason}, got {x:g}"
+                )
+
+
+def unknown_key(key: str, known: Iterable[str]) -> str:
+    """``unknown key; did you mean 'x'?``, or the known keys when none is close."""
+    known = list(known)
+    close = difflib.get_close_matches(key, known, n=1, cutoff=0.6)
+    if close:
+        return f"unknown key; did you mean {close[0]!r}?"
+    listed = ", ".join(known)
+    return "unknown key; known keys: " + (listed if len(listed) <= 90 else listed[:87] + "...")
+
+
 def _jsonable(obj: Any) -> Any:
     if isinstance(obj, Mapping):
         return {str(k): _jsonable(v) for k, v in obj.items()}
@@ -111,7 +179,7 @@ class _Checker:
             raise ConfigError(f"{self.source}: [{name}] must be a table")
         unknown = sorted(set(raw) - set(known))
         if unknown:
-            raise self.fail(name, unknown[0], f"unknown key; known keys: {', '.join(known)}")
+            raise self.fail(name, unknown[0], unknown_key(unknown[0], known))
         return raw
 
     def string(self, table: str, key: str, value: Any) -> str:
@@ -125,8 +193,9 @@ class _Checker:
         return value
 
     def positive(self, table: str, key: str, value: Any) -> float:
-        if isinstance(value, bool) or not isinstance(value, int | float) or not value > 0:
-            raise self.fail(table, key, f"expected a positive number, got {value!r}")
+        ok = not isinstance(value, bool) and isinstance(value, int | float)
+        if not ok or not value > 0 or not math.isfinite(value):
+            raise self.fail(table, key, f"expected a finite positive number, got {value!r}")
         return float(value)
 
 
@@ -211,6 +280,12 @@ def config_from_dict(doc: Mapping[str, Any], source: str = "config") -> Config:
     unknown = sorted(set(doc) - set(known))
     if unknown:
         raise ConfigError(f"{source}: unknown table [{unknown[0]}]; known: {', '.join(known)}")
+    for name, value in doc.items():
+        if not isinstance(value, dict):
+            raise ConfigError(
+                f"{source}: [{name}] must be a table of keys, got {value!r} "
+                f"(write [{name}] on its own line, then key = value lines)"
+            )
     stages = {name: dict(doc[name]) for name in STAGE_TABLES if name in doc}
     return Config(
         marker=_marker(c, doc),
@@ -233,7 +308,12 @@ def load_config(path: Path | None) -> Config:
     except FileNotFoundError:
         raise ConfigError(f"{path}: config file not found") from None
     except tomllib.TOMLDecodeError as err:
-        raise ConfigError(f"{path}: not valid TOML ({err})") from err
+        raise ConfigError(f"{path}: not valid TOML ({library_reason(err)})") from err
+    except UnicodeDecodeError as err:
+        raise ConfigError(
+            f"{path}: not UTF-8 text (byte {err.object[err.start]:#04x} at offset {err.start}); "
+            "save the config as UTF-8"
+        ) from None
     except OSError as err:
         raise ConfigError(f"{path}: cannot read config ({err.strerror})") from err
     return config_from_dict(doc, str(path))

@@ -21,7 +21,7 @@ from pathlib import Path
 
 from rosbags.highlevel import AnyReader
 
-from cutpipe.core.errors import IngestError
+from cutpipe.core.errors import IngestError, library_reason
 from cutpipe.ingest.mcap_recording import McapRecording
 from cutpipe.ingest.recording import (
     Encoding,
@@ -89,7 +89,13 @@ class _RosbagsRecording(Recording):
             self._reader = AnyReader([path], default_typestore=default)
             self._reader.open()
         except Exception as err:  # AnyReaderError, ReaderError, sqlite3, yaml, zstd, ...
-            raise IngestError(f"{self.name}: not a readable {self._kind} ({err})") from err
+            why = library_reason(err)
+            if why.startswith("YAML: ") and path.is_dir():
+                raise IngestError(
+                    f"{path / 'metadata.yaml'}: not valid YAML ({why[6:]}); "
+                    "rewrite it with ros2 bag reindex"
+                ) from err
+            raise IngestError(f"{self.name}: not a readable {self._kind} ({why})") from err
         for topic, info in self._reader.topics.items():
             if info.msgtype is None:
                 self._refused[topic] = "connections of different message types"
@@ -110,4 +116,6 @@ class _RosbagsRecording(Recording):
             for conn, log_time, raw in self._reader.messages(connections=conns):
                 yield conn.topic, log_time, raw
         except Exception as err:  # rosbags, sqlite3, zstd, lz4, bz2, struct errors
-            raise IngestError(f"{self.name}: truncated or corrupt {self._kind} ({err})") from err
+            raise IngestError(
+                f"{self.name}: truncated or corrupt {self._kind} ({library_reason(err)})"
+            ) from err

@@ -2,6 +2,10 @@
 
 from __future__ import annotations
 
+import os
+from collections.abc import Iterator
+from contextlib import contextmanager
+
 import cv2
 import numpy as np
 from numpy.typing import NDArray
@@ -16,6 +20,29 @@ COMPRESSED_FORMATS: tuple[str, ...] = ("jpeg", "png")
 #: ``Image.encoding`` values, with their channel count.
 RAW_ENCODINGS: dict[str, int] = {"mono8": 1, "bgr8": 3, "rgb8": 3}
 SUPPORTED_FORMATS: tuple[str, ...] = COMPRESSED_FORMATS + tuple(RAW_ENCODINGS)
+
+
+@contextmanager
+def _quiet_stderr_fd() -> Iterator[None]:
+    """Send file descriptor 2 to /dev/null for the duration (C libraries' warnings).
+
+    libjpeg reports a corrupt or truncated image on stderr before OpenCV returns
+    None; cutpipe counts such frames (``undecodable``) and says so in one line,
+    so the C library's own lines would only precede the summary as noise.
+    """
+    try:
+        saved = os.dup(2)
+    except OSError:  # no stderr at all
+        yield
+        return
+    null = os.open(os.devnull, os.O_WRONLY)
+    try:
+        os.dup2(null, 2)
+        yield
+    finally:
+        os.dup2(saved, 2)
+        os.close(saved)
+        os.close(null)
 
 
 def _normalise(fmt: str) -> str:
@@ -57,7 +84,8 @@ def decode_gray(job: ImageJob) -> NDArray[np.uint8] | None:
         buf = np.frombuffer(job.data, dtype=np.uint8)
         if buf.size == 0:
             return None
-        img = cv2.imdecode(buf, cv2.IMREAD_GRAYSCALE)
+        with _quiet_stderr_fd():  # libjpeg prints "Corrupt JPEG data: ..." from C
+            img = cv2.imdecode(buf, cv2.IMREAD_GRAYSCALE)
         return None if img is None else np.asarray(img, dtype=np.uint8)
     if fmt in RAW_ENCODINGS:
         return _decode_raw(job, RAW_ENCODINGS[fmt], fmt)

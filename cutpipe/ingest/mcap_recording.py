@@ -22,7 +22,7 @@ from mcap.summary import Summary
 from rosbags.typesys import Stores, get_types_from_idl, get_types_from_msg, get_typestore
 from rosbags.typesys.store import Typestore
 
-from cutpipe.core.errors import IngestError
+from cutpipe.core.errors import IngestError, library_reason
 from cutpipe.ingest.recording import Encoding, Raw, Recording, TopicInfo, normalize_msgtype
 
 __all__ = ["McapRecording"]
@@ -50,7 +50,8 @@ class McapRecording(Recording):
             raise IngestError(f"{self.name}: not an MCAP file (invalid magic bytes)") from err
         except Exception as err:  # EndOfFile, RecordLengthLimitExceeded, struct.error, zstd, ...
             self._file.close()
-            msg = f"{self.name}: truncated or corrupt MCAP, no readable footer/summary ({err!r})"
+            why = library_reason(err)
+            msg = f"{self.name}: truncated or corrupt MCAP, no readable footer/summary ({why})"
             raise IngestError(msg) from err
         self._summary = summary
         self._describe(summary, counts)
@@ -115,9 +116,9 @@ class McapRecording(Recording):
             else:
                 store.register(get_types_from_msg(text, msgtype))
         except Exception as err:  # TypesysError, UnicodeDecodeError
-            msg = (
-                f"{topic} in {self.name}: unreadable {schema.encoding} schema of {msgtype} ({err})"
-            )
+            why = library_reason(err)
+            msg = f"{topic} in {self.name}: unreadable {schema.encoding} schema of {msgtype} "
+            msg += f"({why})"
             raise IngestError(msg) from err
         return store
 
@@ -136,7 +137,9 @@ class McapRecording(Recording):
                 ):
                     yield channel.topic, message.log_time, message.data
         except Exception as err:  # EndOfFile, CRCValidationError, zstd, lz4, ...
-            raise IngestError(f"{self.name}: truncated or corrupt MCAP ({err!r})") from err
+            raise IngestError(
+                f"{self.name}: truncated or corrupt MCAP ({library_reason(err)})"
+            ) from err
 
     def _iter_indexed(self, wanted: dict[int, str]) -> Iterator[tuple[str, int, Raw]]:
         """Log-time order without a per-message heap.

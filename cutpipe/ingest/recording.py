@@ -17,7 +17,7 @@ from typing import Literal, Self
 from rosbags.typesys import Stores, get_typestore
 from rosbags.typesys.store import Typestore
 
-from cutpipe.core.errors import IngestError
+from cutpipe.core.errors import IngestError, library_reason
 
 __all__ = ["Encoding", "Raw", "Recording", "TopicInfo", "default_typestore", "normalize_msgtype"]
 
@@ -124,5 +124,7 @@ class Recording:
                 return store.deserialize_ros1(raw, info.msgtype)
             return store.deserialize_cdr(raw, info.msgtype)
         except Exception as err:  # rosbags raises SerdeError, KeyError, struct.error, ...
-            msg = f"{topic} in {self.name}: cannot deserialize {info.msgtype} ({err!r})"
+            msg = (
+                f"{topic} in {self.name}: cannot deserialize {info.msgtype} ({library_reason(err)})"
+            )
             raise IngestError(msg) from err

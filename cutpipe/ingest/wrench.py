@@ -24,7 +24,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from cutpipe.core.errors import IngestError
+from cutpipe.core.errors import IngestError, library_reason
 from cutpipe.ingest.containers import Raw, default_typestore
 
 __all__ = ["WRENCH_COLUMNS", "WrenchColumns", "decode_wrench", "stamp_ns"]
@@ -161,7 +161,7 @@ def decode_wrench(raws: Sequence[Raw], encoding: str, *, topic: str, path: str) 
             else:
                 msg = store.deserialize_cdr(raws[i], _WRENCH)
         except Exception as err:  # rosbags SerdeError, struct.error, UnicodeDecodeError
-            msg_ = f"{topic} in {path}: message {i} is not a {_WRENCH} ({err!r})"
+            msg_ = f"{topic} in {path}: message {i} is not a {_WRENCH} ({library_reason(err)})"
             raise IngestError(msg_) from err
         f, t = msg.wrench.force, msg.wrench.torque
         t_ns[i] = stamp_ns(msg)

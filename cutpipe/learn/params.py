@@ -18,7 +18,7 @@ from collections.abc import Mapping
 from dataclasses import asdict, dataclass, fields, replace
 from typing import Any
 
-from cutpipe.core.config import Config
+from cutpipe.core.config import Config, check_params, unknown_key
 from cutpipe.core.errors import ConfigError
 
 __all__ = ["FitParams", "fit_params"]
@@ -92,6 +92,18 @@ class FitParams:
 _FLAT = tuple(f.name for f in fields(FitParams) if not f.name.startswith("admittance_"))
 _INTS = ("bic_min", "bic_max", "random_state", "n_basis")
 
+#: Ranges a type cannot say (see :func:`cutpipe.core.config.check_params`): the
+#: reference has duration / ref_dt_s samples and the DMP a samples x n_basis
+#: design matrix, both within :data:`cutpipe.core.config.MAX_SAMPLES`.
+BOUNDS = {
+    "ref_dt_s": (1e-4, 1.0, "a memory bound: at most 10^4 reference samples per second"),
+    "n_basis": (2, 10_000, "a memory bound"),
+    "bic_max": (1, 200, "GMMs fitted"),
+    "components": (1, 200, "GMM components"),
+    "latent_dim": (1, 12, "at most the 12 features"),
+    "random_state": (0, 2**32 - 1, "a numpy seed"),
+}
+
 
 def _fail(where: str, key: str, msg: str) -> ConfigError:
     return ConfigError(f"{where}: [fit] {key}: {msg}")
@@ -141,11 +153,10 @@ def fit_params(
                 raise _fail(where, key, "expected a table [fit.admittance]")
             for k, v in value.items():
                 if k not in ("M", "K", "Gamma"):
-                    raise _fail(where, f"admittance.{k}", "unknown key; known keys: M, K, Gamma")
+                    raise _fail(where, f"admittance.{k}", unknown_key(k, ("M", "K", "Gamma")))
                 values[f"admittance_{k}"] = _six(where, f"admittance.{k}", v)
         elif key not in _FLAT:
-            known = ", ".join((*_FLAT, "admittance"))
-            raise _fail(where, key, f"unknown key; known keys: {known}")
+            raise _fail(where, key, unknown_key(key, (*_FLAT, "admittance")))
         elif key == "latent_dim":
             values[key] = _choice(where, key, value, "auto")
         elif key == "components":
@@ -157,6 +168,7 @@ def fit_params(
         else:
             values[key] = _number(where, key, value)
     params = FitParams(**values)
+    check_params(params, "fit", where, BOUNDS)
     if params.n_basis < 2 or params.bic_min < 1 or params.bic_max < params.bic_min:
         raise _fail(where, "n_basis/bic_min/bic_max", "need n_basis >= 2, 1 <= bic_min <= bic_max")
     if latent_dim is not None:

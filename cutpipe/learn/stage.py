@@ -10,6 +10,8 @@ from typing import Any
 import numpy as np
 
 from cutpipe.core.artifacts import Artifact, ArtifactData
+from cutpipe.core.config import MAX_SAMPLES
+from cutpipe.core.errors import ConfigError
 from cutpipe.core.frames import quat_angle
 from cutpipe.learn.demos import demo_set_from_table
 from cutpipe.learn.dmp import PhaseDMP, phase
@@ -71,6 +73,12 @@ def fit(aligned: Artifact, params: FitParams) -> ArtifactData:
 
     tc = demos.t_common
     n = max(3, int(round((tc[-1] - tc[0]) / params.ref_dt_s)) + 1)
+    if n * params.n_basis > MAX_SAMPLES:
+        fine = (tc[-1] - tc[0]) * params.n_basis / MAX_SAMPLES
+        raise ConfigError(
+            f"{where}: [fit] ref_dt_s = {params.ref_dt_s:g} gives {n} reference samples x "
+            f"{params.n_basis} basis functions (more than {MAX_SAMPLES:.0e}); use >= {fine:.2g}"
+        )
     t_ref = np.linspace(tc[0], tc[-1], n)
     x_ref, q_ref, f_ref = model.reference(t_ref)
     dmp = PhaseDMP(params.n_basis, params.stiffness, params.damping, params.width_factor).fit(

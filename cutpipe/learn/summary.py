@@ -36,6 +36,11 @@ def summarize(art: Artifact) -> dict[str, Any]:
     if art.kind != "skill":
         raise ArtifactError(f"{art.path}: expected a skill artifact, got {art.kind}")
     report = art.report
+    if not isinstance(report, dict) or not {"quality", "dmp", "quality_1d"} <= set(report):
+        raise ArtifactError(
+            f"{art.path / 'manifest.json'}: its report has no quality figures "
+            "(a skill of another program?); refit it with cutpipe fit for them"
+        )
     q, dmp = report["quality"], report["dmp"]
     out: dict[str, Any] = {k: q[k] for k in ("latent_dim", *QUALITY_SCALARS, "n_components")}
     out.update(

@@ -5,18 +5,27 @@ pseudo-inverse and drift compensation, joint admittance (IVAC) or position
 control, against a block on a rigid plate whose height is offset per run.
 """
 
-from cutpipe.sim.errors import SimulationError
-from cutpipe.sim.params import SimParams, parse_offsets, sim_params
-from cutpipe.sim.run import run_simulate
-from cutpipe.sim.stage import simulate
-from cutpipe.sim.summary import summarize
+from __future__ import annotations
 
-__all__ = [
-    "SimParams",
-    "SimulationError",
-    "parse_offsets",
-    "run_simulate",
-    "sim_params",
-    "simulate",
-    "summarize",
-]
+import importlib
+from typing import Any
+
+#: Where each name lives; imported on first use (PEP 562), so that a light
+#: module of the package does not load the whole stage.
+_HOMES = {
+    "SimulationError": "cutpipe.sim.errors",
+    "SimParams": "cutpipe.sim.params",
+    "parse_offsets": "cutpipe.sim.params",
+    "sim_params": "cutpipe.sim.params",
+    "run_simulate": "cutpipe.sim.run",
+    "simulate": "cutpipe.sim.stage",
+    "summarize": "cutpipe.sim.summary",
+}
+
+__all__ = sorted(_HOMES)
+
+
+def __getattr__(name: str) -> Any:
+    if name not in _HOMES:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    return getattr(importlib.import_module(_HOMES[name]), name)

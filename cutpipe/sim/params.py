@@ -21,7 +21,7 @@ from typing import Any
 
 import numpy as np
 
-from cutpipe.core.config import Config
+from cutpipe.core.config import Config, check_params, unknown_key
 from cutpipe.core.errors import ConfigError
 from cutpipe.robots import ROBOTS
 
@@ -123,6 +123,14 @@ def _lists(obj: Any) -> Any:
     return obj
 
 
+#: Ranges a type cannot say (see :func:`cutpipe.core.config.check_params`).
+BOUNDS = {
+    "kerf_bin_m": (1e-6, 0.01, "a memory bound: kerf bins along the block"),
+    "tissue_size_m": (None, 10.0, "m"),
+    "mu": (None, 100.0, "a friction coefficient"),
+    "plate_mu": (None, 100.0, "a friction coefficient"),
+}
+
 _KEYS = tuple(f.name for f in fields(SimParams) if f.name not in ("controllers", "plate_offsets_m"))
 
 
@@ -207,9 +215,10 @@ def sim_params(
     values: dict[str, Any] = {}
     for key, v in raw.items():
         if key not in _KEYS:
-            raise _fail(where, key, f"unknown key; known keys: {', '.join(_KEYS)}")
+            raise _fail(where, key, unknown_key(key, _KEYS))
         values[key] = _value(where, key, v)
     params = SimParams(**values)
+    check_params(params, "simulate", where, BOUNDS)
     if robot is not None:
         if robot not in ROBOTS:
             raise ConfigError(f"--robot: unknown robot {robot!r}; shipped: {', '.join(ROBOTS)}")

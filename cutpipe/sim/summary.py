@@ -58,6 +58,11 @@ def summarize(art: Artifact) -> dict[str, Any]:
     if art.kind != "simulation":
         raise ArtifactError(f"{art.path}: expected a simulation artifact, got {art.kind}")
     rep = art.report
+    if not isinstance(rep, dict) or not isinstance(rep.get("runs"), list):
+        raise ArtifactError(
+            f"{art.path / 'manifest.json'}: its report has no runs "
+            "(a simulation of another program?); rerun cutpipe simulate for them"
+        )
     runs = rep["runs"]
     ctrls = list(dict.fromkeys(r["controller"] for r in runs))
     offsets = sorted({float(r["offset_m"]) for r in runs})

@@ -10,25 +10,33 @@ beside it (``<stem>.truth.json`` and ``<stem>.truth.npz``, see
 files.
 """
 
-from cutpipe.synth.calibration import CalibrationParams, generate_calibration
-from cutpipe.synth.demos import DemoParams, generate_demos
-from cutpipe.synth.scene import Scene, SceneParams, make_scene
-from cutpipe.synth.session import Progress
-from cutpipe.synth.truth import truth_paths
-from cutpipe.synth.writers import FORMATS, Stream, recording_path, write_recording
+from __future__ import annotations
 
-__all__ = [
-    "FORMATS",
-    "CalibrationParams",
-    "DemoParams",
-    "Progress",
-    "Scene",
-    "SceneParams",
-    "Stream",
-    "generate_calibration",
-    "generate_demos",
-    "make_scene",
-    "recording_path",
-    "truth_paths",
-    "write_recording",
-]
+import importlib
+from typing import Any
+
+#: Where each name lives; imported on first use (PEP 562), so that a light
+#: module of the package does not load the whole stage.
+_HOMES = {
+    "CalibrationParams": "cutpipe.synth.calibration",
+    "generate_calibration": "cutpipe.synth.calibration",
+    "DemoParams": "cutpipe.synth.demos",
+    "generate_demos": "cutpipe.synth.demos",
+    "Scene": "cutpipe.synth.scene",
+    "SceneParams": "cutpipe.synth.scene",
+    "make_scene": "cutpipe.synth.scene",
+    "Progress": "cutpipe.synth.session",
+    "truth_paths": "cutpipe.synth.truth",
+    "FORMATS": "cutpipe.synth.writers",
+    "Stream": "cutpipe.synth.writers",
+    "recording_path": "cutpipe.synth.writers",
+    "write_recording": "cutpipe.synth.writers",
+}
+
+__all__ = sorted(_HOMES)
+
+
+def __getattr__(name: str) -> Any:
+    if name not in _HOMES:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    return getattr(importlib.import_module(_HOMES[name]), name)

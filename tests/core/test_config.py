@@ -46,7 +46,7 @@ def test_flange_sensor_is_required_for_ft():
     ("text", "match"),
     [
         ("[marker]\nsze_m = 0.06\n", r"\[marker\] sze_m: unknown key"),
-        ("[marker]\nsize_m = -1\n", r"\[marker\] size_m: expected a positive number"),
+        ("[marker]\nsize_m = -1\n", r"\[marker\] size_m: expected a finite positive number"),
         ('[marker]\ndictionary = "DICT_9X9"\n', r"\[marker\] dictionary: 'DICT_9X9' is not"),
         ("[topics]\nwrench = 3\n", r"\[topics\] wrench: expected a non-empty string"),
         ('[topics]\nwrench = "ft"\n', r"\[topics\] wrench: topic names start with '/'"),

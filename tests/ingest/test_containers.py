@@ -277,5 +277,5 @@ def test_ros2_bag_with_corrupt_storage_is_refused(tmp_path: Path, fmt: str) -> N
 def test_ros2_bag_with_garbage_metadata_is_refused(tmp_path: Path) -> None:
     path = write(tmp_path, "bag2-sqlite3", [wrench(T0)])
     (path / "metadata.yaml").write_text("rosbag2_bagfile_information: [unclosed\n")
-    with pytest.raises(IngestError, match=r"demo_03: not a readable ROS 2 bag"):
+    with pytest.raises(IngestError, match=r"demo_03/metadata.yaml: not valid YAML \(.* line \d+"):
         open_recording(path)
