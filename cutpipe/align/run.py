@@ -10,7 +10,7 @@ import numpy as np
 
 from cutpipe.align.errors import AlignError
 from cutpipe.align.params import align_params
-from cutpipe.align.stage import align_demo, align_set, check_recording
+from cutpipe.align.stage import align_demo, align_set, check_calibration, check_recording
 from cutpipe.core.artifacts import MANIFEST, Artifact, InputRef, Store, open_artifact
 from cutpipe.core.config import Config
 from cutpipe.core.progress import Progress
@@ -65,6 +65,7 @@ def run_align(
     prog = progress or Progress()
     params = align_params(config)
     cal, cal_art = load_calibration(calibration)
+    check_calibration(cal, config, str(calibration))  # before any demo is ingested
     recordings = [_recording(store, Path(d), config, prog) for d in demos]
     frames = {}
     for rec in recordings:

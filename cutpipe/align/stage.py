@@ -37,6 +37,8 @@ WRENCH = ("fx", "fy", "fz", "tx", "ty", "tz")
 #: (normalised errors against the truth), used when ``corner_noise_px = 0``.
 SIGMA_PER_REPROJ = 1.1
 CAL_KEYS = ("T_marker_flange", "force_bias", "torque_bias", "mass_kg", "com_sensor_m")
+#: The calibration entries the gravity identification gives (it needs [tool] T_flange_sensor).
+GRAVITY_KEYS = ("force_bias", "torque_bias", "mass_kg", "com_sensor_m")
 
 
 def demo_name(recording: Artifact) -> str:
@@ -85,13 +87,22 @@ def check_recording(recording: Artifact, params: AlignParams) -> dict[str, Any]:
     }
 
 
-def _calibration(cal: Mapping[str, Any], config: Config) -> dict[str, Array]:
+def check_calibration(
+    cal: Mapping[str, Any], config: Config, where: str = "calibration"
+) -> dict[str, Array]:
+    """The arrays align needs; refuses a calibration that lacks a part, saying how to redo it."""
     missing = [k for k in CAL_KEYS if k not in cal]
     cams = [c for c in ("cam1", "cam2") if f"T_world_{c}" in cal]
     if missing or not cams:
+        if any(k in GRAVITY_KEYS for k in missing):
+            raise AlignError(
+                f"{where}: no gravity part (bias, mass): rerun cutpipe calibrate with --config "
+                "naming [tool] T_flange_sensor"
+            )
+        lacks = missing + ([] if cams else ["T_world_cam1/T_world_cam2"])
         raise AlignError(
-            "calibration lacks "
-            + ", ".join(missing + ([] if cams else ["T_world_cam1/T_world_cam2"]))
+            f"{where}: calibration lacks {', '.join(lacks)}: rerun cutpipe calibrate on a "
+            "session the cameras see"
         )
     out = {k: np.asarray(v, dtype=np.float64) for k, v in cal.items() if k != "mass_kg"}
     out["mass_kg"] = np.asarray(float(np.asarray(cal["mass_kg"])))
@@ -124,7 +135,7 @@ def align_demo(
     params : AlignParams
     """
     figures = check_recording(recording, params)
-    cal = _calibration(calibration, config)
+    cal = check_calibration(calibration, config)
     T_world_cam = {c: cal[f"T_world_{c}"] for c in ("cam1", "cam2") if f"T_world_{c}" in cal}
     streams = camera_streams(
         recording.table("marker_observations"),

@@ -43,9 +43,17 @@ ONLY = ("hand-eye", "gravity")
 
 
 def _check_inputs(
-    data: SessionData, config: Config, only: str | None, where: str, warnings: list[str]
+    data: SessionData,
+    config: Config,
+    only: str | None,
+    where: str,
+    warnings: list[str],
+    missing: dict[str, str],
 ) -> tuple[bool, bool]:
-    """Decide which parts run; refuse what cannot run although asked for."""
+    """Decide which parts run; refuse what cannot run although asked for.
+
+    ``missing`` gets, for every part left out, what is missing and what to add.
+    """
     if only is not None and only not in ONLY:
         raise CalibrationError(f"--only must be one of {', '.join(ONLY)}, got {only!r}")
     has_cams = bool(data.observations)
@@ -69,8 +77,15 @@ def _check_inputs(
         )
     if only is None and not has_cams:
         warnings.append("no camera topics: hand-eye skipped (T_world_cam*, T_marker_flange absent)")
+        missing["hand-eye"] = (
+            f"no camera topics ({config.topics.cam1_image}, {config.topics.cam2_image}): "
+            "record them, or set [topics] in --config"
+        )
     if only is None and not has_wrench:
         warnings.append("no F/T topic: gravity skipped (bias, mass, centre of mass absent)")
+        missing["gravity"] = (
+            f"no F/T topic ({config.topics.wrench}): record it, or set [topics] wrench in --config"
+        )
     if run_g and config.sensor_frame is not None:
         wrong = [f for f in data.wrench_frames if f != config.sensor_frame]
         if wrong:
@@ -83,6 +98,9 @@ def _check_inputs(
         if only == "gravity":
             config.flange_sensor()  # raises the ConfigError naming [tool] T_flange_sensor
         warnings.append("[tool] T_flange_sensor not in the config: gravity skipped")
+        missing["gravity"] = (
+            "no [tool] T_flange_sensor: add it (4x4, m) to a config and rerun with --config FILE"
+        )
         run_g = False
     return run_he, run_g
 
@@ -188,7 +206,8 @@ def calibrate(
             f"{where}: no flange pose ({config.topics.flange_pose}): a calibration session "
             "needs the robot's T_world_flange; record the flange pose topic"
         )
-    run_he, run_g = _check_inputs(data, config, only, where, warnings)
+    missing: dict[str, str] = {}
+    run_he, run_g = _check_inputs(data, config, only, where, warnings, missing)
     windows = find_static_windows(
         data.flange_t_ns,
         data.T_world_flange,
@@ -253,7 +272,7 @@ def calibrate(
     used = sum(table.column("used").to_pylist())
     report["parts"] = {"hand_eye": bool(run_he), "gravity": bool(run_g)}
     report["missing"] = {
-        part: (f"not asked (--only {only})" if only is not None else "see warnings")
+        part: (f"not asked (--only {only})" if only is not None else missing.get(part, "failed"))
         for part, ran in (("hand-eye", run_he), ("gravity", run_g))
         if not ran
     }

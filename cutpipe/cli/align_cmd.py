@@ -7,7 +7,15 @@ from typing import Annotated
 
 import typer
 
-from cutpipe.cli.common import ConfigOpt, JsonOpt, OutOpt, emit, load_checked_config, progress_bar
+from cutpipe.cli.common import (
+    ConfigOpt,
+    JsonOpt,
+    OutOpt,
+    PrintPathOpt,
+    emit,
+    load_checked_config,
+    progress_bar,
+)
 
 
 def align(
@@ -21,6 +29,7 @@ def align(
     out: OutOpt,
     config: ConfigOpt = None,
     as_json: JsonOpt = False,
+    print_path: PrintPathOpt = False,
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress bar.")] = False,
 ) -> None:
     """Fuse the tool pose, compensate the wrench and DTW-align the demos of one scenario.
@@ -53,4 +62,4 @@ def align(
         "demos": [{"path": str(a.path), "report": a.report} for a in demo_arts],
         "aligned_set": aligned.report,
     }
-    emit(summary, aligned.path, as_json, lines)
+    emit(summary, aligned.path, as_json, lines, print_path)

@@ -7,8 +7,19 @@ from typing import Annotated
 
 import typer
 
-from cutpipe.cli.common import ConfigOpt, JsonOpt, OutOpt, emit, load_checked_config, progress_bar
+from cutpipe.cli.common import (
+    ConfigOpt,
+    JsonOpt,
+    OutOpt,
+    PrintPathOpt,
+    emit,
+    load_checked_config,
+    progress_bar,
+)
 from cutpipe.core.errors import CalibrationError
+
+#: Exit status of a calibration that left a part out (the artifact is still written).
+PARTIAL_EXIT = 3
 
 
 def calibrate(
@@ -26,12 +37,17 @@ def calibrate(
         typer.Option("--only", help="Run one part only: hand-eye or gravity."),
     ] = None,
     as_json: JsonOpt = False,
+    print_path: PrintPathOpt = False,
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress bar.")] = False,
 ) -> None:
     """Calibrate the cameras, the marker and the F/T sensor from a calibration session.
 
     Eye-to-hand calibration of both cameras and the marker mount, and the
     sensor's bias and tool load (gravity identification).
+
+    Exit status 3: a partial calibration (a part left out for want of a topic
+    or of [tool] T_flange_sensor; the last line on stderr says what to add).
+    The artifact is written and its path printed; align needs every part.
 
     Example:
 
@@ -63,4 +79,9 @@ def calibrate(
         lines.append(f"  mass: {summary['mass_kg']:.4f} kg")
     lines += [f"  not calibrated: {p} ({why})" for p, why in report.get("missing", {}).items()]
     lines += [f"  warning: {m}" for m in report.get("warnings", [])]
-    emit({"skipped": skipped, "report": report, **summary}, art.path, as_json, lines)
+    emit({"skipped": skipped, "report": report, **summary}, art.path, as_json, lines, print_path)
+    partial = {p: why for p, why in report.get("missing", {}).items() if only is None}
+    if partial:
+        what = "; ".join(f"{p}: {why}" for p, why in partial.items())
+        typer.echo(f"partial calibration, not calibrated: {what}", err=True)
+        raise typer.Exit(PARTIAL_EXIT)

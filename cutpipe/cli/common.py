@@ -48,6 +48,13 @@ ConfigOpt = Annotated[
     ),
 ]
 JsonOpt = Annotated[bool, typer.Option("--json", help="Print a JSON summary for scripts.")]
+PrintPathOpt = Annotated[
+    bool,
+    typer.Option(
+        "--print-path",
+        help="Print only the result's path, for scripts: x=$(cutpipe ... --print-path).",
+    ),
+]
 
 
 def load_checked_config(path: Path | None) -> Config:
@@ -89,8 +96,19 @@ def progress_bar(quiet: bool = False) -> Iterator[StageProgress]:
             raise
 
 
-def emit(summary: dict[str, Any], path: Path, as_json: bool, lines: list[str]) -> None:
-    """Print a command's result; the artifact path is always the last line of stdout."""
+def emit(
+    summary: dict[str, Any], path: Path, as_json: bool, lines: list[str], print_path: bool = False
+) -> None:
+    """Print a command's result; the artifact path is always the last line of stdout.
+
+    ``print_path``: the path alone (warnings still go to stderr).
+    """
+    if print_path:
+        for line in lines:
+            if line.lstrip().startswith("warning: "):
+                typer.echo(line.strip(), err=True)
+        typer.echo(str(path))
+        return
     if as_json:
         sys.stdout.write(json.dumps({**summary, "path": str(path)}, indent=2) + "\n")
         return

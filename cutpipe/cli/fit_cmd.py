@@ -7,7 +7,15 @@ from typing import Annotated
 
 import typer
 
-from cutpipe.cli.common import ConfigOpt, JsonOpt, OutOpt, emit, load_checked_config, progress_bar
+from cutpipe.cli.common import (
+    ConfigOpt,
+    JsonOpt,
+    OutOpt,
+    PrintPathOpt,
+    emit,
+    load_checked_config,
+    progress_bar,
+)
 
 
 def fit(
@@ -33,6 +41,7 @@ def fit(
         ),
     ] = None,
     as_json: JsonOpt = False,
+    print_path: PrintPathOpt = False,
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress bar.")] = False,
 ) -> None:
     """Learn a skill from the aligned demos of one scenario.
@@ -67,4 +76,4 @@ def fit(
         f"{s['rollout_rmse_m'] * 1e3:.4f} mm, goal error {s['goal_error_m'] * 1e3:.4f} mm",
     ]
     lines += [f"  warning: {w}" for w in s["warnings"]]
-    emit({"skipped": skipped, **s}, art.path, as_json, lines)
+    emit({"skipped": skipped, **s}, art.path, as_json, lines, print_path)

@@ -7,7 +7,15 @@ from typing import Annotated
 
 import typer
 
-from cutpipe.cli.common import ConfigOpt, JsonOpt, OutOpt, emit, load_checked_config, progress_bar
+from cutpipe.cli.common import (
+    ConfigOpt,
+    JsonOpt,
+    OutOpt,
+    PrintPathOpt,
+    emit,
+    load_checked_config,
+    progress_bar,
+)
 
 
 def ingest(
@@ -17,6 +25,7 @@ def ingest(
     out: OutOpt,
     config: ConfigOpt = None,
     as_json: JsonOpt = False,
+    print_path: PrintPathOpt = False,
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress bar.")] = False,
 ) -> None:
     """Read a recording (MCAP, ROS 1 bag, ROS 2 bag) into a `recording` artifact.
@@ -47,4 +56,4 @@ def ingest(
     if "wrench" in report:
         lines.append(f"  wrench: {report['wrench']['gaps']} gaps (dropped samples)")
     lines += [f"  warning: {w}" for w in report.get("warnings", [])]
-    emit({"skipped": skipped, "report": report}, art.path, as_json, lines)
+    emit({"skipped": skipped, "report": report}, art.path, as_json, lines, print_path)

@@ -7,13 +7,14 @@ from typing import Annotated
 
 import typer
 
-from cutpipe.cli.common import JsonOpt, emit
+from cutpipe.cli.common import JsonOpt, PrintPathOpt, emit
 
 
 def report(
     artifact: Annotated[Path, typer.Argument(help="An artifact folder (any kind).")],
     out: Annotated[Path, typer.Option("--out", "-o", help="The report folder (replaced).")],
     as_json: JsonOpt = False,
+    print_path: PrintPathOpt = False,
 ) -> None:
     """Draw an artifact's pictures (PNG) and one index.html; a skill gets a Table 1 summary.
 
@@ -35,4 +36,4 @@ def report(
         "pictures": [str(p) for p in result.pictures],
         "table": result.table,
     }
-    emit(summary, result.folder, as_json, lines)
+    emit(summary, result.folder, as_json, lines, print_path)

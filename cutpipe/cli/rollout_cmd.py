@@ -11,6 +11,9 @@ import typer
 
 from cutpipe.core.errors import CutpipeError
 
+#: How far a --goal may lie outside the demonstrated workspace before rollout warns, m.
+GOAL_MARGIN_M = 0.05
+
 COLUMNS = ("t", "x", "y", "z", "qw", "qx", "qy", "qz", "fx", "fy", "fz", "tx", "ty", "tz")
 
 
@@ -24,15 +27,25 @@ def rollout(
         tuple[float, float, float] | None,
         typer.Option("--goal", help="Goal position X Y Z in the world, m (default: learned)."),
     ] = None,
+    strict: Annotated[
+        bool,
+        typer.Option(
+            "--strict",
+            help=f"Refuse a --goal more than {GOAL_MARGIN_M} m outside the demonstrated workspace "
+            "(default: warn).",
+        ),
+    ] = False,
 ) -> None:
     """Roll a skill's DMP out into a Parquet table of pose and feed-forward wrench.
 
     Columns: t s; x y z m in W; qw qx qy qz; fx fy fz N, tx ty tz N*m in E.
+    A goal far from what the demos covered (the box of the skill's reference
+    positions, grown by 5 cm) is extrapolation: rollout warns, --strict refuses.
 
     Example:
 
     \b
-        cutpipe rollout out/store/skill-0123abcd --tau 10 --goal 0.5 0.1 0.2 --out cut.parquet
+        cutpipe rollout out/store/skill-* --tau 8 --goal 0.57 -0.04 0.30 --out out/rollout.parquet
     """
     import numpy as np
     import pyarrow as pa
@@ -43,7 +56,19 @@ def rollout(
 
     if tau is not None and not tau > 0:
         raise CutpipeError(f"--tau: expected a positive duration in s, got {tau}")
+    if goal is not None and not all(np.isfinite(goal)):
+        raise CutpipeError(f"--goal: expected three finite coordinates in m, got {goal}")
     sk = load_skill(open_artifact(skill, "skill"))
+    if goal is not None and (gap := sk.goal_outside_m(np.array(goal), GOAL_MARGIN_M)) > 0:
+        lo, hi = sk.ref_x.min(axis=0), sk.ref_x.max(axis=0)  # type: ignore[union-attr]
+        box = ", ".join(f"{a} {lo[i]:.3f}..{hi[i]:.3f}" for i, a in enumerate("xyz"))
+        msg = (
+            f"--goal {' '.join(f'{g:g}' for g in goal)} lies {gap:.3f} m beyond the demonstrated "
+            f"workspace ({box} m) + {GOAL_MARGIN_M} m"
+        )
+        if strict:
+            raise CutpipeError(msg + "; choose a goal inside it")
+        typer.echo(f"warning: {msg}; the rollout extrapolates", err=True)
     r = sk.rollout(tau=tau, x_goal=None if goal is None else np.array(goal, dtype=np.float64))
     data = np.column_stack([r.t, r.x_world, r.quat_wxyz, r.wrench])
     table = pa.table({c: data[:, j] for j, c in enumerate(COLUMNS)})

@@ -7,7 +7,15 @@ from typing import Annotated
 
 import typer
 
-from cutpipe.cli.common import ConfigOpt, JsonOpt, OutOpt, emit, load_checked_config, progress_bar
+from cutpipe.cli.common import (
+    ConfigOpt,
+    JsonOpt,
+    OutOpt,
+    PrintPathOpt,
+    emit,
+    load_checked_config,
+    progress_bar,
+)
 
 
 def simulate(
@@ -29,6 +37,7 @@ def simulate(
         typer.Option("--controller", help="ivac, position (the baseline) or both (default)."),
     ] = None,
     as_json: JsonOpt = False,
+    print_path: PrintPathOpt = False,
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress bar.")] = False,
 ) -> None:
     """Check a skill in simulation before it touches a robot.
@@ -72,4 +81,4 @@ def simulate(
         if g is not None:
             lines.append(f"  {c}: peak force grows {g:.0f} N/m of plate offset (offsets >= 0)")
     lines += [f"  warning: {w}" for w in s["warnings"]]
-    emit({"skipped": skipped, **s}, art.path, as_json, lines)
+    emit({"skipped": skipped, **s}, art.path, as_json, lines, print_path)

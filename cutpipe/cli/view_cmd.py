@@ -10,7 +10,7 @@ from typing import Annotated
 
 import typer
 
-from cutpipe.cli.common import JsonOpt, emit
+from cutpipe.cli.common import JsonOpt, PrintPathOpt, emit
 
 
 def view(
@@ -25,6 +25,7 @@ def view(
         bool, typer.Option("--spawn", help="Open the file in the rerun viewer afterwards.")
     ] = False,
     as_json: JsonOpt = False,
+    print_path: PrintPathOpt = False,
 ) -> None:
     """Write a rerun recording of artifacts, one blueprint tab per artifact.
 
@@ -50,4 +51,4 @@ def view(
     }
     lines = [f"{a.kind:12} {a.path}" for a in arts]
     lines.append(f"wrote {result.bytes / 1e6:.2f} MB; open it with: rerun {result.path}")
-    emit(summary, result.path, as_json, lines)
+    emit(summary, result.path, as_json, lines, print_path)

@@ -23,6 +23,8 @@ __all__ = [
 
 #: A bytes repr of more than 32 characters (libraries put raw buffers in messages).
 _BYTES = re.compile(r"b'(?:[^'\\]|\\.){32,}'" + "|" + r'b"(?:[^"\\]|\\.){32,}"')
+#: An absolute path of four or more parts.
+_LONG_PATH = re.compile(r"(?<![\w.])/(?:[\w.@+-]+/){3,}[\w.@+-]+")
 #: rosbags' parse error: "Could not parse:\n'<definition>'\n<offset>\n<rest>".
 _ROSBAGS_PARSE = re.compile(r"Could not parse:\n'.*'\n(\d+)\n(.*)", re.S)
 
@@ -65,6 +67,10 @@ def one_line(message: str, limit: int = 200) -> str:
     text = _BYTES.sub(_short_bytes, message)
     text = "; ".join(s.strip() for s in text.splitlines() if s.strip())
     text = re.sub(r"\s+", " ", text)
+    if len(text) <= limit:
+        return text
+    # long absolute paths keep their last two parts (the store and the artifact, say)
+    text = _LONG_PATH.sub(lambda m: ".../" + "/".join(m.group(0).split("/")[-2:]), text)
     if len(text) <= limit:
         return text
     tail = max(limit // 3, 1)

@@ -92,6 +92,19 @@ class Skill:
     dmp: PhaseDMP
     ref_s: Array
     ref_wrench: Array
+    ref_x: Array | None = None
+
+    def goal_outside_m(self, x_goal: Array, margin_m: float) -> float:
+        """How far ``x_goal`` lies outside the demonstrated workspace grown by ``margin_m``, m.
+
+        The workspace is the axis-aligned box of the skill's reference positions
+        (the demos' mean motion) in W; 0 when the goal is inside the grown box.
+        """
+        if self.ref_x is None or not len(self.ref_x):
+            return 0.0
+        lo, hi = self.ref_x.min(axis=0) - margin_m, self.ref_x.max(axis=0) + margin_m
+        gap = np.maximum(lo - x_goal, 0.0) + np.maximum(x_goal - hi, 0.0)
+        return float(np.linalg.norm(gap))
 
     def feedforward(self, s: Array) -> Array:
         """F_ref at phases ``s`` (linear in s), shape (n, 6), N and N·m."""
@@ -124,4 +137,4 @@ def load_skill(art: Artifact) -> Skill:
     dmp.q0_, dmp.q_goal_ = a["q0_wxyz"], a["q_goal_wxyz"]
     dmp.centers_, dmp.widths_ = a["dmp_centers"], a["dmp_widths"]
     dmp.weights_pos_, dmp.weights_rot_ = a["dmp_weights_pos"], a["dmp_weights_rot"]
-    return Skill(dmp, a["ref_s"], a["ref_wrench"])
+    return Skill(dmp, a["ref_s"], a["ref_wrench"], a.get("ref_x"))
