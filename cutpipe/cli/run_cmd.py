@@ -29,12 +29,18 @@ def _make_escape(p: Path | str) -> str:
 
 
 def write_stamp(stamp: Path, pipe: Pipeline, rows: list[dict[str, Any]]) -> None:
-    """Touch ``stamp`` and write ``stamp.d``: a make rule naming every input of the pipeline.
+    """Touch ``stamp`` and write ``stamp.d``: a make rule naming everything the run depends on.
 
-    Every input also gets an empty rule, so make does not stop when one is removed.
+    The pipeline's inputs (files, configs, recordings), the folders its demo
+    globs matched in (a new or removed demo changes the folder), and the
+    manifest of every artifact the run wrote or reused (a changed, removed or
+    moved store). Every dependency also gets an empty rule, so that a missing
+    one makes make rerun the pipeline instead of stopping.
     """
     stamp.parent.mkdir(parents=True, exist_ok=True)
-    deps = [_make_escape(p) for p in pipe.inputs()]
+    folders = [d.parent for sc in pipe.scenarios for d in sc.demos]
+    manifests = [Path(r["artifact"]) / "manifest.json" for r in rows]
+    deps = [_make_escape(p) for p in dict.fromkeys([*pipe.inputs(), *folders, *manifests])]
     text = f"{_make_escape(stamp)}: " + " \\\n  ".join(deps) + "\n\n"
     text += "".join(f"{d}:\n" for d in deps)
     dep = stamp.with_name(stamp.name + ".d")
