@@ -7,7 +7,15 @@ from typing import Annotated
 
 import typer
 
-from cutpipe.cli.common import ConfigOpt, JsonOpt, OutOpt, emit, progress_bar
+from cutpipe.cli.common import (
+    ConfigOpt,
+    JsonOpt,
+    OutOpt,
+    PrintPathOpt,
+    emit,
+    load_checked_config,
+    progress_bar,
+)
 
 
 def fit(
@@ -33,6 +41,7 @@ def fit(
         ),
     ] = None,
     as_json: JsonOpt = False,
+    print_path: PrintPathOpt = False,
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress bar.")] = False,
 ) -> None:
     """Learn a skill from the aligned demos of one scenario.
@@ -42,14 +51,14 @@ def fit(
 
     Example:
 
-        cutpipe fit out/store/aligned_set-0123abcd --out out/store --components paper
+    \b
+        cutpipe fit out/store/aligned_set-* --out out/store --components paper
     """
     from cutpipe.core.artifacts import Store
-    from cutpipe.core.config import load_config
     from cutpipe.learn.run import run_fit
     from cutpipe.learn.summary import summarize
 
-    cfg = load_config(config)
+    cfg = load_checked_config(config)
     with progress_bar(quiet) as progress:
         art, skipped = run_fit(Store(out), aligned, cfg, latent_dim, components, progress)
     s = summarize(art)
@@ -67,4 +76,4 @@ def fit(
         f"{s['rollout_rmse_m'] * 1e3:.4f} mm, goal error {s['goal_error_m'] * 1e3:.4f} mm",
     ]
     lines += [f"  warning: {w}" for w in s["warnings"]]
-    emit({"skipped": skipped, **s}, art.path, as_json, lines)
+    emit({"skipped": skipped, **s}, art.path, as_json, lines, print_path)

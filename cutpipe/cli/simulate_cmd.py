@@ -7,7 +7,15 @@ from typing import Annotated
 
 import typer
 
-from cutpipe.cli.common import ConfigOpt, JsonOpt, OutOpt, emit, progress_bar
+from cutpipe.cli.common import (
+    ConfigOpt,
+    JsonOpt,
+    OutOpt,
+    PrintPathOpt,
+    emit,
+    load_checked_config,
+    progress_bar,
+)
 
 
 def simulate(
@@ -29,6 +37,7 @@ def simulate(
         typer.Option("--controller", help="ivac, position (the baseline) or both (default)."),
     ] = None,
     as_json: JsonOpt = False,
+    print_path: PrintPathOpt = False,
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress bar.")] = False,
 ) -> None:
     """Check a skill in simulation before it touches a robot.
@@ -40,14 +49,14 @@ def simulate(
 
     Example:
 
-        cutpipe simulate out/store/skill-0123abcd --plate-offset -0.03:0.03:0.01 --out out/store
+    \b
+        cutpipe simulate out/store/skill-* --plate-offset -0.03:0.03:0.01 --out out/store
     """
     from cutpipe.core.artifacts import Store
-    from cutpipe.core.config import load_config
     from cutpipe.sim.run import run_simulate
     from cutpipe.sim.summary import summarize
 
-    cfg = load_config(config)
+    cfg = load_checked_config(config)
     with progress_bar(quiet) as progress:
         art, skipped = run_simulate(
             Store(out), skill, cfg, robot, plate_offset, controller, progress
@@ -72,4 +81,4 @@ def simulate(
         if g is not None:
             lines.append(f"  {c}: peak force grows {g:.0f} N/m of plate offset (offsets >= 0)")
     lines += [f"  warning: {w}" for w in s["warnings"]]
-    emit({"skipped": skipped, **s}, art.path, as_json, lines)
+    emit({"skipped": skipped, **s}, art.path, as_json, lines, print_path)

@@ -23,7 +23,7 @@ from mcap.summary import Summary
 from rosbags.typesys import Stores, get_types_from_idl, get_types_from_msg, get_typestore
 from rosbags.typesys.store import Typestore
 
-from cutpipe.core.errors import IngestError
+from cutpipe.core.errors import IngestError, library_reason
 from cutpipe.ingest.mcap_recover import recover
 from cutpipe.ingest.recording import Encoding, Raw, Recording, TopicInfo, normalize_msgtype
 
@@ -46,7 +46,8 @@ class McapRecording(Recording):
             raise
         except Exception as err:  # EndOfFile, RecordLengthLimitExceeded, struct.error, zstd, ...
             self._file.close()
-            msg = f"{self.name}: truncated or corrupt MCAP, no readable footer/summary ({err!r})"
+            why = library_reason(err)
+            msg = f"{self.name}: truncated or corrupt MCAP, no readable footer/summary ({why})"
             raise IngestError(msg) from err
         self._summary = summary
         self._describe(summary, counts)
@@ -139,9 +140,9 @@ class McapRecording(Recording):
             else:
                 store.register(get_types_from_msg(text, msgtype))
         except Exception as err:  # TypesysError, UnicodeDecodeError
-            msg = (
-                f"{topic} in {self.name}: unreadable {schema.encoding} schema of {msgtype} ({err})"
-            )
+            why = library_reason(err)
+            msg = f"{topic} in {self.name}: unreadable {schema.encoding} schema of {msgtype} "
+            msg += f"({why})"
             raise IngestError(msg) from err
         return store
 
@@ -160,7 +161,9 @@ class McapRecording(Recording):
                 ):
                     yield channel.topic, message.log_time, message.data
         except Exception as err:  # EndOfFile, CRCValidationError, zstd, lz4, ...
-            raise IngestError(f"{self.name}: truncated or corrupt MCAP ({err!r})") from err
+            raise IngestError(
+                f"{self.name}: truncated or corrupt MCAP ({library_reason(err)})"
+            ) from err
 
     def _iter_indexed(self, wanted: dict[int, str]) -> Iterator[tuple[str, int, Raw]]:
         """Log-time order without a per-message heap.
