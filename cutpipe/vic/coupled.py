@@ -7,8 +7,9 @@ optional attractor) and a switch:
   ``reach_m`` of it, the cut begins and the moving attractor ``ξ_m* = x``;
 * ``cut`` (phase 2): DS1 towards the cut end. Every step the moving
   attractor follows the knife: forward along ``e1`` (the DS1 direction; it
-  never runs back) and along ``e3`` at once, along ``e2`` (``e1`` turned 90° about the normal of the cutting
-  plane, i.e. the depth direction) with the time constant ``follow_tau_s``;
+  never runs back) and along ``e3`` at once, along ``e2`` (``e1`` turned 90°
+  about the normal of the cutting plane, i.e. the depth direction) with the
+  time constant ``follow_tau_s``;
   eq. (6): when ``|(x − ξ_m*)ᵀ e2| ≥ φ`` a disturbance has pulled the knife
   off, ``ξ_m*`` freezes and the DS switches to
 * ``return``: DS2 with the attractor ``ξ_m*`` (eq. (5), ``b_2`` from the
