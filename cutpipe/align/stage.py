@@ -17,6 +17,7 @@ import numpy as np
 import pyarrow as pa
 from numpy.typing import NDArray
 
+from cutpipe.align.damping import resample_damping, warp_damping
 from cutpipe.align.dtw import dtw_align, warp_series
 from cutpipe.align.errors import AlignError
 from cutpipe.align.fusion import Measurement, fuse_poses
@@ -214,6 +215,9 @@ def align_demo(
         "warnings": [],
     }
     tables = {"demo": pa.table(cols), "camera_poses": camera_poses}
+    if recording.has_table("arm_damping"):
+        damping = recording.table("arm_damping")
+        tables["arm_damping"] = resample_damping(damping, grid[sel], cols["t"])
     x_sel = fused.p_world[sel]
     try:
         ph = segment_phases(cols["t"], x_sel, wrench[a:b, :3], PhaseParams(), report["name"])
@@ -285,6 +289,10 @@ def align_set(demos: Sequence[Artifact], params: AlignParams) -> ArtifactData:
         "warnings": warnings,
     }
     tables = {"aligned": pa.concat_tables(parts), "paths": pa.concat_tables(path_parts)}
+    if all(d.has_table("arm_damping") for d in demos):
+        tables["arm_damping"] = warp_damping(
+            [d.table("arm_damping") for d in demos], names, res.j_of_i
+        )
     if phase_parts:
         tables["phases"] = pa.concat_tables(phase_parts)
     return ArtifactData("aligned_set", tables, {}, report)

@@ -21,7 +21,7 @@ from cutpipe.core.errors import ConfigError
 __all__ = ["ROLES", "Config", "IngestParams", "TopicMap", "load_config"]
 
 #: Roles of a recording whose topic ingest looks for (DESIGN.md, Recordings).
-ROLES: tuple[str, ...] = ("wrench", "flange_pose", "joint_states", "cam1", "cam2")
+ROLES: tuple[str, ...] = ("wrench", "flange_pose", "joint_states", "cam1", "cam2", "arm_damping")
 
 #: Stage tables that later stages read; kept verbatim until then.
 STAGE_TABLES = ("calibrate", "align", "fit", "simulate", "view", "report", "run")
@@ -38,6 +38,7 @@ class TopicMap:
     wrench: str = "/ft_sensor/wrench"
     flange_pose: str = "/robot/flange_pose"
     joint_states: str = "/joint_states"
+    arm_damping: str = "/human/arm_damping"
 
     def image(self, camera: str) -> str:
         return str(getattr(self, f"{camera}_image"))

@@ -424,18 +424,58 @@ PHASES_TABLE = TableSpec(
     optional=True,
 )
 
+_DAMPING_FIELDS = tuple(
+    Field(f"d{a}", F64, "N*s/m", "W", f"arm damping semi-axis along {a} of W (>= 0)") for a in "xyz"
+)
+
+RECORDING_V2 = KindSpec(
+    kind="recording",
+    version=2,
+    doc=RECORDING_V1.doc + " Version 2 adds the optional arm_damping table.",
+    tables=(
+        *RECORDING_V1.tables,
+        TableSpec(
+            "arm_damping",
+            (T_NS, *_DAMPING_FIELDS, Field("frame_id", STR, "", "", "header.frame_id, W")),
+            doc="/human/arm_damping (geometry_msgs/Vector3Stamped), the arm's damping.",
+            optional=True,
+        ),
+    ),
+)
+
+DAMPING_DEMO_TABLE = TableSpec(
+    "arm_damping",
+    (Field("t", F64, "s", "", "time of the demo sample"), *_DAMPING_FIELDS),
+    doc="The arm damping resampled onto the demo's grid (linear interpolation); absent without "
+    "the topic.",
+    optional=True,
+)
+
+DAMPING_ALIGNED_TABLE = TableSpec(
+    "arm_damping",
+    (
+        Field("demo", STR, "", "", "demo name"),
+        Field("k", I32, "", "", "sample index on the common axis"),
+        *_DAMPING_FIELDS,
+    ),
+    doc="The arm damping warped like the demo; present only when every demo has it.",
+    optional=True,
+)
+
+
 DEMO_V2 = KindSpec(
     kind="demo",
     version=2,
-    doc=DEMO_V1.doc + " Version 2 adds the phases table.",
-    tables=(*DEMO_V1.tables, PHASES_TABLE),
+    doc=DEMO_V1.doc + " Version 2 adds the phases and arm_damping tables.",
+    tables=(*DEMO_V1.tables, PHASES_TABLE, DAMPING_DEMO_TABLE),
 )
 
 ALIGNED_SET_V2 = KindSpec(
     kind="aligned_set",
     version=2,
-    doc=ALIGNED_SET_V1.doc + " Version 2 adds the phases table (on the common axis).",
-    tables=(*ALIGNED_SET_V1.tables, PHASES_TABLE),
+    doc=ALIGNED_SET_V1.doc
+    + " Version 2 adds the phases and arm_damping tables (on the common axis).",
+    tables=(*ALIGNED_SET_V1.tables, PHASES_TABLE, DAMPING_ALIGNED_TABLE),
 )
 
 
@@ -509,13 +549,14 @@ SKILL_V1 = KindSpec(
 )
 
 KINDS: dict[str, KindSpec] = {
-    spec.kind: spec for spec in (RECORDING_V1, CALIBRATION_V1, DEMO_V2, ALIGNED_SET_V2, SKILL_V1)
+    spec.kind: spec for spec in (RECORDING_V2, CALIBRATION_V1, DEMO_V2, ALIGNED_SET_V2, SKILL_V1)
 }
 
 #: Earlier versions still read, by kind (an older version lacks only optional parts).
 READABLE_VERSIONS: dict[str, tuple[int, ...]] = {k: (v.version,) for k, v in KINDS.items()}
 #: Earlier versions still read and still published in schemas/.
-OLDER_SPECS: tuple[KindSpec, ...] = (DEMO_V1, ALIGNED_SET_V1)
+OLDER_SPECS: tuple[KindSpec, ...] = (RECORDING_V1, DEMO_V1, ALIGNED_SET_V1)
+READABLE_VERSIONS["recording"] = (1, 2)
 READABLE_VERSIONS["demo"] = (1, 2)
 READABLE_VERSIONS["aligned_set"] = (1, 2)
 

@@ -29,6 +29,7 @@ expected_types: Mapping[str, tuple[str, ...]] = {
     "wrench": ("geometry_msgs/msg/WrenchStamped",),
     "flange_pose": ("geometry_msgs/msg/PoseStamped",),
     "joint_states": ("sensor_msgs/msg/JointState",),
+    "arm_damping": ("geometry_msgs/msg/Vector3Stamped",),
 }
 
 

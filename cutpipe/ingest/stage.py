@@ -27,12 +27,13 @@ from cutpipe.core.config import Config
 from cutpipe.core.errors import IngestError
 from cutpipe.ingest import decode
 from cutpipe.ingest.containers import Recording, open_recording
+from cutpipe.ingest.damping import damping_table
 from cutpipe.ingest.detect_pool import detect_jobs
 
 __all__ = ["INGEST_VERSION", "Progress", "ingest_params", "ingest_recording"]
 
 #: Bumped when ingest's output changes for the same input (part of the cache key).
-INGEST_VERSION = 1
+INGEST_VERSION = 2
 
 
 @dataclass
@@ -56,6 +57,7 @@ def _role_topics(config: Config) -> dict[str, str]:
         "wrench": t.wrench,
         "flange_pose": t.flange_pose,
         "joint_states": t.joint_states,
+        "arm_damping": t.arm_damping,
         "cam1": t.cam1_image,
         "cam2": t.cam2_image,
     }
@@ -140,6 +142,7 @@ def ingest_recording(path: Path, config: Config, progress: Progress | None = Non
         raw_wrench: list[bytes | memoryview] = []
         poses: list[Any] = []
         joints: list[Any] = []
+        damping: list[Any] = []
         n_images = sum(rec.topics[roles[c]].count for c in cameras)
         progress.start("detecting markers", n_images)
 
@@ -152,6 +155,8 @@ def ingest_recording(path: Path, config: Config, progress: Progress | None = Non
                     poses.append(rec.deserialize(raw, topic))
                 elif role == "joint_states":
                     joints.append(rec.deserialize(raw, topic))
+                elif role == "arm_damping":
+                    damping.append(rec.deserialize(raw, topic))
                 else:
                     msg = rec.deserialize(raw, topic)
                     yield decode.image_job_from_msg(
@@ -182,6 +187,8 @@ def ingest_recording(path: Path, config: Config, progress: Progress | None = Non
             tables["flange_pose"] = _pose_table(poses, roles["flange_pose"], where)
         if "joint_states" in roles:
             tables["joint_states"] = _joint_table(joints, roles["joint_states"], where)
+        if "arm_damping" in roles:
+            tables["arm_damping"] = damping_table(damping, roles["arm_damping"], where)
     if cameras:
         tables["camera_info"] = _camera_table(cameras)
         tables["marker_observations"], report["cameras"] = _observations(rows, roles, where)

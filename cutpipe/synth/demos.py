@@ -9,6 +9,10 @@ duration D (speed), a position offset, a tilt about the blade point and hand
 tremor. Demo ``i`` of ``seed`` draws these from ``np.random.default_rng([seed,
 3, i])`` and shares the scene of ``seed`` with the calibration session.
 
+The demonstrator's arm damping is published on ``/human/arm_damping`` at
+100 Hz by the known law of :mod:`cutpipe.synth.damping` (``arm_damping =
+False`` leaves the topic out).
+
 Contact: with depth ``d = z_top − z_blade > 0`` inside the block footprint,
 the tissue pushes the blade up with ``k1 d + k2 d²`` and drags it with
 ``μ F_n + c d |v|`` against its horizontal velocity.
@@ -25,12 +29,13 @@ from numpy.typing import NDArray
 from scipy.spatial.transform import Rotation
 
 from cutpipe.synth.calibration import CALIBRATION_T0_NS
+from cutpipe.synth.damping import arm_damping
 from cutpipe.synth.motion import min_jerk
 from cutpipe.synth.scene import R_WORLD_FLANGE_NOMINAL, Scene, SceneParams, make_scene
 from cutpipe.synth.sensors import ImageRenderParams
 from cutpipe.synth.session import Progress, SessionSpec, record_session
 from cutpipe.synth.truth import scene_truth, write_truth
-from cutpipe.synth.writers import recording_path, write_recording
+from cutpipe.synth.writers import VECTOR3, Stream, Vector3Payload, recording_path, write_recording
 
 __all__ = ["DemoMotion", "DemoParams", "demo_motion", "generate_demos"]
 
@@ -64,6 +69,8 @@ class DemoParams:
         Template cut depth and slice length, m.
     stiffness_n_m, stiffness2_n_m2, friction, drag_n_s_m2 : float
         Tissue model ``k1``, ``k2``, ``μ``, ``c``.
+    arm_damping : bool
+        Publish the arm damping topic (the law of :mod:`cutpipe.synth.damping`).
     occlusion_fraction : float
         Expected fraction of frames hidden by the hand, per camera.
     camera_rate_hz, wrench_rate_hz, scale, jpeg_quality, force_noise_n, torque_noise_nm
@@ -93,6 +100,7 @@ class DemoParams:
     jpeg_quality: int = 90
     force_noise_n: float = 0.05
     torque_noise_nm: float = 0.002
+    arm_damping: bool = True
 
 
 def _sines(t: Array, amp: Array, freq: Array, phase: Array) -> Array:
@@ -270,6 +278,13 @@ def generate_demos(
         name = f"demo_seed{seed}_{i:02d}"
         path = recording_path(Path(out_dir), name, fmt)
         streams, info, arrays = record_session(scene, spec, progress, label=name)
+        if p.arm_damping:
+            d_ns = t0 + np.arange(0, int(motion.duration_s * 1e9), 10_000_000, dtype=np.int64)
+            damp = arm_damping(motion.contact_force_world((d_ns - t0) * 1e-9))
+            items = zip(d_ns.tolist(), (Vector3Payload(row) for row in damp), strict=True)
+            streams.append(Stream("/human/arm_damping", VECTOR3, "world", items))
+            arrays["damping_t_ns"] = d_ns
+            arrays["damping_n_s_m"] = damp
         write_recording(path, fmt, streams)
         arrays["traj_phase"] = motion.phase((arrays["traj_t_ns"] - t0) * 1e-9)
         truth = {

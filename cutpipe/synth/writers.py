@@ -37,6 +37,7 @@ __all__ = [
     "CameraInfoPayload",
     "ImagePayload",
     "PosePayload",
+    "Vector3Payload",
     "Stream",
     "WrenchPayload",
     "recording_path",
@@ -49,6 +50,7 @@ POSE: Final = "geometry_msgs/msg/PoseStamped"
 WRENCH: Final = "geometry_msgs/msg/WrenchStamped"
 IMAGE: Final = "sensor_msgs/msg/CompressedImage"
 CAMERA_INFO: Final = "sensor_msgs/msg/CameraInfo"
+VECTOR3: Final = "geometry_msgs/msg/Vector3Stamped"
 
 
 @dataclass(frozen=True, eq=False)
@@ -68,6 +70,13 @@ class WrenchPayload:
 
 
 @dataclass(frozen=True, eq=False)
+class Vector3Payload:
+    """A stamped vector ``v`` shape (3,) (e.g. the arm damping semi-axes, N·s/m)."""
+
+    v: NDArray[np.float64]
+
+
+@dataclass(frozen=True, eq=False)
 class ImagePayload:
     """An encoded image (``fmt`` is ``jpeg`` or ``png``)."""
 
@@ -82,7 +91,7 @@ class CameraInfoPayload:
     camera: CameraModel
 
 
-Payload = PosePayload | WrenchPayload | ImagePayload | CameraInfoPayload
+Payload = PosePayload | WrenchPayload | ImagePayload | CameraInfoPayload | Vector3Payload
 
 
 @dataclass(frozen=True, eq=False)
@@ -141,6 +150,9 @@ class _Builder:
             f = v3(*(float(v) for v in payload.force))
             tau = v3(*(float(v) for v in payload.torque))
             return t[WRENCH](header=h, wrench=t["geometry_msgs/msg/Wrench"](force=f, torque=tau))
+        if isinstance(payload, Vector3Payload):
+            vec = t["geometry_msgs/msg/Vector3"](*(float(v) for v in payload.v))
+            return t[VECTOR3](header=h, vector=vec)
         if isinstance(payload, ImagePayload):
             data = np.frombuffer(payload.data, dtype=np.uint8)
             return t[IMAGE](header=h, format=payload.fmt, data=data)

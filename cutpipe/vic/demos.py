@@ -9,9 +9,10 @@ from numpy.typing import NDArray
 
 from cutpipe.core.artifacts import Artifact
 from cutpipe.learn.demos import DemoSet, demo_set_from_table
+from cutpipe.vic.errors import VicError
 from cutpipe.vic.phases import PhaseParams, Phases, read_phases, segment_phases
 
-__all__ = ["PhasedDemos", "phased_demos"]
+__all__ = ["PhasedDemos", "aligned_damping", "phased_demos"]
 
 Array = NDArray[np.float64]
 
@@ -79,3 +80,20 @@ def phased_demos(aligned: Artifact, params: PhaseParams) -> PhasedDemos:
         else:
             out.append(ph)
     return PhasedDemos(demos, tuple(out), "table")
+
+
+def aligned_damping(aligned: Artifact, demos: DemoSet) -> Array | None:
+    """The arm damping of an aligned set on its common axis, (L, M, 3) N·s/m, or None."""
+    if not aligned.has_table("arm_damping"):
+        return None
+    table = aligned.table("arm_damping")
+    names = np.asarray(table.column("demo").to_pylist(), dtype=object)
+    k = table.column("k").to_numpy().astype(np.int64)
+    vals = np.column_stack([table.column(c).to_numpy() for c in ("dx", "dy", "dz")])
+    out = np.full((demos.n_demos, demos.n_samples, 3), np.nan)
+    for i, name in enumerate(demos.names):
+        sel = names == name
+        out[i, k[sel]] = vals[sel]
+    if np.isnan(out).any():
+        raise VicError(f"{aligned.path}: table 'arm_damping' does not cover every demo and sample")
+    return out

@@ -8,7 +8,9 @@ import pyarrow as pa
 from cutpipe.align.params import AlignParams
 from cutpipe.align.stage import align_set
 from cutpipe.core.artifacts import ArtifactData, Store
-from cutpipe.vic.demos import phased_demos
+from cutpipe.core.frames import matrix_from_quat
+from cutpipe.synth.damping import arm_damping
+from cutpipe.vic.demos import aligned_damping, phased_demos
 from cutpipe.vic.phases import PhaseParams
 from tests.learn.synthetic import aligned_arrays, write_aligned
 from tests.vic.synthetic import truth_demos
@@ -44,9 +46,16 @@ def test_align_set_carries_each_demos_phases_onto_the_common_axis(tmp_path):
                 "rot_std_rad": np.zeros(n),
             }
         )
+        damping = pa.table({"t": d.t, **{f"d{a}": arm_damping(d.force_world)[:, i]
+                                         for i, a in enumerate("xyz")}})  # fmt: skip
         demos.append(
             store.write(
-                ArtifactData("demo", {"demo": table}, {}, {"name": d.name, "wrench_frame_id": "S"}),
+                ArtifactData(
+                    "demo",
+                    {"demo": table, "arm_damping": damping},
+                    {},
+                    {"name": d.name, "wrench_frame_id": "S"},
+                ),
                 key=d.name * 4,
                 params={},
                 inputs={},
@@ -63,3 +72,12 @@ def test_align_set_carries_each_demos_phases_onto_the_common_axis(tmp_path):
     # the cut phases of both demos land on nearly the same samples of the common axis
     starts = [p.cut_start for p in pd.phases]
     assert abs(starts[0] - starts[1]) <= 0.05 * pd.phases[0].n
+    # the damping is warped like the forces: the law still holds on the common axis
+    damping = aligned_damping(written, pd.demos)
+    assert damping is not None
+    f_w = np.einsum(
+        "lmij,lmj->lmi",
+        matrix_from_quat(pd.demos.quat_wxyz.reshape(-1, 4)).reshape(*damping.shape[:2], 3, 3),
+        pd.demos.wrench_flange[..., :3],
+    )
+    np.testing.assert_allclose(damping, arm_damping(f_w), rtol=0.08, atol=0.5)

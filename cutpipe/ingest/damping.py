@@ -1,0 +1,55 @@
+"""The optional ``/human/arm_damping`` topic (geometry_msgs/Vector3Stamped) → a table.
+
+The three damping semi-axes of the demonstrator's arm along x, y, z of the
+world W, N·s/m, ≥ 0 (DESIGN.md, Recordings). Refused, naming the topic: a
+sample below zero, non-finite values, stamps out of order, a frame other than
+the world's (``frame_id`` one of :data:`WORLD_FRAME_IDS`).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+import pyarrow as pa
+
+from cutpipe.core.errors import IngestError
+from cutpipe.ingest.checks import check_finite, check_stamps
+from cutpipe.ingest.wrench import stamp_ns
+
+__all__ = ["WORLD_FRAME_IDS", "damping_table"]
+
+#: ``header.frame_id`` values taken for the world frame W.
+WORLD_FRAME_IDS = ("world", "W", "map", "base", "base_link")
+
+
+def damping_table(msgs: Sequence[Any], topic: str, where: str) -> pa.Table:
+    """Columns ``t_ns, dx, dy, dz, frame_id`` of the damping messages (rosbags objects)."""
+    t_ns = np.array([stamp_ns(m) for m in msgs], dtype=np.int64)
+    d = np.array([(m.vector.x, m.vector.y, m.vector.z) for m in msgs], dtype=np.float64)
+    d = d.reshape(-1, 3)
+    check_stamps(t_ns, topic, where)
+    check_finite(d, ("dx", "dy", "dz"), topic, where, t_ns=t_ns)
+    frames = sorted({str(m.header.frame_id) for m in msgs})
+    wrong = [f for f in frames if f not in WORLD_FRAME_IDS]
+    if wrong:
+        raise IngestError(
+            f"{topic} in {where}: damping in frame {wrong[0]!r}; expected the world frame "
+            f"({', '.join(WORLD_FRAME_IDS)}): the semi-axes are along x, y, z of W"
+        )
+    if np.any(neg := d < 0):
+        i, j = (int(a[0]) for a in np.nonzero(neg))
+        raise IngestError(
+            f"{topic} in {where}: column d{'xyz'[j]}: negative damping {d[i, j]:g} "
+            f"N*s/m at index {i} (t_ns={t_ns[i]}); damping semi-axes are >= 0"
+        )
+    return pa.table(
+        {
+            "t_ns": t_ns,
+            "dx": d[:, 0],
+            "dy": d[:, 1],
+            "dz": d[:, 2],
+            "frame_id": pa.array([frames[0] if frames else ""] * len(t_ns), pa.string()),
+        }
+    )
