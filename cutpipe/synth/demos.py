@@ -280,7 +280,7 @@ def generate_demos(
         streams, info, arrays = record_session(scene, spec, progress, label=name)
         if p.arm_damping:
             d_ns = t0 + np.arange(0, int(motion.duration_s * 1e9), 10_000_000, dtype=np.int64)
-            damp = arm_damping(motion.contact_force_world((d_ns - t0) * 1e-9))
+            damp = arm_damping(motion.contact_force_world(((d_ns - t0) * 1e-9).astype(np.float64)))
             items = zip(d_ns.tolist(), (Vector3Payload(row) for row in damp), strict=True)
             streams.append(Stream("/human/arm_damping", VECTOR3, "world", items))
             arrays["damping_t_ns"] = d_ns
