@@ -2,6 +2,9 @@
 
     skill = load("out/store/skill-0123abcd")        # the artifact folder
     t, x, q, s, wrench = rollout(skill, tau=10.0, x_goal=[0.5, 0.1, 0.2])
+    vic = load_vic("out/store/skill-0123abcd")      # the variable-impedance skill, or None
+    v = ds_velocity(vic, "ds1", x_now)              # SEDS; desired_force, arm_damping_of,
+                                                    # approach_speed: the IO models
 
 Integration as in cutpipe.learn.dmp (METHOD.md section 4): semi-implicit Euler
 on the learned grid; quaternions (w, x, y, z); wrench interpolated over phase.
@@ -16,7 +19,8 @@ from numpy.typing import NDArray
 
 A = NDArray[np.float64]
 
-KIND, VERSION = "skill", 1
+KIND, VERSION = "skill", 2
+VERSIONS = (1, 2)  # a v1 skill has no vic.npz
 
 
 def _mul(a: A, b: A) -> A:
@@ -52,7 +56,7 @@ def load(folder: str | Path) -> dict[str, A]:
     """The arrays of a skill artifact folder; refuses another kind or schema version."""
     folder = Path(folder)
     m = json.loads((folder / "manifest.json").read_text())
-    if m.get("kind") != KIND or m.get("schema_version") != VERSION:
+    if m.get("kind") != KIND or m.get("schema_version") not in VERSIONS:
         raise ValueError(
             f"{folder}: not a {KIND} v{VERSION} file: {m.get('kind')} v{m.get('schema_version')}"
         )
@@ -89,3 +93,72 @@ def rollout(
     xs, fs = a["ref_s"][order], a["ref_wrench"][order]
     wrench = np.column_stack([np.interp(s, xs, fs[:, j]) for j in range(6)])
     return t, x, q, s, wrench
+
+
+# -- the variable-impedance skill (Wu & Billard; docs/variable-impedance.md) --
+
+
+def load_vic(folder: str | Path) -> dict[str, A] | None:
+    """The arrays of a skill's ``vic.npz``, or None when the skill has none."""
+    load(folder)  # checks kind and version
+    f = Path(folder) / "vic.npz"
+    if not f.is_file():
+        return None
+    with np.load(f, allow_pickle=False) as npz:
+        return {k: npz[k] for k in npz.files}
+
+
+def _gauss_weights(priors: A, mu: A, cov: A, u: A) -> A:  # (K, n), normalised over K
+    L = np.linalg.cholesky(cov)
+    z = (u[None] - mu[:, None]) @ np.transpose(np.linalg.inv(L), (0, 2, 1))
+    logw = np.log(priors)[:, None] - 0.5 * np.sum(z**2, axis=2)
+    logw -= np.log(np.diagonal(L, axis1=1, axis2=2)).sum(axis=1)[:, None]
+    w = np.exp(logw - logw.max(axis=0, keepdims=True))
+    out: A = w / w.sum(axis=0, keepdims=True)
+    return out
+
+
+def gmr(priors: A, means: A, covs: A, u: A) -> A:
+    """GMR mean (n, q) of a GMM over [u, y] at inputs u (n, p)."""
+    p = u.shape[1]
+    w = _gauss_weights(priors, means[:, :p], covs[:, :p, :p], u)
+    gain = covs[:, p:, :p] @ np.linalg.inv(covs[:, :p, :p])
+    cond = means[:, None, p:] + (u[None] - means[:, None, :p]) @ np.transpose(gain, (0, 2, 1))
+    out: A = np.sum(w[..., None] * cond, axis=0)
+    return out
+
+
+def ds_velocity(vic: dict[str, A], name: str, x: A, attractor: A | None = None) -> A:
+    """SEDS velocity (n, 3) m/s of DS ``ds1``/``ds2``/``ds3`` at x (n, 3) m in W."""
+    xi = np.atleast_2d(x) - (vic[f"{name}_attractor"] if attractor is None else attractor)
+    pri, mu, cov = vic[f"{name}_priors"], vic[f"{name}_means"], vic[f"{name}_covariances"]
+    w = _gauss_weights(pri, mu[:, :3], cov[:, :3, :3], xi)
+    A_k = cov[:, 3:, :3] @ np.linalg.inv(cov[:, :3, :3])
+    out: A = np.sum(w[..., None] * (xi @ np.transpose(A_k, (0, 2, 1))), axis=0)
+    return out
+
+
+def desired_force(vic: dict[str, A], x: A) -> A:
+    """F_d (n, 3) N in W at positions x (n, 3) m: eq. (7)."""
+    g = "force_gmr"
+    return gmr(vic[f"{g}_priors"], vic[f"{g}_means"], vic[f"{g}_covariances"], np.atleast_2d(x))
+
+
+def approach_speed(vic: dict[str, A], force: A) -> A:
+    """v_d (n,) m/s for forces (n, 3) N: eq. (9)."""
+    g = "speed_gmr"
+    u = np.atleast_2d(force)
+    return gmr(vic[f"{g}_priors"], vic[f"{g}_means"], vic[f"{g}_covariances"], u)[:, 0]
+
+
+def arm_damping_of(vic: dict[str, A], force: A) -> A:
+    """GPR mean damping semi-axes (n, 3) N*s/m for forces (n, 3) N: eq. (8)."""
+    X, ls, c = vic["gpr_x_train"], vic["gpr_length_scale"], float(vic["gpr_constant"])
+    K = c * np.exp(-0.5 * np.sum(((X[:, None] - X[None]) / ls) ** 2, axis=2))
+    K[np.diag_indices_from(K)] += float(vic["gpr_noise"]) + 1e-10
+    L = np.linalg.cholesky(K)  # as cutpipe.vic.gpr.gpr_mean, step by step (K is ill-conditioned)
+    yn = (vic["gpr_y_train"] - vic["gpr_y_mean"]) / vic["gpr_y_std"]
+    alpha = np.linalg.solve(L.T, np.linalg.solve(L, yn))
+    Ks = c * np.exp(-0.5 * np.sum(((np.atleast_2d(force)[:, None] - X[None]) / ls) ** 2, axis=2))
+    out: A = Ks @ alpha * vic["gpr_y_std"] + vic["gpr_y_mean"]
+    return out

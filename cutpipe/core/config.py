@@ -24,7 +24,7 @@ __all__ = ["ROLES", "Config", "IngestParams", "TopicMap", "load_config"]
 ROLES: tuple[str, ...] = ("wrench", "flange_pose", "joint_states", "cam1", "cam2", "arm_damping")
 
 #: Stage tables that later stages read; kept verbatim until then.
-STAGE_TABLES = ("calibrate", "align", "fit", "simulate", "view", "report", "run")
+STAGE_TABLES = ("calibrate", "align", "fit", "vic", "simulate", "view", "report", "run")
 
 
 @dataclass(frozen=True)

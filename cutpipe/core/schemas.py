@@ -548,14 +548,75 @@ SKILL_V1 = KindSpec(
     ),
 )
 
+def _vic_arrays() -> tuple[ArraySpec, ...]:
+    out: list[ArraySpec] = []
+    for ds, what in (("ds1", "cut"), ("ds2", "approach / return"), ("ds3", "leave")):
+        out += [
+            _arr(f"{ds}_priors", (-1,), "", "", f"SEDS priors of {ds.upper()} ({what})"),
+            _arr(f"{ds}_means", (-1, 6), "m, m/s", "W", "SEDS means over [xi, xi_dot]"),
+            _arr(f"{ds}_covariances", (-1, 6, 6), "m^2, m^2/s, m^2/s^2", "W", "SEDS covariances"),
+            _arr(f"{ds}_attractor", (3,), "m", "W", f"attractor of {ds.upper()}"),
+        ]
+    for g, what in (("force_gmr", "position (m) -> force (N)"), ("speed_gmr", "force -> speed")):
+        out += [
+            _arr(f"{g}_priors", (-1,), "", "", f"GMR {what}: priors"),
+            _arr(f"{g}_means", (-1, -1), "", "W", f"GMR {what}: means over [input, output]"),
+            _arr(f"{g}_covariances", (-1, -1, -1), "", "W", f"GMR {what}: covariances"),
+        ]
+    out += [
+        _arr("gpr_x_train", (-1, 3), "N", "W", "force -> damping GPR: training forces"),
+        _arr("gpr_y_train", (-1, 3), "N*s/m", "W", "GPR training damping semi-axes"),
+        _arr("gpr_constant", (), "", "", "GPR kernel C (normalised outputs)"),
+        _arr("gpr_length_scale", (3,), "N", "", "GPR RBF length scales"),
+        _arr("gpr_noise", (), "", "", "GPR white noise level (normalised outputs)"),
+        _arr("gpr_y_mean", (3,), "N*s/m", "", "GPR output normalisation: mean"),
+        _arr("gpr_y_std", (3,), "N*s/m", "", "GPR output normalisation: scale"),
+        _arr("cut_dir", (3,), "", "W", "unit horizontal cut direction"),
+        _arr("surface_normal", (3,), "", "W", "n: vertical, pointing into the tissue"),
+        _arr("start", (3,), "m", "W", "mean start position of the demos"),
+    ]
+    for n, u, d in (
+        ("gain_a", "", "a of eq. (14)"),
+        ("v_max_m_s", "m/s", "speed limit"),
+        ("damping_max_n_s_m", "N*s/m", "damping eigenvalue limit"),
+        ("damping_min_n_s_m", "N*s/m", "damping eigenvalue floor"),
+        ("lambda_1c_n_s_m", "N*s/m", "constant part of lambda_1 (eq. 18)"),
+        ("phi_m", "m", "disturbance threshold of eq. (6)"),
+        ("reach_m", "m", "a DS has arrived within this distance"),
+        ("return_tol_m", "m", "the return to a disturbance ends within this distance"),
+        ("follow_tau_s", "s", "time constant of the moving attractor along e2"),
+        ("va_epsilon_m", "m", "epsilon of eq. (11)"),
+        ("tank_max_j", "J", "s_m, the energy tank's maximum"),
+        ("tank_threshold_j", "J", "theta_s of eqs. (20), (27)"),
+        ("tank_s0_j", "J", "s(0), the tank's initial energy"),
+    ):
+        out.append(_arr(n, (), u, "", d))
+    return tuple(out)
+
+
+SKILL_V2 = KindSpec(
+    kind="skill",
+    version=2,
+    doc=SKILL_V1.doc
+    + " Version 2 adds vic.npz, the variable-impedance skill of Wu & Billard (three SEDS "
+    "models, the IO models, gains and limits; docs/variable-impedance.md), absent when the "
+    "demos could not give it.",
+    tables=(),
+    npz=(
+        *SKILL_V1.npz,
+        NpzSpec("vic", _vic_arrays(), doc="The variable-impedance skill (numpy only to load)."),
+    ),
+)
+
 KINDS: dict[str, KindSpec] = {
-    spec.kind: spec for spec in (RECORDING_V2, CALIBRATION_V1, DEMO_V2, ALIGNED_SET_V2, SKILL_V1)
+    spec.kind: spec for spec in (RECORDING_V2, CALIBRATION_V1, DEMO_V2, ALIGNED_SET_V2, SKILL_V2)
 }
 
 #: Earlier versions still read, by kind (an older version lacks only optional parts).
 READABLE_VERSIONS: dict[str, tuple[int, ...]] = {k: (v.version,) for k, v in KINDS.items()}
 #: Earlier versions still read and still published in schemas/.
-OLDER_SPECS: tuple[KindSpec, ...] = (RECORDING_V1, DEMO_V1, ALIGNED_SET_V1)
+OLDER_SPECS: tuple[KindSpec, ...] = (RECORDING_V1, DEMO_V1, ALIGNED_SET_V1, SKILL_V1)
+READABLE_VERSIONS["skill"] = (1, 2)
 READABLE_VERSIONS["recording"] = (1, 2)
 READABLE_VERSIONS["demo"] = (1, 2)
 READABLE_VERSIONS["aligned_set"] = (1, 2)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from dataclasses import asdict
 from pathlib import Path
 from typing import Any
 
@@ -10,6 +11,7 @@ from cutpipe.core.config import Config
 from cutpipe.ingest.stage import Progress
 from cutpipe.learn.params import FitParams, fit_params
 from cutpipe.learn.stage import calibration_hash, fit
+from cutpipe.vic.params import VicParams, vic_params
 
 __all__ = ["FIT_VERSION", "fit_stage_params", "run_fit"]
 
@@ -17,9 +19,12 @@ __all__ = ["FIT_VERSION", "fit_stage_params", "run_fit"]
 FIT_VERSION = 1
 
 
-def fit_stage_params(params: FitParams) -> dict[str, Any]:
+def fit_stage_params(params: FitParams, vic: VicParams | None = None) -> dict[str, Any]:
     """Everything that determines the skill artifact (hashed into its key)."""
-    return {"fit": {**params.as_dict(), "version": FIT_VERSION}}
+    out: dict[str, Any] = {"fit": {**params.as_dict(), "version": FIT_VERSION}}
+    if vic is not None and vic.enabled:
+        out["vic"] = asdict(vic)
+    return out
 
 
 def run_fit(
@@ -48,6 +53,7 @@ def run_fit(
     artifact, skipped : skipped is True when an identical skill was reused
     """
     params = fit_params(config, latent_dim, components)
+    vic = vic_params(config)
     art = open_artifact(Path(aligned), "aligned_set")
     inputs = {"aligned_set": InputRef(str(aligned), art.content_hash)}
     cal = calibration_hash(art)
@@ -58,8 +64,8 @@ def run_fit(
 
     def compute() -> ArtifactData:
         prog.start("fit", 1)
-        data = fit(art, params)
+        data = fit(art, params, vic)
         prog.advance(1)
         return data
 
-    return store.run("skill", fit_stage_params(params), inputs, compute)
+    return store.run("skill", fit_stage_params(params, vic), inputs, compute)

@@ -17,6 +17,9 @@ from cutpipe.learn.params import FitParams
 from cutpipe.learn.quality import QUALITY_SCALARS, latent_quality
 from cutpipe.learn.quat import quat_angle
 from cutpipe.learn.skill import skill_arrays
+from cutpipe.vic.errors import VicError
+from cutpipe.vic.fit import fit_vic
+from cutpipe.vic.params import VicParams
 
 __all__ = ["calibration_hash", "fit"]
 
@@ -29,7 +32,7 @@ def calibration_hash(aligned: Artifact) -> str | None:
     return None
 
 
-def fit(aligned: Artifact, params: FitParams) -> ArtifactData:
+def fit(aligned: Artifact, params: FitParams, vic: VicParams | None = None) -> ArtifactData:
     """Learn a skill from the aligned demos of one scenario.
 
     Parameters
@@ -37,6 +40,10 @@ def fit(aligned: Artifact, params: FitParams) -> ArtifactData:
     aligned : Artifact
         Of kind ``aligned_set`` (cutpipe's or another program's).
     params : FitParams
+    vic : VicParams, optional
+        When given and enabled, the variable-impedance skill is fitted too
+        (``vic.npz``, report ``vic``); demos that cannot give it leave it out
+        with a warning, or are refused when ``vic.required``.
 
     Returns
     -------
@@ -109,4 +116,12 @@ def fit(aligned: Artifact, params: FitParams) -> ArtifactData:
         },
         "warnings": warnings,
     }
-    return ArtifactData("skill", {}, {"skill": arrays}, report)
+    npz = {"skill": arrays}
+    if vic is not None and vic.enabled:
+        try:
+            npz["vic"], report["vic"] = fit_vic(aligned, vic)
+        except VicError as err:
+            if vic.required:
+                raise
+            warnings.append(f"no variable-impedance skill: {err}")
+    return ArtifactData("skill", {}, npz, report)

@@ -60,15 +60,15 @@ def test_runtime_rollout_equals_cutpipes(skill4: Artifact) -> None:
         np.testing.assert_allclose(x, r.x_world, atol=1e-10)
         np.testing.assert_allclose(q, r.quat_wxyz, atol=1e-10)
         np.testing.assert_allclose(w, r.wrench, atol=1e-10)
-    assert len(Path(skill_runtime.__file__).read_text().splitlines()) < 100
+    assert len(Path(skill_runtime.__file__).read_text().splitlines()) < 200
 
 
 def test_runtime_refuses_another_schema_version(tmp_path: Path, skill4: Artifact) -> None:
-    folder = tmp_path / "v2"
+    folder = tmp_path / "v3"
     folder.mkdir()
-    m = dict(skill4.manifest, schema_version=2)
+    m = dict(skill4.manifest, schema_version=3)
     (folder / "manifest.json").write_text(json.dumps(m))
-    with pytest.raises(ValueError, match="not a skill v1"):
+    with pytest.raises(ValueError, match="not a skill v2"):
         skill_runtime.load(folder)
 
 

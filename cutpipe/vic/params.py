@@ -1,0 +1,124 @@
+"""``[vic]``: the parameters of the variable-impedance skill (Wu & Billard), validated.
+
+::
+
+    [vic]
+    enabled = true          # fit it beside the DMP skill when the demos allow
+    required = false        # true: refuse (exit 1) when it cannot be fitted
+    seds_components = 2
+    seds_objective = "mse"  # or "likelihood"
+    gain_a = 1.0            # a of eq. (14)
+    v_max_m_s = 0.2         # the paper's speed limit
+    damping_max_n_s_m = 160.0
+    phi_m = 0.005           # φ of eq. (6)
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import asdict, dataclass, fields
+from typing import Any
+
+from cutpipe.core.config import Config
+from cutpipe.core.errors import ConfigError
+from cutpipe.vic.phases import PhaseParams
+
+__all__ = ["VicParams", "vic_params"]
+
+
+@dataclass(frozen=True)
+class VicParams:
+    """Hyper-parameters, gains and limits of the variable-impedance skill.
+
+    Attributes
+    ----------
+    enabled, required : bool
+        Fit the skill; refuse the fit when it cannot be (else a warning).
+    contact_force_n, min_contact_s, smooth_s, min_phase_samples, depth_fraction
+        The phase segmentation (:class:`cutpipe.vic.phases.PhaseParams`).
+    seds_components : int
+    seds_objective : "mse" or "likelihood"
+    gain_a : float
+        ``a`` of eq. (14): controller damping = a × the learned arm damping.
+    v_max_m_s : float, m/s
+    damping_max_n_s_m, damping_min_n_s_m : float, N·s/m
+        Bounds of the controller's damping eigenvalues (and of the damping estimate).
+    phi_m, reach_m, return_tol_m, follow_tau_s : float
+        The coupled DS's switch (:class:`cutpipe.vic.coupled.CoupledParams`).
+    va_epsilon_m : float, m
+        ε of eq. (11).
+    tank_max_j, tank_threshold_j, tank_s0_j : float, J
+        ``s_m``, ``θ_s`` and ``s(0)`` of the energy tank (eqs. (18)–(20), (27)).
+    random_state : int
+    """
+
+    enabled: bool = True
+    required: bool = False
+    contact_force_n: float = 1.0
+    min_contact_s: float = 0.2
+    smooth_s: float = 0.1
+    min_phase_samples: int = 5
+    depth_fraction: float = 0.75
+    seds_components: int = 2
+    seds_objective: str = "mse"
+    gain_a: float = 1.0
+    v_max_m_s: float = 0.2
+    damping_max_n_s_m: float = 160.0
+    damping_min_n_s_m: float = 5.0
+    phi_m: float = 0.005
+    reach_m: float = 0.002
+    return_tol_m: float = 0.001
+    follow_tau_s: float = 0.5
+    va_epsilon_m: float = 0.002
+    tank_max_j: float = 2.0
+    tank_threshold_j: float = 0.5
+    tank_s0_j: float = 1.0
+    random_state: int = 0
+
+    def phase_params(self) -> PhaseParams:
+        """The segmentation's parameters."""
+        keys = {f.name for f in fields(PhaseParams)}
+        return PhaseParams(**{k: v for k, v in asdict(self).items() if k in keys})
+
+
+def vic_params(config: Config) -> VicParams:
+    """Validate ``config``'s ``[vic]`` table.
+
+    Raises
+    ------
+    ConfigError
+        An unknown key or a value of the wrong type or range, naming ``[vic] key``.
+    """
+    raw: Mapping[str, Any] = config.stages.get("vic", {})
+    where = config.source or "config"
+    defaults = VicParams()
+    values: dict[str, Any] = {}
+    for key, value in raw.items():
+        if key not in {f.name for f in fields(VicParams)}:
+            known = ", ".join(f.name for f in fields(VicParams))
+            raise ConfigError(f"{where}: [vic] {key}: unknown key; known keys: {known}")
+        want = type(getattr(defaults, key))
+        ok = (
+            isinstance(value, bool)
+            if want is bool
+            else isinstance(value, str)
+            if want is str
+            else isinstance(value, int | float) and not isinstance(value, bool)
+        )
+        if want is int and (not isinstance(value, int) or isinstance(value, bool) or value < 1):
+            ok = False
+        if want is float and ok and value < 0:
+            ok = False
+        if not ok:
+            raise ConfigError(
+                f"{where}: [vic] {key}: expected {want.__name__}"
+                + (" >= 0" if want in (int, float) else "")
+                + f", got {value!r}"
+            )
+        values[key] = float(value) if want is float else value
+    if values.get("seds_objective", "mse") not in ("mse", "likelihood"):
+        raise ConfigError(
+            f"{where}: [vic] seds_objective: expected 'mse' or 'likelihood', "
+            f"got {values['seds_objective']!r}"
+        )
+    return VicParams(**values)
