@@ -39,10 +39,17 @@ MAX_SAMPLES = 20_000_000
 Bounds = Mapping[str, tuple[float | None, float | None, str]]
 
 #: Roles of a recording whose topic ingest looks for (docs/contract.md, Recordings).
-ROLES: tuple[str, ...] = ("wrench", "flange_pose", "joint_states", "cam1", "cam2")
+ROLES: tuple[str, ...] = (
+    "wrench",
+    "flange_pose",
+    "joint_states",
+    "cam1",
+    "cam2",
+    "arm_damping",
+)
 
 #: Stage tables that later stages read; kept verbatim until then.
-STAGE_TABLES = ("calibrate", "align", "fit", "simulate", "view", "report", "run")
+STAGE_TABLES = ("calibrate", "align", "fit", "vic", "simulate", "view", "report", "run")
 
 
 @dataclass(frozen=True)
@@ -56,6 +63,7 @@ class TopicMap:
     wrench: str = "/ft_sensor/wrench"
     flange_pose: str = "/robot/flange_pose"
     joint_states: str = "/joint_states"
+    arm_damping: str = "/human/arm_damping"
 
     def image(self, camera: str) -> str:
         return str(getattr(self, f"{camera}_image"))

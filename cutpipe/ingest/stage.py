@@ -30,6 +30,7 @@ from cutpipe.core.frames import continuous_quat_signs
 from cutpipe.core.progress import Progress
 from cutpipe.ingest import decode, plausible
 from cutpipe.ingest.containers import Recording, open_recording
+from cutpipe.ingest.damping import damping_table
 from cutpipe.ingest.detect_pool import DetectionRow, detect_jobs
 
 __all__ = ["INGEST_VERSION", "Detector", "Progress", "ingest_params", "ingest_recording"]
@@ -63,6 +64,7 @@ def _role_topics(config: Config) -> dict[str, str]:
         "wrench": t.wrench,
         "flange_pose": t.flange_pose,
         "joint_states": t.joint_states,
+        "arm_damping": t.arm_damping,
         "cam1": t.cam1_image,
         "cam2": t.cam2_image,
     }
@@ -150,6 +152,7 @@ def ingest_recording(
         raw_wrench: list[bytes | memoryview] = []
         poses: list[Any] = []
         joints: list[Any] = []
+        damping: list[Any] = []
         n_images = sum(rec.topics[roles[c]].count for c in cameras)
         progress.start("detecting markers", n_images)
 
@@ -162,6 +165,8 @@ def ingest_recording(
                     poses.append(rec.deserialize(raw, topic))
                 elif role == "joint_states":
                     joints.append(rec.deserialize(raw, topic))
+                elif role == "arm_damping":
+                    damping.append(rec.deserialize(raw, topic))
                 else:
                     msg = rec.deserialize(raw, topic)
                     yield decode.image_job_from_msg(
@@ -212,6 +217,8 @@ def ingest_recording(
             tables["joint_states"], timing[roles["joint_states"]] = _joint_table(
                 joints, roles["joint_states"], where
             )
+        if "arm_damping" in roles:
+            tables["arm_damping"] = damping_table(damping, roles["arm_damping"], where)
     if cameras:
         tables["camera_info"] = _camera_table(cameras)
         tables["marker_observations"], report["cameras"] = _observations(rows, roles, where)
