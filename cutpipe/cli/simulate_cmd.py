@@ -30,7 +30,11 @@ def simulate(
     ] = None,
     controller: Annotated[
         str | None,
-        typer.Option("--controller", help="ivac, position (the baseline) or both (default)."),
+        typer.Option(
+            "--controller",
+            help="ivac, position (the baseline), press-push-slice, a comma-separated list, "
+            "both (ivac,position) or all (default: the three).",
+        ),
     ] = None,
     as_json: JsonOpt = False,
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress bar.")] = False,

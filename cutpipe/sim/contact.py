@@ -1,111 +1,115 @@
-"""The tissue and the plate: a block of soft material on a rigid plate, cut by the knife's edge.
+"""The knife's edge against the block and the board: fracture and friction along the edge.
 
-Geometry. The knife's edge is a segment ``a_E → b_E`` in the flange frame E.
-The block is a box on the plate, axes ``û`` (horizontal, along the cut), ``ŵ``
-(across it) and z; its footprint is centred at ``centre_world`` (x, y), its
-bottom is the plate surface ``z_plate`` and its top ``z_plate + height``. The
-blade is thin, so what it has cut is a kerf in its plane: the crack front
-``z_cut(u)`` on bins of ``kerf_bin_m`` along ``û`` (material at u is
-separated from the top down to ``z_cut``; the block starts uncut, ``z_cut =
-z_top``).
+Geometry. The edge is the fitted curve of :class:`cutpipe.sim.edge.Blade`
+(a straight segment by default), in the flange frame E; the block is
+:class:`cutpipe.sim.tissue.TissueBox` (a cross-section contour extruded
+across the cut). The blade is thin, so what it has cut is a kerf in its
+plane: the crack front ``z_cut(u)`` on bins of ``kerf_bin_m`` along ``û``
+(material at u is separated from ``z_top(u)`` down to ``z_cut``; uncut,
+``z_cut = z_top``). Each step, the edge is interpolated at the bins' centres:
+height ``z_e``, unit tangent t̂ (along s), the edge's normal n̂ in the blade's
+plane pointing away from the spine, the element's length ``Δs = Δu / |t̂·û|``
+and its displacement d over the step (the same blade point at the previous
+pose). The part of the edge in the tissue: bins with material, ``|w| ≤
+width/2`` and ``z_e < z_cut``.
 
-Tissue: an elastic layer in series with fracture (Mu, Xue and Jia's press
-phase: the material deforms before it fractures). Per bin under the edge, at
-edge height ``z_e``, the tissue below the crack front is indented by
-``δ = z_cut − z_e`` and pushes the edge up (world z) with ``(G / δ_y) min(δ,
-δ_y) Δu``: a spring of ``G / δ_y`` per metre of edge (toughness G, N/m, and
-the indentation at fracture δ_y, ``tissue_yield_m``) up to the fracture load
-G per metre. Beyond δ_y the material yields: the crack front follows the
-edge, ``z_cut ← z_e + δ_y``, the force stays at G Δu and the work done is the
-fracture energy ``G ΔA``. Moving back, the layer unloads elastically (the
-force falls to 0 as the edge rises to the crack front). The crack is through
-(``z_cut = z_plate``, no tissue left to push) once the edge reaches the
-plate. Pressing an edge of length ℓ into fresh tissue: the force rises as
-``G ℓ δ / δ_y``, then stays at ``G ℓ``; the old rigid-plastic law is the
-limit δ_y → 0, a discontinuous, infinitely stiff force law that a sampled
-admittance cannot hold (it chatters between contact and none).
+Slice/push ratio (Atkins, Xu & Jeronimidis 2004, the paper's ref. [8]). Per
+element, ``ξ = d_t / d_n`` (``d_t = d·t̂``, ``d_n = d·n̂ > 0`` advancing into the
+material). Atkins' law: the fracture force on an element is opposite to its
+motion (the material resists in the direction the edge moves through it) and
+its power is the fracture energy of the new surface, ``G Δs d_n`` per step. A
+force ``−f d/|d|`` with ``f |d| = G Δs d_n`` gives, with ``|d| = d_n √(1+ξ²)``,
 
-Along the edge (unit direction t̂), the same series structure: a tangential
-pre-slip spring of travel δ_y in series with a slider whose strength is
-friction and the crack front ahead of the edge's leading end,
-``Y = μ F_n + G d_front`` (F_n the tissue's normal load on the edge; d_front
-the depth of that end below the crack front ahead of it, less δ_y, averaged
-over the bins within δ_y ahead, so that it ramps in over δ_y). The force ``−Y s / δ_y t̂`` with the
-pre-slip ``s ∈ [−δ_y, δ_y]`` accumulating the edge's displacement along t̂:
-slicing at depth d with the edge pressed in gives ``μ G ℓ + G d``.
+    f_n = G Δs / (1 + ξ²),    f_t = G Δs ξ / (1 + ξ²)                      (A)
 
-The plate (:class:`cutpipe.sim.plate.PlateContact`): the edge's tip (its
-lower end point) below ``z_plate`` by δ meets ``F_n = max(0, k δ + c δ̇)`` up,
-and friction through a horizontal pre-slip spring in series with a slider of
-strength ``plate_mu F_n``.
+(normal against n̂, tangential against t̂): the normal force needed falls as
+the ratio grows, to half at ξ = 1. Friction ``μ f_n`` opposes the tangential
+motion, so steady slicing of an edge of length ℓ needs ``F_n = G ℓ/(1+ξ²)``
+and ``F_t = G ℓ (ξ + μ)/(1+ξ²)``, and its power is ``F_n d_n + F_t d_t = G ℓ
+d_n + μ F_n d_t``: fracture plus friction (the energy balance).
 
-Cut through. The crack front follows the edge δ_y above it, so it reaches
-the plate only where the edge does (or enters it): a bin is *cut through*
-when its ligament ``z_cut − z_plate`` is at most ``δ_y + tol``, i.e. the edge
-came within ``tol`` of the plate there and pinched the last, compressed layer
-(at most δ_y thick) against it. The depth fraction of a bin is its crack depth
-``z_top − z_cut`` over that of a through cut, ``height − δ_y − tol`` (1 when
-through).
+Elastic layer in series (Mu, Xue & Jia's press phase; the sampled admittance
+cannot hold a discontinuous force). The tissue below the crack front pushes
+the element along −n̂ with ``(G/δ_y) min(δ, δ_y) Δs``, δ = z_cut − z_e,
+δ_y = ``tissue_yield_m``; an advancing element fractures when its load
+reaches (A): the crack front follows at ``z_e + δ_y / (1 + ξ²)``, so the load
+stays at ``G Δs / (1 + ξ²)`` and the work is ``G ΔA``. Moving back unloads
+elastically. Along the chord (unit t̂_c), a pre-slip spring of travel δ_y in
+series with a slider of strength ``Y = μ F_n + Σ G Δs |ξ| / (1 + ξ²) + G
+d_front`` (friction, the tangential part of (A) over the advancing elements,
+and the crack front ahead of the edge's leading end, d_front its depth below
+that end less δ_y, averaged over the bins within δ_y ahead); the force
+``−Y s / δ_y t̂_c``, ``s ∈ [−δ_y, δ_y]`` accumulating the edge's displacement
+along t̂_c. The friction share of it (``μ F_n / Y``) is the friction force, the
+rest fracture (the decomposition of the paper's Fig. 7).
 
+The board (:class:`cutpipe.sim.plate.PlateContact`) acts on the edge's lowest
+sample. The layer under the edge ends on the board: an edge at or below
+``z_bot`` presses it from ``z_bot`` (the crack front stops at ``z_bot + δ_y``).
+A bin is cut through when its ligament ``z_cut − z_bot`` is at most ``δ_y +
+tol`` (the edge came within tol of the bottom and pinches the last, compressed
+layer against the board; its separation is not in the energy balance, its
+elastic energy is); the block is separated when every bin with material is.
 Every force acts at its point; the wrench is summed at the flange origin in E
-(the frame and reference point of the skill's wrench: the force the
-environment exerts on the tool). Each step also lists the springs and dampers
-engaged (stiffness, damping, point, direction in W) so that the controller
-can check its discrete stability against them. Not modelled: the blade's
-faces rubbing the kerf walls (motion across the blade meets no tissue force),
-the spine, visco-elastic relaxation.
+(the force the environment exerts on the tool). Each step also lists the springs engaged (for the admittance's
+stability and its implicit update) and accumulates the dissipated energies.
+Not modelled: the blade's faces rubbing the kerf walls, the spine's contact,
+visco-elastic relaxation.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import NDArray
 
+from cutpipe.sim.edge import Blade
 from cutpipe.sim.plate import PlateContact
+from cutpipe.sim.tissue import TissueBox, section
 
-__all__ = ["ContactModel", "ContactStep", "TissueBox", "clip_segment"]
+__all__ = [
+    "ContactModel",
+    "ContactStep",
+    "Energy",
+    "TissueBox",
+    "atkins_forces",
+    "clip_segment",
+    "crack_advance",
+]
 
 Array = NDArray[np.float64]
 
 
-@dataclass(frozen=True, eq=False)
-class TissueBox:
-    """The block on the plate (m, W).
+def crack_advance(trial: Array, slide: Array, dy: float, iters: int = 40) -> Array:
+    """The crack's advance c ≥ 0 per element in a step (m), eq. (B) of the module docstring.
 
-    Attributes
+    Parameters
     ----------
-    centre_xy : array, shape (2,), m in W
-    u_axis : array, shape (2,), unit, horizontal direction of the cut in W
-    size : (length along u, width along w, height), m
-    z_plate : float, m in W
+    trial : array
+        The indentation if the crack stood still, ``δ + d_n``, m.
+    slide : array
+        The edge's slide through the tissue along the element, m.
+    dy : float
+        δ_y, m.
     """
-
-    centre_xy: Array
-    u_axis: Array
-    size: tuple[float, float, float]
-    z_plate: float
-
-    @property
-    def z_top(self) -> float:
-        return self.z_plate + self.size[2]
-
-    def local(self, p_world: Array) -> Array:
-        """(u, w, z) of world points, shape (..., 3)."""
-        d = p_world[..., :2] - self.centre_xy
-        ux, uy = float(self.u_axis[0]), float(self.u_axis[1])
-        out = np.empty(p_world.shape)
-        out[..., 0] = d[..., 0] * ux + d[..., 1] * uy
-        out[..., 1] = -d[..., 0] * uy + d[..., 1] * ux
-        out[..., 2] = p_world[..., 2]
-        return out
+    A = np.maximum(np.asarray(trial, dtype=np.float64), 0.0)
+    t2 = np.asarray(slide, dtype=np.float64) ** 2
+    plain = np.maximum(A - dy, 0.0)  # no slide: yield at δ_y
+    lo, hi = np.zeros_like(A), A.copy()
+    for _ in range(iters):  # h(c) = A − c − δ_y c² / (c² + d_t²) falls from A at c = 0
+        mid = 0.5 * (lo + hi)
+        h = A - mid - dy * mid**2 / np.maximum(mid**2 + t2, 1e-300)
+        lo, hi = np.where(h > 0.0, mid, lo), np.where(h > 0.0, hi, mid)
+    out: Array = np.where(t2 > 1e-24, 0.5 * (lo + hi), plain)
+    return out
 
 
-def _cross(a: Array, b: Array) -> Array:
-    return np.array(
-        [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
-    )
+def atkins_forces(G: float, length: float, mu: float, xi: Array) -> tuple[Array, Array]:
+    """Steady slicing's normal and tangential force on a straight edge, eq. (A) + friction, N."""
+    x = np.asarray(xi, dtype=np.float64)
+    fn: Array = G * length / (1.0 + x**2)
+    return fn, fn * (np.abs(x) + mu)
 
 
 def clip_segment(a: Array, b: Array, lo: Array, hi: Array) -> tuple[float, float] | None:
@@ -126,6 +130,9 @@ def clip_segment(a: Array, b: Array, lo: Array, hi: Array) -> tuple[float, float
     return t0, t1
 
 
+_Z3 = np.zeros(3)
+
+
 @dataclass(frozen=True, eq=False)
 class ContactStep:
     """One step's contact.
@@ -133,19 +140,23 @@ class ContactStep:
     Attributes
     ----------
     wrench_flange : array, shape (6,)
-        At the flange origin, in E (N, N·m).
+        At the flange origin, in E (N, N·m): the simulated sensor.
     force_world : array, shape (3,), N in W
     plate_fn, tissue_fn : float
-        The plate's normal force and the tissue's normal load on the edge, N.
+        The board's normal force and the tissue's normal load on the edge, N.
     length_m : float
-        The edge's length within the block's footprint and below its top, m.
+        The edge's length in the tissue, m.
     new_area_m2 : float
         Crack area advanced in the step, m².
     springs : array, shape (m, 8)
-        The springs and dampers engaged in their elastic range: k (N/m),
-        c (N·s/m), point (3, W), unit direction (3, W).
+        The springs engaged in their elastic range: k (N/m), c (N·s/m),
+        point (3, W), unit direction (3, W).
     board_row : int
         The row of ``springs`` that is the board's normal spring, −1 off the board.
+    f_fracture, f_friction, f_board : arrays, shape (3,), N in W
+        The decomposition of ``force_world`` (the paper's Fig. 7).
+    slice_ratio : float
+        The Δs-weighted mean |ξ| over the advancing elements (0 if none).
     """
 
     wrench_flange: Array
@@ -156,28 +167,57 @@ class ContactStep:
     new_area_m2: float
     springs: Array
     board_row: int = -1
+    f_fracture: Array = field(default_factory=lambda: _Z3)
+    f_friction: Array = field(default_factory=lambda: _Z3)
+    f_board: Array = field(default_factory=lambda: _Z3)
+    slice_ratio: float = 0.0
 
 
-_Z = np.array([0.0, 0.0, 1.0])
+@dataclass
+class Energy:
+    """Energies (J) over a run: dissipated, and stored in the elastic parts at the last step."""
+
+    fracture: float = 0.0
+    friction: float = 0.0
+    board_friction: float = 0.0
+    board_damping: float = 0.0
+    stored: float = 0.0
+
+
+def _wrench(R: Array, p: Array, f: Array, x: Array) -> Array:
+    """Wrench at the flange origin in E of forces f (n, 3) at points x (n, 3), W."""
+    r = x - p
+    m = np.array(
+        [
+            float(r[:, 1] @ f[:, 2] - r[:, 2] @ f[:, 1]),
+            float(r[:, 2] @ f[:, 0] - r[:, 0] @ f[:, 2]),
+            float(r[:, 0] @ f[:, 1] - r[:, 1] @ f[:, 0]),
+        ]
+    )
+    out: Array = np.concatenate([R.T @ f.sum(axis=0), R.T @ m])
+    return out
 
 
 class ContactModel:
-    """Knife edge against the block and the plate; holds the kerf, the pre-slip and the pose.
+    """Knife edge against the block and the board; holds the kerf, the pre-slip and the pose.
 
     Parameters
     ----------
     edge_flange : array, shape (2, 3), m in E
+        The edge's chord (places the blade, :mod:`cutpipe.sim.edge`).
     box : TissueBox
     toughness, mu : float
         G (N/m) and the knife-tissue friction coefficient.
     plate_k, plate_c, plate_mu : float
-        Plate stiffness (N/m), damping (N·s/m) and friction coefficient.
-    plate_kt : float
-        Stiffness of the plate friction's pre-slip spring, N/m.
+        Board stiffness (N/m), damping (N·s/m) and friction coefficient.
     bin_m : float
         Kerf bin along u, m.
     yield_m : float
         δ_y: the tissue's indentation (and pre-slip travel) at fracture, m.
+    plate_kt : float
+        Stiffness of the board friction's pre-slip spring, N/m.
+    blade : Blade, optional
+        The fitted edge; default the straight chord.
     """
 
     def __init__(
@@ -192,142 +232,197 @@ class ContactModel:
         bin_m: float = 1e-4,
         yield_m: float = 0.004,
         plate_kt: float = 200.0,
+        blade: Blade | None = None,
     ) -> None:
         self.edge_flange = np.asarray(edge_flange, dtype=np.float64)
+        self.blade = blade if blade is not None else Blade.fit(self.edge_flange)
+        self._tan = self.blade.tangents()
         self.box = box
         self.G, self.mu, self.dy = toughness, mu, yield_m
         self.kb = toughness / yield_m  # N/m per metre of edge
         self.plate = PlateContact(box.z_plate, plate_k, plate_c, plate_mu, plate_kt)
-        self.du = bin_m
-        self.n_bins = max(1, int(round(box.size[0] / bin_m)))
-        self.n_window = max(1, int(round(yield_m / bin_m)))
-        self.z_cut: Array = np.full(self.n_bins, box.z_top)
-        L, W, H = box.size
-        # No floor: a part of the edge pushed below the plate still cuts down to it.
-        self.lo = np.array([-L / 2, -W / 2, -np.inf])
-        self.hi = np.array([L / 2, W / 2, box.z_plate + H])
+        u0, u1 = box.u_range
+        self.n_bins = max(1, int(round((u1 - u0) / bin_m)))
+        self.du = (u1 - u0) / self.n_bins
+        self.u_centres: Array = np.asarray(
+            u0 + (np.arange(self.n_bins) + 0.5) * self.du, dtype=np.float64
+        )
+        self.n_window = max(1, int(round(yield_m / self.du)))
+        bot, top = section(box.shape(), self.u_centres)
+        self.has: NDArray[np.bool_] = np.isfinite(top)
+        self.z_bot: Array = box.z_plate + np.nan_to_num(bot, nan=0.0)
+        self.z_top: Array = box.z_plate + np.nan_to_num(top, nan=0.0)
+        self.z_cut: Array = self.z_top.copy()
         self.prev: Array | None = None
         self.slip = 0.0
+        self._slip_k = 0.0
+        self.energy = Energy()
 
-    def board_point(self, R: Array, p: Array) -> Array:
-        """The point of the edge that meets the board (its lower end), W, m."""
-        e = self.edge_world(R, p)
-        out: Array = e[0] if e[0, 2] <= e[1, 2] else e[1]
-        return out
+    def _release(self) -> None:
+        """The edge leaves the tissue: the pre-slip spring lets go (its energy is dissipated)."""
+        self.energy.friction += 0.5 * self._slip_k * self.slip**2
+        self.slip = 0.0
 
     def edge_world(self, R: Array, p: Array) -> Array:
-        """The edge's end points in W, shape (2, 3), for the flange pose (R, p)."""
-        out: Array = self.edge_flange @ R.T + p
+        """The edge's samples in W, shape (N, 3), for the flange pose (R, p)."""
+        out: Array = self.blade.points @ R.T + p
         return out
 
-    def _bins(self, e_loc: Array, t0: float, t1: float) -> tuple[int, int, Array, Array, Array]:
-        """Bins j0..j1 under the part [t0, t1] of the edge: edge height, length along u, t."""
-        ta, tb = t0, t1
-        pa = e_loc[0] + t0 * (e_loc[1] - e_loc[0])
-        pb = e_loc[0] + t1 * (e_loc[1] - e_loc[0])
-        if pa[0] > pb[0]:
-            pa, pb, ta, tb = pb, pa, tb, ta
-        half = self.box.size[0] / 2
-        j0 = max(0, int(np.ceil((pa[0] + half) / self.du - 0.5)))
-        j1 = min(self.n_bins - 1, int(np.floor((pb[0] + half) / self.du - 0.5)))
-        span = pb[0] - pa[0]
-        if j1 < j0:  # the part spans less than a bin: the bin under its middle
-            j0 = j1 = min(self.n_bins - 1, max(0, int((0.5 * (pa[0] + pb[0]) + half) / self.du)))
-            low = pa[2] <= pb[2]
-            z = np.array([pa[2] if low else pb[2]])
-            return j0, j1, z, np.array([span]), np.array([ta if low else tb])
-        uc = -half + (np.arange(j0, j1 + 1) + 0.5) * self.du
-        f = (uc - pa[0]) / span
-        z = pa[2] + f * (pb[2] - pa[2])
-        return j0, j1, z, np.full(len(uc), self.du), ta + f * (tb - ta)
+    def board_point(self, R: Array, p: Array) -> Array:
+        """The point of the edge that meets the board (its lowest sample), W, m."""
+        e = self.edge_world(R, p)
+        out: Array = e[int(np.argmin(e[:, 2]))]
+        return out
 
-    def _front(self, e_loc: Array, end: int) -> float:
-        """Depth of the crack front ahead of the edge's end ``end`` (less δ_y), m.
-
-        Averaged over the bins within δ_y ahead of the end (0 outside the
-        block): the front's resistance ramps in over δ_y as the end nears the
-        uncut material, instead of jumping at a bin's border.
-        """
-        q = e_loc[end]
+    def _front(self, loc: Array, ahead: int) -> float:
+        """Depth of the crack front ahead of the edge's leading end (less δ_y), m."""
+        q = loc[-1] if ahead > 0 else loc[0]
         if abs(q[1]) > self.box.size[1] / 2:
             return 0.0
-        ahead = 1 if q[0] >= e_loc[1 - end][0] else -1
-        j = int(np.floor((q[0] + self.box.size[0] / 2) / self.du)) + ahead
+        j = int(np.floor((q[0] - self.u_centres[0]) / self.du + 0.5)) + ahead
         idx = j + ahead * np.arange(self.n_window)
         idx = idx[(idx >= 0) & (idx < self.n_bins)]
-        floor = max(float(q[2]), self.box.z_plate) + self.dy
+        floor = np.maximum(float(q[2]), self.z_bot[idx]) + self.dy
         return float(np.maximum(self.z_cut[idx] - floor, 0.0).sum()) / self.n_window
 
     def step(self, R: Array, p: Array, dt: float) -> ContactStep:
         """Move the knife to flange pose (R, p) (rotation in W, m) and return the contact."""
-        e = self.edge_world(R, p)
-        prev = e if self.prev is None else self.prev
-        self.prev = e
-        forces: list[tuple[Array, Array]] = []
-        springs: list[list[float]] = []
-        length, area, fn = 0.0, 0.0, 0.0
-        e_loc = self.box.local(e)
-        clip = clip_segment(e_loc[0], e_loc[1], self.lo, self.hi)
-        if clip is None:
-            self.slip = 0.0
+        pts = self.edge_world(R, p)
+        prev = pts if self.prev is None else self.prev
+        self.prev = pts
+        loc = self.box.local(pts)
+        disp_all = pts - prev
+        tan_all = self._tan @ R.T
+        up = R @ self.blade.up
+        pts_u = pts
+        if loc[-1, 0] < loc[0, 0]:  # keep u increasing along the samples
+            loc, disp_all, tan_all, pts_u = loc[::-1], disp_all[::-1], tan_all[::-1], pts[::-1]
+        j0 = max(0, int(np.ceil((loc[0, 0] - self.u_centres[0]) / self.du)))
+        j1 = min(self.n_bins - 1, int(np.floor((loc[-1, 0] - self.u_centres[0]) / self.du)))
+        f_frac, f_fric, springs = [], [], []
+        pts_f: list[Array] = []
+        length = area = fn = xi_mean = 0.0
+        e_stored = 0.0
+        jj = np.zeros(0, dtype=np.int64)
+        if j1 >= j0:
+            lu = loc[:, 0]
+            uc = self.u_centres[j0 : j1 + 1]
+            i1 = np.clip(np.searchsorted(lu, uc), 1, len(lu) - 1)
+            f = ((uc - lu[i1 - 1]) / np.maximum(lu[i1] - lu[i1 - 1], 1e-15))[:, None]
+            zw = loc[i1 - 1, 1:] * (1.0 - f) + loc[i1, 1:] * f
+            jj = np.arange(j0, j1 + 1)
+            on = (
+                self.has[jj]
+                & (np.abs(zw[:, 0]) <= self.box.size[1] / 2)
+                & (zw[:, 1] < self.z_cut[jj])
+            )
+            jj, i1, f, z_e = jj[on], i1[on], f[on], zw[on, 1]
+        if j1 < j0 or not len(jj):
+            self._release()
         else:
-            t0, t1 = clip
-            tangent = e[1] - e[0]
-            full = float(np.sqrt(tangent @ tangent))
-            t_hat = tangent / full
-            length = (t1 - t0) * full
-            j0, j1, z_e, w, tb = self._bins(e_loc, t0, t1)
-            zp = self.box.z_plate
-            old = self.z_cut[j0 : j1 + 1]
-            new = np.minimum(old, np.where(z_e <= zp, zp, z_e + self.dy))
-            area = float(np.sum(old - new)) * self.du
-            self.z_cut[j0 : j1 + 1] = new
-            delta = np.where(new > zp, np.clip(new - z_e, 0.0, self.dy), 0.0)
-            f_b = self.kb * delta * w
+            cols = np.hstack([disp_all, tan_all, pts_u])
+            g = cols[i1 - 1] * (1.0 - f) + cols[i1] * f
+            d, t, x_b = g[:, 0:3], g[:, 3:6], g[:, 6:9]
+            t = t / np.sqrt(np.einsum("ij,ij->i", t, t))[:, None]
+            n = -(up - (t @ up)[:, None] * t)
+            n = n / np.sqrt(np.einsum("ij,ij->i", n, n))[:, None]
+            u_hat = self.box.world_dir(np.array([1.0, 0.0, 0.0]))
+            ds = self.du / np.maximum(np.abs(t @ u_hat), 1e-6)
+            length = float(ds[z_e < self.z_top[jj]].sum())
+            t_c = R @ (self.blade.points[-1] - self.blade.points[0])
+            t_c /= np.linalg.norm(t_c)
+            x_mid = (ds[:, None] * x_b).sum(axis=0) / ds.sum()
+            trial = self.slip + float((ds * (d @ t_c)).sum() / ds.sum())
+            slip = min(self.dy, max(-self.dy, trial))
+            slid = trial - slip  # the slider's travel: the edge sliding through the tissue
+            z_f = np.maximum(z_e, self.z_bot[jj])  # the layer ends on the board
+            old = self.z_cut[jj]
+            d_rel = slid * (t @ t_c)
+            c = crack_advance(old - z_f, d_rel, self.dy)
+            new = old - c
+            area = float(np.sum(c)) * self.du
+            self.z_cut[jj] = new
+            delta = np.clip(new - z_f, 0.0, self.dy)
+            cut = c > 0.0
+            xi = np.where(cut, np.abs(d_rel) / np.where(cut, c, 1.0), 0.0)
+            f_b = self.kb * delta * ds
             fn = float(f_b.sum())
+            e_stored += 0.5 * float(np.sum(self.kb * ds * delta**2))
             if fn > 0.0:
-                x_n = e[0] + (float(f_b @ tb) / fn) * tangent
-                forces.append((fn * _Z, x_n))
-                k_el = self.kb * float(w[(delta > 0.0) & (delta < self.dy * (1.0 - 1e-9))].sum())
-                if k_el > 0.0:
-                    springs.append([k_el, 0.0, *x_n, *_Z])
-            tm = 0.5 * (t0 + t1)
-            x_mid = e[0] + tm * tangent
-            ds = float((x_mid - (prev[0] + tm * (prev[1] - prev[0]))) @ t_hat)
-            trial = self.slip + ds
-            strength = self.mu * fn + self.G * self._front(e_loc, 1 if trial > 0.0 else 0)
+                f_frac.append(-f_b[:, None] * n)
+                pts_f.append(x_b)
+                el = (delta > 0.0) & ~cut
+                k_el = self.kb * ds[el]
+                if k_el.sum() > 0.0:
+                    nn = (k_el[:, None] * n[el]).sum(axis=0)
+                    xc = (k_el[:, None] * x_b[el]).sum(axis=0) / k_el.sum()
+                    springs.append([float(k_el.sum()), 0.0, *xc, *(-nn / np.linalg.norm(nn))])
+            y_slice = float(
+                np.sum(self.G * ds * np.abs(d_rel) * c / np.maximum(c**2 + d_rel**2, 1e-300))
+            )
+            if cut.any():
+                xi_mean = float(np.sum(ds * np.abs(xi) * cut) / np.sum(ds * cut))
+            ahead = 1 if trial * float(t_c @ u_hat) > 0.0 else -1
+            y_front = self.G * self._front(loc, ahead)
+            strength = self.mu * fn + y_slice + y_front
             if strength <= 0.0:
-                self.slip = 0.0
+                self._release()
             else:
-                self.slip = min(self.dy, max(-self.dy, trial))
-                forces.append((-strength * self.slip / self.dy * t_hat, x_mid))
+                self.slip = slip
+                self.energy.friction += self.mu * fn * abs(slid)
+                share = self.mu * fn / strength
+                f_t = -strength * self.slip / self.dy * t_c
+                f_fric.append((share * f_t)[None])
+                f_frac.append(((1.0 - share) * f_t)[None])
+                pts_f.extend([x_mid[None], x_mid[None]])
+                self._slip_k = strength / self.dy
+                e_stored += 0.5 * self._slip_k * self.slip**2
                 if abs(trial) < self.dy:
-                    springs.append([strength / self.dy, 0.0, *x_mid, *t_hat])
-        i = 0 if e[0, 2] <= e[1, 2] else 1
-        plate_fn, f_plate, plate_springs = self.plate.step(e[i], prev[i], dt)
+                    springs.append([strength / self.dy, 0.0, *x_mid, *t_c])
+        i = int(np.argmin(pts[:, 2]))
+        plate_fn, f_plate, plate_springs = self.plate.step(pts[i], prev[i], dt)
         board_row = -1
+        f_board = np.zeros(3)
         if plate_fn > 0.0:
-            forces.append((f_plate, e[i]))
             board_row = len(springs)
             springs.extend(plate_springs)
-        f_w = np.zeros(3)
-        wrench = np.zeros(6)
-        for f, x in forces:
-            f_w += f
-            f_e = R.T @ f
-            r = R.T @ (x - p)
-            wrench[:3] += f_e
-            wrench[3:] += _cross(r, f_e)
+            f_board = f_plate
+        self.energy.fracture += self.G * area
+        self.energy.board_friction = self.plate.e_friction
+        self.energy.board_damping = self.plate.e_damping
+        self.energy.stored = e_stored + self.plate.stored()
+        ff = np.concatenate(f_frac) if f_frac else np.zeros((0, 3))
+        fr = np.concatenate(f_fric) if f_fric else np.zeros((0, 3))
+        forces = np.concatenate([ff, fr, f_board[None]])
+        xs = np.concatenate([*pts_f, pts[i][None]]) if pts_f else pts[i][None]
+        wrench = _wrench(R, p, forces, xs)
         sp = np.array(springs, dtype=np.float64).reshape(-1, 8)
-        return ContactStep(wrench, f_w, plate_fn, fn, length, area, sp, board_row)
+        return ContactStep(
+            wrench,
+            forces.sum(axis=0),
+            plate_fn,
+            fn,
+            length,
+            area,
+            sp,
+            board_row,
+            ff.sum(axis=0),
+            fr.sum(axis=0),
+            f_board,
+            xi_mean,
+        )
 
     def through_cut(self, tol: float) -> NDArray[np.bool_]:
-        """Per kerf bin: cut through, the ligament under the crack front at most ``δ_y + tol``."""
-        out: NDArray[np.bool_] = self.z_cut <= self.box.z_plate + self.dy + tol
+        """Per kerf bin: cut through, the ligament at most ``δ_y + tol`` (True without material)."""
+        out: NDArray[np.bool_] = ~self.has | (self.z_cut <= self.z_bot + self.dy + tol)
         return out
 
+    def separated(self, tol: float) -> bool:
+        """Whether the kerf runs through the whole cross-section."""
+        return bool(self.through_cut(tol).all())
+
     def depth_fraction(self, tol: float) -> Array:
-        """Per kerf bin: crack depth over that of a through cut, in [0, 1]."""
-        full = max(self.box.size[2] - self.dy - tol, 1e-12)
-        out: Array = np.clip((self.box.z_top - self.z_cut) / full, 0.0, 1.0)
+        """Per kerf bin: crack depth over that of a through cut, in [0, 1] (0 without material)."""
+        full = np.maximum(self.z_top - self.z_bot - self.dy - tol, 1e-12)
+        out: Array = np.where(self.has, np.clip((self.z_top - self.z_cut) / full, 0.0, 1.0), 0.0)
         return out

@@ -39,12 +39,22 @@ from numpy.typing import NDArray
 
 from cutpipe.sim.contact import ContactModel, ContactStep
 from cutpipe.sim.errors import SimulationError
+from cutpipe.sim.registry import RunContext
 from cutpipe.sim.robot import Robot
 from cutpipe.sim.setup import Reference
 from cutpipe.sim.stability import contact_rho as _rho
 from cutpipe.sim.stability import implicit_step, lever_rows
+from cutpipe.sim.trace import RunTrace, make_trace
 
-__all__ = ["Admittance", "RunTrace", "contact_rho", "run_controller", "weighted_pinv"]
+__all__ = [
+    "Admittance",
+    "RunTrace",
+    "contact_rho",
+    "run_controller",
+    "run_ivac",
+    "run_position",
+    "weighted_pinv",
+]
 
 Array = NDArray[np.float64]
 
@@ -64,35 +74,6 @@ class Admittance:
     def from_skill(cls, M: Array, K: Array, Gamma: Array) -> Admittance:
         k = np.asarray(Gamma, dtype=np.float64) * np.asarray(K, dtype=np.float64)
         return cls(k, 2.0 * np.sqrt(k * np.asarray(M, dtype=np.float64)))
-
-
-@dataclass(frozen=True, eq=False)
-class RunTrace:
-    """One run: n recorded steps (n ≤ N; fewer after a protective stop).
-
-    Attributes
-    ----------
-    q_m : (n, 6) rad; p_m : (n, 3) m; quat_m : (n, 4) wxyz; pos_err_m, rot_err_rad : (n,)
-    wrench : (n, 6) F_fb in E; force_world : (n, 3); plate_fn, length_m : (n,)
-    limit_hit : (n,) bool; ik_err_m : (n,) |X_r − X_d|
-    rho : (n,) the stability index against the step's contact (:func:`contact_rho`;
-        0 without contact or admittance)
-    stop : "" or the reason of a protective stop
-    """
-
-    q_m: Array
-    p_m: Array
-    quat_m: Array
-    pos_err_m: Array
-    rot_err_rad: Array
-    ik_err_m: Array
-    wrench: Array
-    force_world: Array
-    plate_fn: Array
-    length_m: Array
-    limit_hit: NDArray[np.bool_]
-    rho: Array
-    stop: str
 
 
 def weighted_pinv(J: Array, M: Array, damping: float = 0.0) -> Array:
@@ -217,7 +198,20 @@ def run_controller(
             t = ref.t[k + 1]
             stop = f"protective stop at step {k + 1} (t={t:.2f} s): contact force {fmag:.0f} N"
             break
-    return _trace(poses, q_rec, X_rec, ik_rec, c_rec, hit_rec, rho_rec, stop)
+    return make_trace(
+        ref.t,
+        poses,
+        q_rec,
+        X_rec,
+        ik_rec,
+        c_rec,
+        hit_rec,
+        rho_rec,
+        stop,
+        ref.wrench_ff,
+        None,
+        contact.energy,
+    )
 
 
 def contact_rho(adm: Admittance, X: pin.SE3, springs: Array, dt: float) -> float:
@@ -269,30 +263,34 @@ def _unstable(rho: float, springs: Array) -> str:
     )
 
 
-def _trace(
-    poses: list[pin.SE3],
-    q: list[Array],
-    X: list[pin.SE3],
-    ik: list[float],
-    c: list[ContactStep],
-    hit: list[bool],
-    rho: list[float],
-    stop: str,
-) -> RunTrace:
-    err = [Xk.actInv(poses[k]) for k, Xk in enumerate(X)]
-    quat_xyzw = np.array([pin.Quaternion(Xk.rotation).coeffs() for Xk in X])
-    return RunTrace(
-        q_m=np.array(q),
-        p_m=np.array([Xk.translation for Xk in X]),
-        quat_m=quat_xyzw[:, [3, 0, 1, 2]],
-        pos_err_m=np.array([np.linalg.norm(ek.translation) for ek in err]),
-        rot_err_rad=np.array([np.linalg.norm(pin.log3(ek.rotation)) for ek in err]),
-        ik_err_m=np.array(ik),
-        wrench=np.array([ck.wrench_flange for ck in c]),
-        force_world=np.array([ck.force_world for ck in c]),
-        plate_fn=np.array([ck.plate_fn for ck in c]),
-        length_m=np.array([ck.length_m for ck in c]),
-        limit_hit=np.array(hit, dtype=bool),
-        rho=np.array(rho),
-        stop=stop,
+def run_ivac(ctx: RunContext) -> RunTrace:
+    """IVAC on the skill's reference (the registry's ``ivac``)."""
+    p = ctx.params
+    return run_controller(
+        ctx.robot,
+        ctx.ref,
+        ctx.q0,
+        ctx.contact,
+        ctx.adm,
+        p.drift_gain,
+        p.force_limit_n,
+        p.max_deviation_m,
+        ctx.label,
+        p.admittance_update,
+    )
+
+
+def run_position(ctx: RunContext) -> RunTrace:
+    """The position baseline on the skill's reference (the registry's ``position``)."""
+    p = ctx.params
+    return run_controller(
+        ctx.robot,
+        ctx.ref,
+        ctx.q0,
+        ctx.contact,
+        None,
+        p.drift_gain,
+        p.force_limit_n,
+        p.max_deviation_m,
+        ctx.label,
     )

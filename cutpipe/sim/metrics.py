@@ -20,6 +20,15 @@
   rate (25 Hz) gives up to 49 per second. With it, the largest stability
   index of the admittance against the contact (:func:`contact_rho`; < 1: no
   step-to-step ringing, < 2: stable; 0 for the position baseline).
+- Energy balance: the knife's work on the environment ``W = −Σ ½ (w_k +
+  w_{k+1}) · log6(X_k⁻¹ X_{k+1})`` (the sensor's wrench and the flange's body
+  twist over each step, trapezoidal) against the fracture energy ``G A`` of
+  the new surface, the friction dissipated along the edge and on the board,
+  the board's damping and the energy left in the elastic parts at the end;
+  the residual in % of W.
+- Press-push-slice: the largest deviation of the vertical force from f_d over
+  the slice phase after :data:`SETTLE_S`, in % of f_d; separated: the kerf
+  through the whole cross-section.
 """
 
 from __future__ import annotations
@@ -27,12 +36,16 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
+import pinocchio as pin
 from numpy.typing import NDArray
 
 from cutpipe.sim.contact import ContactModel
-from cutpipe.sim.controller import RunTrace
+from cutpipe.sim.trace import RunTrace
 
-__all__ = ["AXES", "CHATTER_EPS_N", "chatter_rate", "run_figures"]
+__all__ = ["AXES", "CHATTER_EPS_N", "SETTLE_S", "chatter_rate", "knife_work", "run_figures"]
+
+#: Time after the slice phase starts before its force is judged, s.
+SETTLE_S = 0.5
 
 AXES = ("fx", "fy", "fz", "tx", "ty", "tz")
 
@@ -56,12 +69,38 @@ def chatter_rate(f: NDArray[np.float64], on: NDArray[np.bool_], dt: float) -> fl
     return changes / seconds if seconds > 0.0 else 0.0
 
 
+def knife_work(trace: RunTrace) -> float:
+    """The knife's work on the environment over the run, J (see the module docstring)."""
+    quat = trace.quat_m
+    X = [
+        pin.SE3(pin.Quaternion(float(q[0]), float(q[1]), float(q[2]), float(q[3])).matrix(), p)
+        for q, p in zip(quat, trace.p_m, strict=True)
+    ]
+    w = trace.wrench
+    total = 0.0
+    for k in range(len(X) - 1):
+        xi = pin.log6(X[k].actInv(X[k + 1])).vector
+        total -= 0.5 * float((w[k] + w[k + 1]) @ xi)
+    return total
+
+
+def _slice_error(trace: RunTrace, f_d: float, dt: float) -> float | None:
+    idx = np.flatnonzero(trace.phase == 3)
+    if not len(idx):
+        return None
+    idx = idx[idx >= idx[0] + int(round(SETTLE_S / dt))]
+    if not len(idx):
+        return None
+    return float(100.0 * np.max(np.abs(trace.force_world[idx, 2] - f_d)) / f_d)
+
+
 def run_figures(
     trace: RunTrace,
     contact: ContactModel,
     expected: NDArray[np.bool_],
     through_tol: float,
     dt: float,
+    f_d: float = 15.0,
 ) -> dict[str, Any]:
     """Figures of one run as plain JSON numbers (see the module docstring)."""
     out: dict[str, Any] = {}
@@ -99,5 +138,19 @@ def run_figures(
         chatter_per_s=chatter_rate(fz, fmag > 0.0, dt),
         plate_chatter_per_s=chatter_rate(fz, trace.plate_fn > 0.0, dt),
         stability_index_max=float(trace.rho.max()),
+        separated=contact.separated(through_tol),
+        peak_normal_force_n=float(trace.force_world[:, 2].max()),
+        slice_force_err_pct=_slice_error(trace, f_d, dt),
+    )
+    e = trace.energy
+    work = knife_work(trace)
+    parts = e.fracture + e.friction + e.board_friction + e.board_damping + e.stored
+    out.update(
+        knife_work_j=work,
+        fracture_energy_j=e.fracture,
+        friction_energy_j=e.friction,
+        board_energy_j=e.board_friction + e.board_damping,
+        stored_energy_j=e.stored,
+        energy_residual_pct=100.0 * (work - parts) / work if abs(work) > 1e-12 else 0.0,
     )
     return out

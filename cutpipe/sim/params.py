@@ -25,18 +25,66 @@ import numpy as np
 from cutpipe.core.config import Config
 from cutpipe.core.errors import ConfigError
 from cutpipe.robots import ROBOTS
+from cutpipe.sim.edge import curve_problem
+from cutpipe.sim.registry import names
+from cutpipe.sim.tissue import contour_problem
 
-__all__ = ["CONTROLLERS", "RATE_HZ", "UPDATES", "SimParams", "parse_offsets", "sim_params"]
+__all__ = [
+    "CONTROLLERS",
+    "MATERIALS",
+    "PressPushSlice",
+    "RATE_HZ",
+    "UPDATES",
+    "SimParams",
+    "parse_controllers",
+    "parse_offsets",
+    "sim_params",
+]
 
 #: The control rate of the paper's robot (METHOD.md §5), Hz.
 RATE_HZ = 50.0
 
-CONTROLLERS = ("ivac", "position")
+#: The controllers run by default (all of :mod:`cutpipe.sim.registry` lists more).
+CONTROLLERS = ("ivac", "position", "press-push-slice")
 
 #: The admittance's integrations (:mod:`cutpipe.sim.stability`).
 UPDATES = ("implicit", "explicit")
 
 Vec3 = tuple[float, float, float]
+Profile = tuple[tuple[float, float], ...]
+
+#: Knife-tissue friction presets (Mu, Xue & Jia measured onion and potato).
+MATERIALS = {"foam": 0.5, "onion": 0.477, "potato": 0.7}
+
+
+@dataclass(frozen=True)
+class PressPushSlice:
+    """Gains of the press / push / slice controller (:mod:`cutpipe.sim.pps`), ``[simulate.pps]``.
+
+    Attributes
+    ----------
+    force_n : float
+        f_d: the normal force held in the push and slice phases, N.
+    press_speed_m_s, slice_speed_m_s : float
+        The press's descent and the slice's constant speed along the board, m/s.
+    force_damping_n_s_m : float
+        The force loop's damping D_f: speed = (f_d − f) / D_f, N·s/m.
+    contact_n : float
+        Force that ends the press (the edge on the object), N.
+    board_n : float
+        Board force that ends the push (the edge on the board), N.
+    slice_ratio : float
+        ξ of the slice phase's motion: descent speed = slice speed / ξ
+        until the board (used by the slice/push sweep; 0: push straight down).
+    """
+
+    force_n: float = 15.0
+    press_speed_m_s: float = 0.02
+    slice_speed_m_s: float = 0.02
+    force_damping_n_s_m: float = 1000.0
+    contact_n: float = 0.5
+    board_n: float = 2.0
+    slice_ratio: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -48,7 +96,8 @@ class SimParams:
     robot : str
         A shipped robot model (:data:`cutpipe.robots.ROBOTS`).
     controllers : tuple of str
-        ``ivac`` and/or ``position`` (the same reference without admittance).
+        Names of :mod:`cutpipe.sim.registry`: ``ivac``, ``position`` (the same
+        reference without admittance), ``press-push-slice`` (:mod:`cutpipe.sim.pps`).
     plate_offsets_m : tuple of float, m
         Plate heights relative to the nominal plate (the skill's deepest edge point).
     base_xyz_m : (x, y, z) or None, m
@@ -96,6 +145,20 @@ class SimParams:
         ``tissue_yield_m + through_tol_m``, see :mod:`cutpipe.sim.contact`).
     kerf_bin_m : float, m
         Resolution of the kerf profile along the cut.
+    material : str
+        A friction preset (:data:`MATERIALS`: foam 0.5, onion 0.477, potato
+        0.7, the paper's measurements); sets ``mu`` unless ``mu`` is given.
+    edge_profile_m, spine_profile_m : ((s, h), ...) or None, m
+        Points of the blade's edge and spine in the knife frame
+        (:mod:`cutpipe.sim.edge`); None: a straight edge along
+        ``knife_edge_m`` and a straight spine 30 mm above it.
+    edge_degree, spine_degree : int
+        Degrees of their polynomial fits.
+    tissue_contour_m : ((u, z), ...) or None, m
+        The block's closed cross-section (:mod:`cutpipe.sim.tissue`); None:
+        the box ``tissue_size_m``.
+    pps : PressPushSlice
+        The press-push-slice controller's gains (``[simulate.pps]``).
     """
 
     robot: str = "ur5e"
@@ -117,6 +180,13 @@ class SimParams:
     max_deviation_m: float = 0.10
     through_tol_m: float = 0.002
     kerf_bin_m: float = 1e-4
+    material: str = "foam"
+    edge_profile_m: Profile | None = None
+    edge_degree: int = 1
+    spine_profile_m: Profile | None = None
+    spine_degree: int = 1
+    tissue_contour_m: Profile | None = None
+    pps: PressPushSlice = PressPushSlice()
 
     def as_dict(self) -> dict[str, Any]:
         """The parameters as plain JSON data (for manifests and hashing)."""
@@ -132,7 +202,10 @@ def _lists(obj: Any) -> Any:
     return obj
 
 
-_KEYS = tuple(f.name for f in fields(SimParams) if f.name not in ("controllers", "plate_offsets_m"))
+_KEYS = tuple(
+    f.name for f in fields(SimParams) if f.name not in ("controllers", "plate_offsets_m", "pps")
+)
+_PPS_KEYS = tuple(f.name for f in fields(PressPushSlice))
 
 
 def _fail(where: str, key: str, msg: str) -> ConfigError:
@@ -167,6 +240,18 @@ def _value(where: str, key: str, v: Any) -> Any:
         return v
     if key == "tissue_size_m":
         return _vec(where, key, v, positive=True)
+    if key == "material":
+        if v not in MATERIALS:
+            raise _fail(where, key, f"expected one of {', '.join(MATERIALS)}, got {v!r}")
+        return v
+    if key in ("edge_degree", "spine_degree"):
+        if isinstance(v, bool) or not isinstance(v, int) or not 1 <= v <= 9:
+            raise _fail(where, key, f"expected an integer degree 1..9, got {v!r}")
+        return v
+    if key in ("edge_profile_m", "spine_profile_m", "tissue_contour_m"):
+        if not isinstance(v, list) or not all(isinstance(q, list) and len(q) == 2 for q in v):
+            raise _fail(where, key, f"expected a list of [a, b] points in m, got {v!r}")
+        return tuple((_num(where, key, q[0], None), _num(where, key, q[1], None)) for q in v)
     if key == "knife_edge_m":
         if not isinstance(v, list) or len(v) != 2:
             raise _fail(where, key, f"expected two points [[x, y, z], [x, y, z]], got {v!r}")
@@ -175,6 +260,23 @@ def _value(where: str, key: str, v: Any) -> Any:
             raise _fail(where, key, "the edge's end points are less than 1 mm apart")
         return (a, b)
     return _num(where, key, v, 0.0)
+
+
+def _check_geometry(params: SimParams, where: str) -> None:
+    """Refuse an edge or spine that cannot be fitted, a contour that is not closed."""
+    for key, deg, mono in (
+        ("edge_profile_m", params.edge_degree, True),
+        ("spine_profile_m", params.spine_degree, False),
+    ):
+        pts = getattr(params, key)
+        if pts is not None:
+            why = curve_problem(np.array(pts), deg, mono)
+            if why:
+                raise _fail(where, key, why)
+    if params.tissue_contour_m is not None:
+        why = contour_problem(np.array(params.tissue_contour_m))
+        if why:
+            raise _fail(where, "tissue_contour_m", why)
 
 
 def parse_offsets(text: str) -> tuple[float, ...]:
@@ -219,10 +321,25 @@ def sim_params(
     where = config.source or "config"
     values: dict[str, Any] = {}
     for key, v in raw.items():
+        if key == "pps":
+            continue
         if key not in _KEYS:
-            raise _fail(where, key, f"unknown key; known keys: {', '.join(_KEYS)}")
+            raise _fail(where, key, f"unknown key; known keys: {', '.join((*_KEYS, 'pps'))}")
         values[key] = _value(where, key, v)
-    params = SimParams(**values)
+    pps_raw = raw.get("pps", {})
+    if not isinstance(pps_raw, Mapping):
+        raise _fail(where, "pps", "expected a table [simulate.pps]")
+    pps: dict[str, Any] = {}
+    for key, v in pps_raw.items():
+        if key not in _PPS_KEYS:
+            raise _fail(where, f"pps.{key}", f"unknown key; known keys: {', '.join(_PPS_KEYS)}")
+        pps[key] = _num(where, f"pps.{key}", v, None if key == "slice_ratio" else 0.0)
+        if key == "slice_ratio" and pps[key] < 0.0:
+            raise _fail(where, "pps.slice_ratio", f"expected a number >= 0, got {v!r}")
+    if "material" in values and "mu" not in values:
+        values["mu"] = MATERIALS[values["material"]]
+    params = SimParams(**values, pps=PressPushSlice(**pps))
+    _check_geometry(params, where)
     if robot is not None:
         if robot not in ROBOTS:
             raise ConfigError(f"--robot: unknown robot {robot!r}; shipped: {', '.join(ROBOTS)}")
@@ -230,8 +347,28 @@ def sim_params(
     if offsets is not None:
         params = replace(params, plate_offsets_m=parse_offsets(offsets))
     if controller is not None:
-        if controller not in (*CONTROLLERS, "both"):
-            raise ConfigError(f"--controller: expected ivac, position or both, got {controller!r}")
-        chosen = CONTROLLERS if controller == "both" else (controller,)
-        params = replace(params, controllers=chosen)
+        params = replace(params, controllers=parse_controllers(controller))
     return params
+
+
+def parse_controllers(text: str) -> tuple[str, ...]:
+    """``--controller``: a registered name, a comma-separated list, ``both`` or ``all``.
+
+    Raises
+    ------
+    ConfigError
+        On an unknown name, listing the registered ones.
+    """
+    known = names()
+    if text == "both":
+        return ("ivac", "position")
+    if text == "all":
+        return known
+    chosen = tuple(c.strip() for c in text.split(",") if c.strip())
+    bad = [c for c in chosen if c not in known]
+    if bad or not chosen:
+        raise ConfigError(
+            f"--controller: unknown controller {', '.join(bad) or repr(text)}; expected one of "
+            f"{', '.join(known)}, a comma-separated list, both (ivac,position) or all"
+        )
+    return chosen

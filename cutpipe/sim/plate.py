@@ -48,6 +48,13 @@ class PlateContact:
     def __init__(self, z_plate: float, k: float, c: float, mu: float, k_t: float) -> None:
         self.z, self.k, self.c, self.mu, self.k_t = z_plate, k, c, mu, k_t
         self.slip = np.zeros(2)
+        self.depth = 0.0
+        self.e_friction = 0.0  # J dissipated by the slider
+        self.e_damping = 0.0  # J dissipated by the damper
+
+    def stored(self) -> float:
+        """Elastic energy in the normal and the pre-slip springs, J."""
+        return 0.5 * self.k * self.depth**2 + 0.5 * self.k_t * float(self.slip @ self.slip)
 
     def step(
         self, tip: Array, tip_prev: Array, dt: float
@@ -65,16 +72,22 @@ class PlateContact:
         """
         depth = self.z - float(tip[2])
         fn = 0.0
+        rate = float(tip_prev[2] - tip[2]) / dt
         if depth > 0.0:
-            fn = max(0.0, self.k * depth + self.c * float(tip_prev[2] - tip[2]) / dt)
-        if fn <= 0.0:
+            fn = max(0.0, self.k * depth + self.c * rate)
+        if fn <= 0.0:  # lifted off: the pre-slip spring lets go (its energy is dissipated)
+            self.e_friction += 0.5 * self.k_t * float(self.slip @ self.slip)
             self.slip = np.zeros(2)
+            self.depth = 0.0
             return 0.0, np.zeros(3), []
+        self.depth = depth
+        self.e_damping += self.c * rate * rate * dt
         springs: list[list[float]] = [[self.k, self.c, *tip, 0.0, 0.0, 1.0]]
         trial = self.slip + (tip[:2] - tip_prev[:2])
         cap = self.mu * fn / self.k_t
         stretch = float(np.sqrt(trial @ trial))
         if stretch > cap:
+            self.e_friction += self.mu * fn * (stretch - cap)
             trial = trial * (cap / stretch)
         elif self.mu > 0.0:
             springs.append([self.k_t, 0.0, *tip, 1.0, 0.0, 0.0])

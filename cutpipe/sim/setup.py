@@ -28,12 +28,13 @@ from cutpipe.core.artifacts import Artifact
 from cutpipe.core.frames import matrix_from_quat, rotvec_from_quat
 from cutpipe.learn.quat import quat_conj, quat_mul
 from cutpipe.learn.skill import load_skill
-from cutpipe.sim.contact import TissueBox
+from cutpipe.sim.edge import Blade
 from cutpipe.sim.errors import SimulationError
 from cutpipe.sim.params import RATE_HZ, SimParams
 from cutpipe.sim.robot import Robot
+from cutpipe.sim.tissue import TissueBox
 
-__all__ = ["Reference", "nominal_box", "place_robot", "reference_from_skill"]
+__all__ = ["Reference", "blade_of", "nominal_box", "place_robot", "reference_from_skill"]
 
 Array = NDArray[np.float64]
 
@@ -85,27 +86,40 @@ def _edge_path(ref: Reference, edge_flange: Array) -> Array:
     return out
 
 
+def blade_of(params: SimParams) -> Blade:
+    """The fitted blade of the parameters (:mod:`cutpipe.sim.edge`)."""
+    e, g = params.edge_profile_m, params.spine_profile_m
+    return Blade.fit(
+        np.array(params.knife_edge_m),
+        None if e is None else np.array(e),
+        params.edge_degree,
+        None if g is None else np.array(g),
+        params.spine_degree,
+    )
+
+
 def nominal_box(ref: Reference, params: SimParams) -> TissueBox:
     """The block at plate offset 0 (see the module docstring)."""
-    edge = np.array(params.knife_edge_m)
+    edge = blade_of(params).points
     path = _edge_path(ref, edge)
     k_low, i_low = np.unravel_index(int(np.argmin(path[..., 2])), path.shape[:2])
     z_plate = float(path[k_low, i_low, 2])
-    axis = path[k_low, 1, :2] - path[k_low, 0, :2]
+    axis = path[k_low, -1, :2] - path[k_low, 0, :2]
     if np.linalg.norm(axis) < 1e-6:  # edge vertical: along the motion instead
         axis = ref.twist_world[k_low, :2]
     if np.linalg.norm(axis) < 1e-9:
         axis = np.array([1.0, 0.0])
     axis = axis / np.linalg.norm(axis)
     mid = path[k_low].mean(axis=0)[:2]
-    box = TissueBox(mid, axis, params.tissue_size_m, z_plate)
+    contour = None if params.tissue_contour_m is None else np.array(params.tissue_contour_m)
+    box = TissueBox(mid, axis, params.tissue_size_m, z_plate, contour)
     loc = box.local(path.reshape(-1, 3))
     below = loc[:, 2] < box.z_top
     if np.any(below):
         u = loc[below, 0]
         shift = 0.5 * (float(u.min()) + float(u.max()))
         mid = mid + shift * axis
-    return TissueBox(mid, axis, params.tissue_size_m, z_plate)
+    return TissueBox(mid, axis, params.tissue_size_m, z_plate, contour)
 
 
 def _best_start(robot: Robot, X0: pin.SE3) -> tuple[Array | None, float]:

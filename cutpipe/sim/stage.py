@@ -13,22 +13,30 @@ import numpy as np
 import pyarrow as pa
 
 from cutpipe.core.artifacts import Artifact, ArtifactData
-from cutpipe.sim.contact import ContactModel, TissueBox
-from cutpipe.sim.controller import Admittance, RunTrace, run_controller
+from cutpipe.sim.contact import ContactModel
+from cutpipe.sim.controller import Admittance
 from cutpipe.sim.errors import SimulationError
 from cutpipe.sim.metrics import AXES, run_figures
 from cutpipe.sim.params import RATE_HZ, SimParams
-from cutpipe.sim.setup import Reference, nominal_box, place_robot, reference_from_skill
+from cutpipe.sim.registry import RunContext, runner
+from cutpipe.sim.setup import (
+    Reference,
+    blade_of,
+    nominal_box,
+    place_robot,
+    reference_from_skill,
+)
 from cutpipe.sim.stability import board_bound
+from cutpipe.sim.tissue import TissueBox
+from cutpipe.sim.trace import RunTrace
 
 __all__ = ["simulate"]
 
 
 def _contact(params: SimParams, box0: TissueBox, offset: float) -> ContactModel:
-    box = TissueBox(box0.centre_xy, box0.u_axis, box0.size, box0.z_plate + offset)
     return ContactModel(
         np.array(params.knife_edge_m),
-        box,
+        box0.moved(offset),
         params.toughness_n_m,
         params.mu,
         params.plate_stiffness_n_m,
@@ -37,6 +45,7 @@ def _contact(params: SimParams, box0: TissueBox, offset: float) -> ContactModel:
         params.kerf_bin_m,
         params.tissue_yield_m,
         params.plate_shear_stiffness_n_m,
+        blade_of(params),
     )
 
 
@@ -59,7 +68,7 @@ def _plate_limits(ref: Reference, params: SimParams, adm: Admittance) -> tuple[f
     At the reference's deepest pose (where it meets the plate at offset 0), the
     board's spring at the edge's tip alone (:func:`cutpipe.sim.stability.board_bound`).
     """
-    edges = np.einsum("nij,kj->nki", ref.R_world_flange, np.array(params.knife_edge_m))
+    edges = np.einsum("nij,kj->nki", ref.R_world_flange, blade_of(params).points)
     edges = edges + ref.p_world[:, None]
     k, i = np.unravel_index(int(np.argmin(edges[..., 2])), edges.shape[:2])
     X, tip = ref.pose(int(k)), edges[k, i]
@@ -71,7 +80,7 @@ def _plate_limits(ref: Reference, params: SimParams, adm: Admittance) -> tuple[f
 
 
 def _check_start(ref: Reference, params: SimParams, box0: TissueBox, where: str) -> None:
-    edge = np.array(params.knife_edge_m) @ ref.R_world_flange[0].T + ref.p_world[0]
+    edge = blade_of(params).points @ ref.R_world_flange[0].T + ref.p_world[0]
     z_edge = float(edge[:, 2].min())
     for off in params.plate_offsets_m:
         z_plate = box0.z_plate + off
@@ -80,30 +89,35 @@ def _check_start(ref: Reference, params: SimParams, box0: TissueBox, where: str)
                 f"{where}: plate offset {off:+.3f} m puts the plate at z={z_plate:.3f} m, above "
                 f"the knife's edge at the skill's start pose (z={z_edge:.3f} m)"
             )
-        if z_plate + box0.size[2] >= z_edge:
+        if box0.moved(off).z_top >= z_edge:
             raise SimulationError(
                 f"{where}: plate offset {off:+.3f} m puts the tissue top at "
-                f"z={z_plate + box0.size[2]:.3f} m, above the knife's edge at the skill's start "
+                f"z={box0.moved(off).z_top:.3f} m, above the knife's edge at the skill's start "
                 f"pose (z={z_edge:.3f} m): the knife would start inside the tissue"
             )
 
 
-def _columns(ctrl: str, off: float, ref: Reference, tr: RunTrace) -> dict[str, Any]:
+def _columns(ctrl: str, off: float, tr: RunTrace) -> dict[str, Any]:
     n = len(tr.q_m)
     cols: dict[str, Any] = {
         "controller": [ctrl] * n,
         "offset_m": np.full(n, off),
         "k": np.arange(n, dtype=np.int32),
-        "t": ref.t[:n],
+        "t": tr.t,
+        "phase": tr.phase,
     }
     cols.update({a: tr.p_m[:, i] for i, a in enumerate("xyz")})
     cols.update({a: tr.quat_m[:, i] for i, a in enumerate(("qw", "qx", "qy", "qz"))})
-    cols.update({f"{a}_d": ref.p_world[:n, i] for i, a in enumerate("xyz")})
+    cols.update({f"{a}_d": tr.p_d[:, i] for i, a in enumerate("xyz")})
     cols.update(pos_err_m=tr.pos_err_m, rot_err_rad=tr.rot_err_rad)
     cols.update({a: tr.wrench[:, i] for i, a in enumerate(AXES)})
-    cols.update({f"ff_{a}": ref.wrench_ff[:n, i] for i, a in enumerate(AXES)})
+    cols.update({f"ff_{a}": tr.wrench_ff[:, i] for i, a in enumerate(AXES)})
     cols.update({f"contact_f{a}": tr.force_world[:, i] for i, a in enumerate("xyz")})
+    parts = (("fracture", tr.f_fracture), ("friction", tr.f_friction), ("board", tr.f_board))
+    for name, f in parts:
+        cols.update({f"{name}_f{a}": f[:, i] for i, a in enumerate("xyz")})
     cols.update(plate_fn=tr.plate_fn, edge_in_tissue_m=tr.length_m, limit_hit=tr.limit_hit)
+    cols.update(slice_ratio=tr.slice_ratio)
     cols.update({f"q{i + 1}": tr.q_m[:, i] for i in range(tr.q_m.shape[1])})
     return cols
 
@@ -164,31 +178,21 @@ def simulate(
         )
     runs, traces, kerfs = [], [], []
     for ctrl in params.controllers:
+        run = runner(ctrl)
         for off in params.plate_offsets_m:
             cm = _contact(params, box0, off)
             label = f"{where}: {ctrl} controller, plate offset {off:+.3f} m"
-            tr = run_controller(
-                robot,
-                ref,
-                q0,
-                cm,
-                adm if ctrl == "ivac" else None,
-                params.drift_gain,
-                params.force_limit_n,
-                params.max_deviation_m,
-                label,
-                params.admittance_update,
-            )
-            fig = run_figures(tr, cm, expected, params.through_tol_m, ref.dt)
+            tr = run(RunContext(robot, ref, q0, cm, adm, params, label))
+            want = cm.has if ctrl == "press-push-slice" else expected
+            fig = run_figures(tr, cm, want, params.through_tol_m, ref.dt, params.pps.force_n)
             runs.append({"controller": ctrl, "offset_m": off, **fig})
-            traces.append(_columns(ctrl, off, ref, tr))
-            u = -0.5 * box0.size[0] + (np.arange(cm.n_bins) + 0.5) * cm.du
+            traces.append(_columns(ctrl, off, tr))
             kerfs.append(
                 {
                     "controller": [ctrl] * cm.n_bins,
                     "offset_m": np.full(cm.n_bins, off),
-                    "u_m": u,
-                    "depth_m": cm.box.z_top - cm.z_cut,
+                    "u_m": cm.u_centres,
+                    "depth_m": cm.z_top - cm.z_cut,
                 }
             )
             if on_run is not None:

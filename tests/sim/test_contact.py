@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from cutpipe.sim.contact import ContactModel, TissueBox, clip_segment
+from cutpipe.sim.contact import ContactModel, TissueBox, clip_segment, crack_advance
 
 G, MU, K, C, KT = 200.0, 0.5, 3000.0, 50.0, 400.0
 DY = 0.004
@@ -80,13 +80,21 @@ def test_lifting_unloads_the_tissue_elastically() -> None:
     assert cm.step(EYE, np.array([0.0, 0.0, 0.1245]), 0.02).tissue_fn == 0.0
 
 
-def test_slicing_along_the_edge_meets_friction_plus_toughness_times_front_depth() -> None:
-    cm = _pressed()  # edge 20 mm below the top, crack front 16 mm below it
-    c = cm.step(EYE, np.array([0.005, 0.0, 0.12]), 0.02)  # 5 mm along: past the pre-slip
+def test_slicing_along_the_edge_cuts_deeper_by_the_slice_law_and_meets_the_front() -> None:
+    cm = _pressed()  # edge 20 mm below the top, crack front dy below it, loaded at G
+    c = cm.step(EYE, np.array([0.005, 0.0, 0.12]), 0.02)  # 5 mm along: 1 mm past the pre-slip
     d = 0.04 - 0.02 - DY  # the crack front ahead of the leading end, less dy
-    assert c.new_area_m2 == pytest.approx(0.005 * d, rel=0.03)
-    assert c.tissue_fn == pytest.approx(G * L, rel=1e-3)
-    assert c.force_world[0] == pytest.approx(-(MU * G * L + G * d), rel=0.02)
+    adv = float(crack_advance(np.array([DY]), np.array([0.001]), DY)[0])  # law (B), 1 mm slid
+    assert 0.0 < adv < DY
+    # the front: 5 mm of fresh tissue at depth 20 mm less the layer; the floor: law (B)
+    assert c.new_area_m2 == pytest.approx(0.005 * (0.02 - DY) + (L - 0.005) * adv, rel=0.05)
+    # the 5 mm of front loaded at G, the floor unloaded by the advance
+    assert c.tissue_fn == pytest.approx(G * (0.005 + (L - 0.005) * (1 - adv / DY)), rel=0.03)
+    xi = 0.001 / adv
+    slice_part = G * (L - 0.005) * xi / (1 + xi**2)  # the tangential part of law (A)
+    assert c.force_world[0] == pytest.approx(
+        -(MU * c.tissue_fn + slice_part + G * d), rel=0.05
+    )
     assert c.force_world[1] == pytest.approx(0.0, abs=1e-9)
 
 
@@ -94,23 +102,20 @@ def test_a_small_slide_stays_on_the_pre_slip_spring() -> None:
     cm = _pressed()
     c = cm.step(EYE, np.array([0.001, 0.0, 0.12]), 0.02)  # 1 mm along: a quarter of dy
     d = 0.04 - 0.02 - DY
+    assert c.new_area_m2 == pytest.approx(0.001 * (0.02 - DY), rel=0.05)  # only the front
     assert c.force_world[0] == pytest.approx(-(MU * G * L + G * d) / 4, rel=0.03)
     along = c.springs[np.abs(c.springs[:, 5]) > 0.99]
     assert along[0, 0] == pytest.approx((MU * G * L + G * d) / DY, rel=0.03)
 
 
-def test_moving_back_in_the_kerf_meets_only_friction() -> None:
+def test_moving_back_in_the_kerf_meets_friction_and_no_front() -> None:
     cm = _pressed()
     cm.step(EYE, np.array([0.010, 0.0, 0.12]), 0.02)  # 10 mm along, pre-slip saturated at +dy
+    fn = cm.step(EYE, np.array([0.010, 0.0, 0.12]), 0.02).tissue_fn
     c = cm.step(EYE, np.array([0.005, 0.0, 0.12]), 0.02)  # 5 mm back: to -1 mm of pre-slip
-    assert c.new_area_m2 == 0.0  # behind the edge the crack front is at the edge's dy
-    assert c.tissue_fn == pytest.approx(G * L, rel=1e-3)  # the kerf floor stays loaded
+    assert c.new_area_m2 == pytest.approx(0.0, abs=1e-12)  # on the pre-slip spring: no slide
     # the trailing end is 5 mm (> dy) inside the kerf: no crack front ahead of it
-    assert c.force_world[0] == pytest.approx(MU * G * L * 0.001 / DY, rel=0.03)
-    # back at the start, the trailing end meets the uncut tissue again: the front adds
-    c = cm.step(EYE, np.array([0.0, 0.0, 0.12]), 0.02)
-    d = 0.04 - 0.02 - DY
-    assert c.force_world[0] == pytest.approx(MU * G * L + G * d, rel=0.03)
+    assert c.force_world[0] == pytest.approx(MU * fn * 0.001 / DY, rel=0.03)
 
 
 def test_the_plate_is_a_spring_damper_on_the_edge_tip() -> None:

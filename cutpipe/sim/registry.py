@@ -1,0 +1,67 @@
+"""The controllers of ``cutpipe simulate --controller``: a name → runner registry.
+
+A runner takes a :class:`RunContext` (the robot placed for the skill, its
+reference, the start angles, a fresh contact model, the skill's admittance,
+the parameters) and returns a :class:`cutpipe.sim.trace.RunTrace`. Runners are
+named by ``"module:function"`` and imported when first run, so that the
+command line lists and validates controllers without importing pinocchio.
+A new controller is one :func:`register` line (or an entry of :data:`RUNNERS`)
+next to its module.
+"""
+
+from __future__ import annotations
+
+import importlib
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+if TYPE_CHECKING:
+    from cutpipe.sim.contact import ContactModel
+    from cutpipe.sim.controller import Admittance
+    from cutpipe.sim.params import SimParams
+    from cutpipe.sim.robot import Robot
+    from cutpipe.sim.setup import Reference
+    from cutpipe.sim.trace import RunTrace
+
+__all__ = ["RUNNERS", "RunContext", "names", "register", "runner"]
+
+#: name → "module:function" of its runner.
+RUNNERS: dict[str, str] = {
+    "ivac": "cutpipe.sim.controller:run_ivac",
+    "position": "cutpipe.sim.controller:run_position",
+    "press-push-slice": "cutpipe.sim.pps:run_pps",
+}
+
+
+@dataclass(frozen=True, eq=False)
+class RunContext:
+    """What a runner gets: one controller at one plate offset."""
+
+    robot: Robot
+    ref: Reference
+    q0: NDArray[np.float64]
+    contact: ContactModel
+    adm: Admittance
+    params: SimParams
+    label: str
+
+
+def register(name: str, target: str) -> None:
+    """Add (or replace) the controller ``name``, run by ``target`` = "module:function"."""
+    RUNNERS[name] = target
+
+
+def names() -> tuple[str, ...]:
+    """The registered controllers."""
+    return tuple(RUNNERS)
+
+
+def runner(name: str) -> Callable[[RunContext], RunTrace]:
+    """The runner of ``name`` (imported now)."""
+    module, func = RUNNERS[name].split(":")
+    out: Any = getattr(importlib.import_module(module), func)
+    return out  # type: ignore[no-any-return]
