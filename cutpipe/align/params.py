@@ -38,8 +38,10 @@ class AlignParams:
     gate_chi2 : float
         Mahalanobis gate (squared, 6 degrees of freedom) of a detection against
         the prediction; detections beyond it (IPPE flips) are rejected.
-    wrench_cutoff_hz : float
-        Cut-off of the zero-phase Butterworth low-pass of the raw wrench, Hz.
+    wrench_cutoff_hz : float or None
+        Cut-off of the zero-phase Butterworth low-pass of the raw wrench, Hz;
+        None (default): 80 Hz, or 0.4 times the F/T rate where that is lower
+        (a 100 Hz sensor is filtered at 40 Hz).
     wrench_filter_order : int
         Order of that Butterworth filter (applied forward and backward).
     trim_speed_m_s, trim_force_n : float
@@ -51,6 +53,12 @@ class AlignParams:
     dtw_features : tuple of str
         Demo table columns DTW compares (standardised per group: position,
         orientation, force, torque).
+    dtw_lowpass_s : float, s
+        Standard deviation of the Gaussian low-pass of the compared features
+        (tremor and noise carry no phase); ``0`` compares them raw.
+    dtw_tool_point : bool
+        Compare the path of the estimated tool point (the point that repeats
+        the task, see :mod:`cutpipe.align.toolpoint`) instead of the flange's.
     """
 
     rate_hz: float = 50.0
@@ -60,12 +68,14 @@ class AlignParams:
     accel_noise: float = 0.01
     ang_accel_noise: float = 1.0
     gate_chi2: float = 30.0
-    wrench_cutoff_hz: float = 80.0
+    wrench_cutoff_hz: float | None = None
     wrench_filter_order: int = 4
     trim_speed_m_s: float = 0.03
     trim_force_n: float = 0.3
     trim_margin_s: float = 0.1
     dtw_features: tuple[str, ...] = ("x", "y", "z")
+    dtw_lowpass_s: float = 0.04
+    dtw_tool_point: bool = True
 
     def as_dict(self) -> dict[str, Any]:
         """JSON-ready parameters (for the manifest and the cache key)."""
@@ -75,7 +85,13 @@ class AlignParams:
 
 
 _SHARES = ("min_visible_share",)
-_NONNEG = ("corner_noise_px", "trim_margin_s", "trim_speed_m_s", "trim_force_n")
+_NONNEG = (
+    "corner_noise_px",
+    "trim_margin_s",
+    "trim_speed_m_s",
+    "trim_force_n",
+    "dtw_lowpass_s",
+)
 
 
 def _fail(source: str, key: str, msg: str) -> ConfigError:
@@ -98,6 +114,11 @@ def params_from_mapping(raw: Mapping[str, Any], source: str = "config") -> Align
             ):
                 raise _fail(source, key, f"expected a non-empty list of {', '.join(DTW_FEATURES)}")
             values[key] = tuple(value)
+            continue
+        if key == "dtw_tool_point":
+            if not isinstance(value, bool):
+                raise _fail(source, key, f"expected true or false, got {value!r}")
+            values[key] = value
             continue
         if key == "wrench_filter_order":
             if isinstance(value, bool) or not isinstance(value, int) or not 1 <= value <= 10:

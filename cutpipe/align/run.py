@@ -13,13 +13,13 @@ from cutpipe.align.params import align_params
 from cutpipe.align.stage import align_demo, align_set, check_recording
 from cutpipe.core.artifacts import MANIFEST, Artifact, InputRef, Store, open_artifact
 from cutpipe.core.config import Config
+from cutpipe.core.progress import Progress
 from cutpipe.ingest.run import run_ingest
-from cutpipe.ingest.stage import Progress
 
 __all__ = ["ALIGN_VERSION", "load_calibration", "run_align"]
 
 #: Bumped when the stage's output changes for the same inputs and parameters.
-ALIGN_VERSION = 3
+ALIGN_VERSION = 4
 
 
 def load_calibration(path: Path) -> tuple[dict[str, np.ndarray], Artifact]:

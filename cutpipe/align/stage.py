@@ -10,6 +10,7 @@ with a warning (DTW needs two).
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -17,7 +18,7 @@ import numpy as np
 import pyarrow as pa
 from numpy.typing import NDArray
 
-from cutpipe.align.dtw import dtw_align, warp_series
+from cutpipe.align.dtw import TOOL_POINT_ITERATIONS, dtw_align, warp_series
 from cutpipe.align.errors import AlignError
 from cutpipe.align.fusion import Measurement, fuse_poses
 from cutpipe.align.measurements import camera_streams
@@ -27,6 +28,8 @@ from cutpipe.align.wrench import compensated_wrench_flange, lowpass_wrench
 from cutpipe.core.artifacts import Artifact, ArtifactData
 from cutpipe.core.config import Config
 from cutpipe.core.frames import continuous_quat_signs, quat_from_matrix
+from cutpipe.vic.errors import VicError
+from cutpipe.vic.phases import PhaseParams, phases_table, segment_phases, warp_phases
 
 __all__ = ["align_demo", "align_set", "check_recording", "demo_name"]
 
@@ -107,6 +110,24 @@ def _calibration(cal: Mapping[str, Any], config: Config) -> dict[str, Array]:
     return out
 
 
+def _span(t_ns: NDArray[np.int64]) -> str:
+    return f"{int(t_ns[0])}-{int(t_ns[-1])} ns"
+
+
+def _overlap_warnings(grid: NDArray[np.int64], w_ns: NDArray[np.int64], step_ns: int) -> list[str]:
+    """Say where the wrench and the cameras do not cover each other (cropped to the overlap)."""
+    out = []
+    head = (int(w_ns[0]) - int(grid[0])) * 1e-9
+    tail = (int(grid[-1]) - int(w_ns[-1])) * 1e-9
+    for what, late, dt in (("starts", "after", head), ("stops", "before", tail)):
+        if abs(dt) * 1e9 > step_ns:
+            first, second = (
+                ("the wrench", "the cameras") if dt > 0 else ("the cameras", "the wrench")
+            )
+            out.append(f"{first} {what} {abs(dt):.2f} s {late} {second}: cropped to their overlap")
+    return out
+
+
 def align_demo(
     recording: Artifact, calibration: Mapping[str, Any], config: Config, params: AlignParams
 ) -> ArtifactData:
@@ -133,7 +154,15 @@ def align_demo(
         cal["T_marker_flange"],
         config.marker.size_m,
     )
-    streams = [s for s in streams if len(s.t_ns)]
+    # Camera stamps onto the robot clock (the offsets calibrate estimated).
+    offsets = {
+        s.camera: float(np.asarray(cal.get(f"time_offset_s_{s.camera}", 0.0))) for s in streams
+    }
+    streams = [
+        replace(s, t_ns=s.t_ns - int(round(offsets[s.camera] * 1e9)))
+        for s in streams
+        if len(s.t_ns)
+    ]
     if not streams:
         raise AlignError(f"{demo_name(recording)}: no detection from a calibrated camera")
     sigmas = {
@@ -161,6 +190,12 @@ def align_demo(
         w_ns, raw, params.wrench_cutoff_hz, params.wrench_filter_order, demo_name(recording)
     )
     inside = (grid >= w_ns[0]) & (grid <= w_ns[-1])
+    warnings = _overlap_warnings(grid, w_ns, step_ns)
+    if inside.sum() < 2:
+        raise AlignError(
+            f"{demo_name(recording)}: the wrench ({_span(w_ns)}) and the marker detections "
+            f"({_span(grid)}) do not overlap"
+        )
     wrench = compensated_wrench_flange(
         w_ns, filtered, grid[inside], fused.R_world_flange[inside], cal["T_flange_sensor"],
         cal["force_bias"], cal["torque_bias"], float(cal["mass_kg"]), cal["com_sensor_m"],
@@ -206,12 +241,21 @@ def align_demo(
         "trimmed_head_s": float(a / params.rate_hz),
         "trimmed_tail_s": float((int(inside.sum()) - b) / params.rate_hz),
         "corner_noise_px": {k: float(v) for k, v in sigmas.items()},
+        "time_offset_s": offsets,
         "rejected": {
             s.camera: int((~fused.accepted[meas.camera == k]).sum()) for k, s in enumerate(streams)
         },
-        "warnings": [],
+        "warnings": warnings,
     }
-    return ArtifactData("demo", {"demo": pa.table(cols), "camera_poses": camera_poses}, {}, report)
+    tables = {"demo": pa.table(cols), "camera_poses": camera_poses}
+    x_sel = fused.p_world[sel]
+    try:
+        ph = segment_phases(cols["t"], x_sel, wrench[a:b, :3], PhaseParams(), report["name"])
+        tables["phases"] = phases_table(report["name"], cols["t"], ph)
+        report["phases"] = {"cut_start": ph.cut_start, "cut_end": ph.cut_end}
+    except VicError as err:  # a demo without contact still gives a DMP skill
+        report["warnings"].append(f"no phases: {err}")
+    return ArtifactData("demo", tables, {}, report)
 
 
 def _columns(table: pa.Table, names: Sequence[str]) -> dict[str, Array]:
@@ -239,12 +283,25 @@ def align_set(demos: Sequence[Artifact], params: AlignParams) -> ArtifactData:
     if len(set(names)) != len(names):
         names = [f"{n}#{i}" for i, n in enumerate(names)]
     series = [_columns(d.table("demo"), ("t", *POSE, *WRENCH)) for d in demos]
-    res = dtw_align(series, params.dtw_features)
+    res = dtw_align(
+        series,
+        params.dtw_features,
+        lowpass_s=params.dtw_lowpass_s,
+        tool_point_iterations=TOOL_POINT_ITERATIONS if params.dtw_tool_point else 0,
+    )
     ref = series[res.reference]
     q_ref = np.array([ref[c][0] for c in ("qw", "qx", "qy", "qz")])
     M = len(ref["t"])
-    parts, path_parts = [], []
+    parts, path_parts, phase_parts = [], [], []
+    warnings: list[str] = []
     for name, s, j, path in zip(names, series, res.j_of_i, res.paths, strict=True):
+        try:
+            xs = np.column_stack([s["x"], s["y"], s["z"]])
+            fs = np.column_stack([s["fx"], s["fy"], s["fz"]])
+            ph = warp_phases(segment_phases(s["t"], xs, fs, PhaseParams(), name), j)
+            phase_parts.append(phases_table(name, ref["t"], ph))
+        except VicError as err:
+            warnings.append(f"no phases: {err}")
         if np.dot([s[c][0] for c in ("qw", "qx", "qy", "qz")], q_ref) < 0:
             s = {k: (-v if k in ("qw", "qx", "qy", "qz") else v) for k, v in s.items()}
         w = warp_series({k: s[k] for k in (*POSE, *WRENCH)}, j)
@@ -255,15 +312,19 @@ def align_set(demos: Sequence[Artifact], params: AlignParams) -> ArtifactData:
             pa.table({"demo": [name] * len(path), "i": path[:, 0].astype(np.int32),
                       "j": path[:, 1].astype(np.int32)})
         )  # fmt: skip
-    warnings = [] if len(demos) > 1 else ["a single demo: DTW needs two, it is kept as it is"]
+    if len(demos) == 1:
+        warnings.append("a single demo: DTW needs two, it is kept as it is")
     report = {
         "demos": names,
         "reference": names[res.reference],
         "M": M,
         "dtw_distances": res.distances.tolist(),
         "dtw_features": list(params.dtw_features),
+        "dtw_tool_point_m": res.tool_point.tolist(),
         "wrench_frame_id": next(iter(frames.values())),
         "warnings": warnings,
     }
     tables = {"aligned": pa.concat_tables(parts), "paths": pa.concat_tables(path_parts)}
+    if phase_parts:
+        tables["phases"] = pa.concat_tables(phase_parts)
     return ArtifactData("aligned_set", tables, {}, report)

@@ -13,7 +13,7 @@ import typer
 from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 
-from cutpipe.ingest.stage import Progress as StageProgress
+from cutpipe.core.progress import Progress as StageProgress
 
 __all__ = ["ConfigOpt", "JsonOpt", "OutOpt", "emit", "progress_bar", "stderr"]
 
@@ -30,7 +30,10 @@ OutOpt = Annotated[
 ConfigOpt = Annotated[
     Path | None,
     typer.Option(
-        "--config", "-c", help="TOML config (DESIGN.md keys); defaults when omitted.", exists=False
+        "--config",
+        "-c",
+        help="TOML config (keys: README, Configuration); defaults when omitted.",
+        exists=False,
     ),
 ]
 JsonOpt = Annotated[bool, typer.Option("--json", help="Print a JSON summary for scripts.")]

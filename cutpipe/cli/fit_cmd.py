@@ -8,10 +8,6 @@ from typing import Annotated
 import typer
 
 from cutpipe.cli.common import ConfigOpt, JsonOpt, OutOpt, emit, progress_bar
-from cutpipe.core.artifacts import Store
-from cutpipe.core.config import load_config
-from cutpipe.learn.run import run_fit
-from cutpipe.learn.summary import summarize
 
 
 def fit(
@@ -32,8 +28,8 @@ def fit(
         str | None,
         typer.Option(
             "--components",
-            help="GMM components on [t, z]: K (default 10), bic, or auto "
-            "(the smallest K within [fit] gmr_tol_m of the demos' mean).",
+            help="GMM components on [t, z]: auto (default: the smallest K within [fit] "
+            "gmr_tol_m of the demos' mean), K, bic, or paper (K = 10, k-means + EM).",
         ),
     ] = None,
     as_json: JsonOpt = False,
@@ -46,8 +42,13 @@ def fit(
 
     Example:
 
-        cutpipe fit out/store/aligned_set-0123abcd --out out/store --latent-dim auto --components 10
+        cutpipe fit out/store/aligned_set-0123abcd --out out/store --components paper
     """
+    from cutpipe.core.artifacts import Store
+    from cutpipe.core.config import load_config
+    from cutpipe.learn.run import run_fit
+    from cutpipe.learn.summary import summarize
+
     cfg = load_config(config)
     with progress_bar(quiet) as progress:
         art, skipped = run_fit(Store(out), aligned, cfg, latent_dim, components, progress)
@@ -56,7 +57,7 @@ def fit(
     lines = [
         f"{'reused' if skipped else 'wrote'} skill from {aligned}",
         f"  latent dim {s['latent_dim']} (explained {s['explained_ratio']:.1%}), "
-        f"{s['n_components']} GMM components",
+        f"{s['n_components']} GMM components ({s['components_rule']}, {s['gmm_method']})",
         f"  PE_avg {s['pe_avg_m'] * 1e3:.2f} mm, OE_avg {s['oe_avg_rad']:.4f} rad "
         f"(1-D: {p['pe_avg_m'] * 1e3:.2f} mm, {p['oe_avg_rad']:.4f} rad, explained "
         f"{p['explained_ratio']:.1%})",

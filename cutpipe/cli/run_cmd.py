@@ -6,19 +6,16 @@ import json
 import time
 from collections.abc import Callable
 from pathlib import Path
-from typing import Annotated, Any
+from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
 
-from cutpipe.align.run import run_align
-from cutpipe.calibrate.run import run_calibrate
 from cutpipe.cli.common import JsonOpt, progress_bar
-from cutpipe.core.artifacts import Artifact, Store
 from cutpipe.core.errors import ConfigError
-from cutpipe.ingest.run import run_ingest
-from cutpipe.learn.run import run_fit
-from cutpipe.pipeline import Pipeline, load_pipeline
-from cutpipe.sim.run import run_simulate
+
+if TYPE_CHECKING:
+    from cutpipe.core.artifacts import Artifact, Store
+    from cutpipe.pipeline import Pipeline
 
 DEFAULT_PIPELINE = Path("sample_data/pipeline.toml")
 
@@ -46,9 +43,13 @@ def write_stamp(stamp: Path, pipe: Pipeline, rows: list[dict[str, Any]]) -> None
 
 
 def run(
-    pipeline: Annotated[
-        Path, typer.Argument(help="Pipeline TOML (default: the sample pipeline).")
-    ] = DEFAULT_PIPELINE,
+    pipelines: Annotated[
+        list[Path] | None,
+        typer.Argument(
+            help="Pipeline TOML file(s) (default: the sample pipeline); several need --scheduler.",
+            show_default=False,
+        ),
+    ] = None,
     out: Annotated[
         Path | None, typer.Option("--out", "-o", help="Store folder (default: the file's).")
     ] = None,
@@ -60,6 +61,15 @@ def run(
     ] = None,
     as_json: JsonOpt = False,
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress bars.")] = False,
+    scheduler: Annotated[
+        str | None,
+        typer.Option(
+            "--scheduler",
+            envvar="CUTPIPE_SCHEDULER",
+            help="Run the stages as tasks on a Dask cluster: a scheduler address "
+            "(tcp://host:8786) or local:N (N worker processes here). See docs/cluster.md.",
+        ),
+    ] = None,
 ) -> None:
     """Run every stage of a pipeline file, skipping what the store already has.
 
@@ -69,10 +79,36 @@ def run(
     A stage whose artifact exists for the same inputs and parameters is
     reused ("cached"); a summary table ends the run.
 
+    With --scheduler the stages of every pipeline file given are tasks on a
+    Dask cluster (docs/cluster.md): recordings ingest in parallel, a shared
+    calibration is computed once, the workers write into the same store.
+
     Example:
 
         cutpipe run sample_data/pipeline.toml --out out/store
+
+        cutpipe run pipelines/*.toml --scheduler local:2 --out out/store
     """
+    paths = pipelines or [DEFAULT_PIPELINE]
+    if scheduler:
+        from cutpipe.cli.cluster_run import report_failures, run_cluster
+
+        done, store_root, seconds, failures = run_cluster(paths, out, scheduler, stamp, quiet)
+        _finish(done, store_root, seconds, as_json)
+        if failures:
+            report_failures(failures)
+        return
+    if len(paths) > 1:
+        raise ConfigError("several pipeline files run together only with --scheduler")
+    pipeline = paths[0]
+    from cutpipe.align.run import run_align
+    from cutpipe.calibrate.run import run_calibrate
+    from cutpipe.core.artifacts import Store
+    from cutpipe.ingest.run import run_ingest
+    from cutpipe.learn.run import run_fit
+    from cutpipe.pipeline import load_pipeline
+    from cutpipe.sim.run import run_simulate
+
     t_start = time.perf_counter()
     pipe = load_pipeline(pipeline)
     cfg = pipe.base_config()
@@ -141,6 +177,12 @@ def run(
     total = round(time.perf_counter() - t_start, 3)
     if stamp is not None:
         write_stamp(stamp, pipe, rows)
+    _finish(rows, store.root, total, as_json)
+
+
+def _finish(rows: list[dict[str, Any]], root: Path, total: float, as_json: bool) -> None:
+    """The summary of a run: JSON, or the table, the skill to open and the store's path."""
+    store = Store(root)
     skills = [r["artifact"] for r in rows if r["stage"] == "fit"]
     if as_json:
         doc = {"store": str(store.root), "runs": rows, "skills": skills, "seconds": total}

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import argparse
 import json
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -331,6 +331,29 @@ CALIBRATION_V1 = KindSpec(
     ),
 )
 
+#: Version 2 adds each camera's clock offset (estimated by calibrate, applied by
+#: align); a version-1 calibration reads as offsets of 0.
+CALIBRATION_V2 = replace(
+    CALIBRATION_V1,
+    version=2,
+    npz=(
+        replace(
+            CALIBRATION_V1.npz[0],
+            arrays=(
+                *CALIBRATION_V1.npz[0].arrays,
+                *(
+                    _scalar(
+                        f"time_offset_s_cam{k}",
+                        "s",
+                        f"cam{k} stamp minus robot-clock time of its image (align subtracts it)",
+                    )
+                    for k in (1, 2)
+                ),
+            ),
+        ),
+    ),
+)
+
 #: Every kind this cutpipe reads and writes, by name, at its current version.
 
 _DEMO_FIELDS = (
@@ -405,6 +428,40 @@ ALIGNED_SET_V1 = KindSpec(
 )
 
 
+I8 = pa.int8()
+
+PHASES_TABLE = TableSpec(
+    "phases",
+    (
+        Field("demo", STR, "", "", "demo name"),
+        Field("phase", I8, "", "", "1 approach-penetrate, 2 cut, 3 leave (Wu & Billard)"),
+        Field("k_start", I32, "", "", "first sample of the phase"),
+        Field("k_end", I32, "", "", "one past the last sample of the phase"),
+        Field("t_start", F64, "s", "", "time of the first sample"),
+        Field("t_end", F64, "s", "", "time of the last sample"),
+    ),
+    doc=(
+        "The three phases of each demo, from speed and contact force (docs/variable-impedance.md);"
+        " absent when a demo has no contact, and in version 1 artifacts (computed on reading)."
+    ),
+    optional=True,
+)
+
+DEMO_V2 = KindSpec(
+    kind="demo",
+    version=2,
+    doc=DEMO_V1.doc + " Version 2 adds the phases table.",
+    tables=(*DEMO_V1.tables, PHASES_TABLE),
+)
+
+ALIGNED_SET_V2 = KindSpec(
+    kind="aligned_set",
+    version=2,
+    doc=ALIGNED_SET_V1.doc + " Version 2 adds the phases table (on the common axis).",
+    tables=(*ALIGNED_SET_V1.tables, PHASES_TABLE),
+)
+
+
 def _arr(name: str, shape: tuple[int, ...], unit: str, frame: str, doc: str) -> ArraySpec:
     return ArraySpec(name, "float64", shape, unit, frame, doc)
 
@@ -413,7 +470,7 @@ SKILL_V1 = KindSpec(
     kind="skill",
     version=1,
     doc=(
-        "A cutting skill (METHOD.md sections 3-4): the quaternion DMP with the logistic phase, "
+        "A cutting skill (docs/method.md §4-5): the quaternion DMP with the logistic phase, "
         "the feed-forward wrench over the phase, the admittance parameters, the latent model "
         "(PCA + GMM) it was learned from and its quality figures. Self-contained: "
         "cutpipe/skill_runtime.py loads it with numpy and json alone."
@@ -475,11 +532,20 @@ SKILL_V1 = KindSpec(
 )
 
 KINDS: dict[str, KindSpec] = {
-    spec.kind: spec for spec in (RECORDING_V1, CALIBRATION_V1, DEMO_V1, ALIGNED_SET_V1, SKILL_V1)
+    spec.kind: spec
+    for spec in (RECORDING_V1, CALIBRATION_V2, DEMO_V2, ALIGNED_SET_V2, SKILL_V1)
 }
 
-#: Earlier versions still read (none yet), by kind.
+#: Earlier versions still read and still published in schemas/ (an older
+#: version lacks only optional parts).
+OLDER_SPECS: tuple[KindSpec, ...] = (CALIBRATION_V1, DEMO_V1, ALIGNED_SET_V1)
+
+#: Every version still read, by kind.
 READABLE_VERSIONS: dict[str, tuple[int, ...]] = {k: (v.version,) for k, v in KINDS.items()}
+for _older in OLDER_SPECS:
+    READABLE_VERSIONS[_older.kind] = tuple(
+        sorted({*READABLE_VERSIONS[_older.kind], _older.version})
+    )
 
 
 def _table2_fields() -> tuple[Field, ...]:
@@ -500,7 +566,7 @@ SIMULATION_V1 = KindSpec(
     kind="simulation",
     version=1,
     doc=(
-        "A skill executed on a simulated 6-joint arm (METHOD.md section 5, IVAC at 50 Hz, and "
+        "A skill executed on a simulated 6-joint arm (docs/method.md §6, IVAC at 50 Hz, and "
         "the position baseline) cutting a simulated block on a rigid plate, one run per "
         "controller and plate offset: traces, per-run figures (the paper's Table 2 and the cut "
         "quality of Wu & Billard) and the kerf each run left."
@@ -598,7 +664,12 @@ def manifest_json_schema() -> dict[str, Any]:
             "cutpipe_version": {"type": "string"},
             "created": {"type": "string", "description": "UTC, ISO 8601"},
             "key": {**sha, "description": "hash of kind, version, params and input hashes"},
-            "content_hash": {**sha, "description": "hash of the data files (not the manifest)"},
+            "content_hash": {
+                **sha,
+                "description": "hash of the data files (not the manifest): sha256 of the "
+                "JSON of 'files' with sorted keys and no whitespace; recomputed and "
+                "compared on every read",
+            },
             "params": {"type": "object"},
             "inputs": {
                 "type": "object",
@@ -630,7 +701,7 @@ def manifest_json_schema() -> dict[str, Any]:
 def generate_schema_files() -> dict[str, str]:
     """File name -> text of every file in ``schemas/``."""
     files = {"manifest.schema.json": manifest_json_schema()}
-    for spec in KINDS.values():
+    for spec in (*KINDS.values(), *OLDER_SPECS):
         files[f"{spec.kind}.v{spec.version}.json"] = spec.describe()
     return {name: json.dumps(obj, indent=2, sort_keys=True) + "\n" for name, obj in files.items()}
 

@@ -10,12 +10,12 @@ from typing import Any
 import numpy as np
 
 from cutpipe.core.artifacts import Artifact, ArtifactData
+from cutpipe.core.frames import quat_angle
 from cutpipe.learn.demos import demo_set_from_table
 from cutpipe.learn.dmp import PhaseDMP, phase
 from cutpipe.learn.model import fit_latent_reference
 from cutpipe.learn.params import FitParams
 from cutpipe.learn.quality import QUALITY_SCALARS, latent_quality
-from cutpipe.learn.quat import quat_angle
 from cutpipe.learn.skill import skill_arrays
 
 __all__ = ["calibration_hash", "fit"]
@@ -94,6 +94,11 @@ def fit(aligned: Artifact, params: FitParams) -> ArtifactData:
         "latent_dim_trace": model.dim_trace,
         "bic_trace": model.bic_trace,
         "gmm_converged": model.gmm.converged_,
+        "gmm": {
+            "method": model.gmm.method,
+            "components": params.components,
+            "n_components": model.gmm.n_components,
+        },
         "dmp": {
             "n_basis": params.n_basis,
             "tau_s": dmp.tau_,

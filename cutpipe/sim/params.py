@@ -41,7 +41,7 @@ __all__ = [
     "sim_params",
 ]
 
-#: The control rate of the paper's robot (METHOD.md §5), Hz.
+#: The control rate of the paper's robot (docs/method.md §6), Hz.
 RATE_HZ = 50.0
 
 #: The controllers run by default (all of :mod:`cutpipe.sim.registry` lists more).

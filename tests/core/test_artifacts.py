@@ -118,7 +118,7 @@ def test_table_of_another_program_is_conformed_or_refused(tmp_path):
     )
     m = json.loads((art.path / "manifest.json").read_text())
     pq.write_table(other, art.path / "wrench.parquet")
-    m["files"] = {}
+    m = {"kind": m["kind"], "schema_version": m["schema_version"]}  # the other's manifest
     (art.path / "manifest.json").write_text(json.dumps(m))
     back = open_artifact(art.path).table("wrench")
     assert back.column_names == t.column_names and back.schema.field("fx").type == pa.float64()
@@ -266,8 +266,9 @@ def test_two_processes_on_one_key_compute_it_once(tmp_path):
 
     ctx = mp.get_context("spawn")
     marker = tmp_path / "count.txt"
-    jobs = [ctx.Process(target=_slow_job, args=(str(tmp_path / "s"), str(marker)))
-            for _ in range(2)]
+    jobs = [
+        ctx.Process(target=_slow_job, args=(str(tmp_path / "s"), str(marker))) for _ in range(2)
+    ]
     for j in jobs:
         j.start()
     for j in jobs:

@@ -29,9 +29,15 @@ def _warp_u(motion: DemoMotion, phi: np.ndarray) -> np.ndarray:
     return np.interp(phi, ph, u)
 
 
-def aligned_arrays(seed: int, n_demos: int, m: int) -> dict[str, np.ndarray]:
-    """Columns of an aligned set (demo, k, t and COLUMNS), L x M rows, demo-major."""
-    p = DemoParams()
+def aligned_arrays(
+    seed: int, n_demos: int, m: int, params: DemoParams | None = None
+) -> dict[str, np.ndarray]:
+    """Columns of an aligned set (demo, k, t and COLUMNS), L x M rows, demo-major.
+
+    ``params`` (default :class:`DemoParams`) sets the demos' speed profiles
+    (``warp_amplitude``, ``speed_jitter``, ``duration_s``) among the rest.
+    """
+    p = params or DemoParams()
     scene = make_scene(seed, SceneParams())
     motions = [demo_motion(scene, p, seed, i) for i in range(n_demos)]
     ref = motions[0]
@@ -114,7 +120,9 @@ def _write_raw(root: Path, table: pa.Table, key: str) -> Artifact:
         "cutpipe_version": "other-program 0.1",
         "created": "2024-01-01T00:00:00+00:00",
         "key": key,
-        "content_hash": hashlib.sha256(json.dumps(files).encode()).hexdigest(),
+        "content_hash": hashlib.sha256(  # as schemas/manifest.schema.json describes it
+            json.dumps(files, sort_keys=True, separators=(",", ":")).encode()
+        ).hexdigest(),
         "params": {},
         "inputs": {},
         "files": files,
