@@ -196,13 +196,17 @@ def check_arrays(arrays: Mapping[str, np.ndarray], spec: KindSpec, name: str, wh
 def conform_table(table: pa.Table, spec: KindSpec, name: str, where: str) -> pa.Table:
     """Select and order the published columns of ``name``, casting where that is lossless.
 
-    Extra columns written by another program are dropped; a missing column or
-    one of an incompatible type is refused, naming it.
+    Extra columns written by another program are dropped; a missing nullable
+    column (added by a later schema version) reads as nulls; any other missing
+    column, or one of an incompatible type, is refused, naming it.
     """
     tspec = spec.table(name)
     cols = []
     for f in tspec.fields:
         if f.name not in table.column_names:
+            if f.nullable:  # added in a later schema version: null in an older artifact
+                cols.append(pa.nulls(table.num_rows, f.type))
+                continue
             raise ArtifactError(f"{where}: table {name!r} has no column {f.name!r}")
         col = table.column(f.name)
         if col.type != f.type:

@@ -633,8 +633,56 @@ SIMULATION_V1 = KindSpec(
     ),
 )
 
-KINDS[SIMULATION_V1.kind] = SIMULATION_V1
-READABLE_VERSIONS[SIMULATION_V1.kind] = (SIMULATION_V1.version,)
+
+
+def _v1_null(name: str, type_: pa.DataType, unit: str, frame: str, doc: str) -> Field:
+    """A column added in simulation version 2: null when read from a version-1 artifact."""
+    return Field(name, type_, unit, frame, doc, nullable=True)
+
+
+#: Version 2 (docs/simulation.md): the edge mechanics' energy balance, the
+#: press-push-slice figures and the force decomposition (paper's Fig. 7).
+SIMULATION_V2 = replace(
+    SIMULATION_V1,
+    version=2,
+    tables=(
+        replace(
+            SIMULATION_V1.tables[0],
+            fields=(
+                *SIMULATION_V1.tables[0].fields,
+                _v1_null("separated", pa.bool_(), "", "", "kerf through the whole cross-section"),
+                _v1_null("peak_normal_force_n", F64, "N", "W", "largest vertical contact force"),
+                _v1_null(
+                    "slice_force_err_pct", F64, "%", "", "press-push-slice: slice |f - f_d| / f_d"
+                ),
+                _v1_null("knife_work_j", F64, "J", "", "work of the knife on the environment"),
+                _v1_null("fracture_energy_j", F64, "J", "", "toughness times the new surface"),
+                _v1_null("friction_energy_j", F64, "J", "", "friction dissipated along the edge"),
+                _v1_null("board_energy_j", F64, "J", "", "friction and damping on the board"),
+                _v1_null("stored_energy_j", F64, "J", "", "elastic energy left at the end"),
+                _v1_null("energy_residual_pct", F64, "%", "", "work less the parts, % of work"),
+            ),
+        ),
+        replace(
+            SIMULATION_V1.tables[1],
+            fields=(
+                *SIMULATION_V1.tables[1].fields,
+                _v1_null("phase", I8, "", "", "press-push-slice: 1 press 2 push 3 slice 4 lift"),
+                *(
+                    _v1_null(f"{part}_f{a}", F64, "N", "W", f"{part} part of the contact force")
+                    for part in ("fracture", "friction", "board")
+                    for a in "xyz"
+                ),
+                _v1_null("slice_ratio", F64, "", "", "mean |slice/push ratio| of cutting elements"),
+            ),
+        ),
+        SIMULATION_V1.tables[2],
+    ),
+)
+
+KINDS[SIMULATION_V2.kind] = SIMULATION_V2
+OLDER_SPECS = (*OLDER_SPECS, SIMULATION_V1)
+READABLE_VERSIONS[SIMULATION_V2.kind] = (SIMULATION_V1.version, SIMULATION_V2.version)
 
 
 def manifest_json_schema() -> dict[str, Any]:

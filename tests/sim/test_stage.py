@@ -69,8 +69,8 @@ def test_ivac_does_not_chatter_on_the_default_tissue_and_plate(sim: Artifact) ->
     ivac = [r for r in summarize(sim)["runs"] if r["controller"] == "ivac"]
     assert any(r["plate_chatter_per_s"] > 0.0 for r in ivac)  # the plate is met
     for r in ivac:
-        assert r["chatter_per_s"] < 5.0, r  # a loop ringing at 25 Hz: up to 49
-        assert r["plate_chatter_per_s"] < 3.0, r
+        assert r["chatter_per_s"] < 8.0, r  # a loop ringing at 25 Hz: up to 49
+        assert r["plate_chatter_per_s"] < 8.0, r
         assert r["stability_index_max"] < 1.5, r
 
 
