@@ -634,7 +634,6 @@ SIMULATION_V1 = KindSpec(
 )
 
 
-
 def _v1_null(name: str, type_: pa.DataType, unit: str, frame: str, doc: str) -> Field:
     """A column added in simulation version 2: null when read from a version-1 artifact."""
     return Field(name, type_, unit, frame, doc, nullable=True)

@@ -30,18 +30,37 @@ d_n + μ F_n d_t``: fracture plus friction (the energy balance).
 
 Elastic layer in series (Mu, Xue & Jia's press phase; the sampled admittance
 cannot hold a discontinuous force). The tissue below the crack front pushes
-the element along −n̂ with ``(G/δ_y) min(δ, δ_y) Δs``, δ = z_cut − z_e,
-δ_y = ``tissue_yield_m``; an advancing element fractures when its load
-reaches (A): the crack front follows at ``z_e + δ_y / (1 + ξ²)``, so the load
-stays at ``G Δs / (1 + ξ²)`` and the work is ``G ΔA``. Moving back unloads
-elastically. Along the chord (unit t̂_c), a pre-slip spring of travel δ_y in
-series with a slider of strength ``Y = μ F_n + Σ G Δs |ξ| / (1 + ξ²) + G
-d_front`` (friction, the tangential part of (A) over the advancing elements,
-and the crack front ahead of the edge's leading end, d_front its depth below
-that end less δ_y, averaged over the bins within δ_y ahead); the force
-``−Y s / δ_y t̂_c``, ``s ∈ [−δ_y, δ_y]`` accumulating the edge's displacement
-along t̂_c. The friction share of it (``μ F_n / Y``) is the friction force, the
-rest fracture (the decomposition of the paper's Fig. 7).
+the element along −n̂ with ``(G/δ_y) δ Δs``, δ = z_cut − z_f the layer's
+compression (z_f = max(z_e, z_bot): the layer ends on the board), δ ≤ δ_y =
+``tissue_yield_m``. In a step the element moves into the material by d_n
+(trial compression ``A = δ + d_n``) and slides through it by d_t (the slider's
+travel below); the crack advances by c ≥ 0 with the slice/push ratio of its
+own advance, ξ = d_t / c, and what is left compressed is at the yield of (A),
+``δ' = A − c = δ_y / (1 + ξ²)``, i.e.
+
+    h(c) = A − c − δ_y c² / (c² + d_t²) = 0                                  (B)
+
+(h falls from A at c = 0: one root in (0, A), found by bisection,
+:func:`crack_advance`; with d_t = 0 it is ``c = max(0, A − δ_y)``, a plain
+yield at G per metre). The element's normal load is then ``G Δs/(1+ξ²)`` and
+its tangential one ``G Δs ξ/(1+ξ²)``, and their work over the step, ``G Δs
+(c/(1+ξ²) + ξ d_t/(1+ξ²)) = G Δs c``, is exactly the fracture energy of the
+new surface ``G ΔA``: the energy balance holds step by step (up to the
+trapezoidal rule of the knife's work). Sliding an edge pressed into the kerf
+floor cuts deeper; moving back unloads elastically. The normal advance is
+measured along the vertical (exact for a horizontal element; a sloped one
+takes its layer and ξ along the vertical, a few % off in energy).
+
+Along the chord (unit t̂_c), a pre-slip spring of travel δ_y in series with a
+slider of strength ``Y = μ F_n + Σ G Δs |ξ| / (1 + ξ²) + G d_front``
+(friction, the tangential part of (A) over the cutting elements, and the
+crack front ahead of the edge's leading end, d_front its depth below that
+end less δ_y, averaged over the bins within δ_y ahead); the force ``−Y s /
+δ_y t̂_c``, ``s ∈ [−δ_y, δ_y]`` accumulating the edge's displacement along
+t̂_c, and d_t = the slider's travel. The friction share of it (``μ F_n / Y``)
+is the friction force, the rest fracture (the decomposition of the paper's
+Fig. 7). Leaving the tissue, the pre-slip spring lets go: its energy counts
+as friction.
 
 The board (:class:`cutpipe.sim.plate.PlateContact`) acts on the edge's lowest
 sample. The layer under the edge ends on the board: an edge at or below
@@ -51,8 +70,9 @@ tol`` (the edge came within tol of the bottom and pinches the last, compressed
 layer against the board; its separation is not in the energy balance, its
 elastic energy is); the block is separated when every bin with material is.
 Every force acts at its point; the wrench is summed at the flange origin in E
-(the force the environment exerts on the tool). Each step also lists the springs engaged (for the admittance's
-stability and its implicit update) and accumulates the dissipated energies.
+(the force the environment exerts on the tool). Each step also lists the
+springs engaged (for the admittance's stability and its implicit update) and
+accumulates the dissipated energies.
 Not modelled: the blade's faces rubbing the kerf walls, the spine's contact,
 visco-elastic relaxation.
 """
@@ -82,7 +102,7 @@ Array = NDArray[np.float64]
 
 
 def crack_advance(trial: Array, slide: Array, dy: float, iters: int = 40) -> Array:
-    """The crack's advance c ≥ 0 per element in a step (m), eq. (B) of the module docstring.
+    """The crack's advance c ≥ 0 per element in a step (m), law (B) of the module docstring.
 
     Parameters
     ----------

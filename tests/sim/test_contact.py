@@ -92,9 +92,7 @@ def test_slicing_along_the_edge_cuts_deeper_by_the_slice_law_and_meets_the_front
     assert c.tissue_fn == pytest.approx(G * (0.005 + (L - 0.005) * (1 - adv / DY)), rel=0.03)
     xi = 0.001 / adv
     slice_part = G * (L - 0.005) * xi / (1 + xi**2)  # the tangential part of law (A)
-    assert c.force_world[0] == pytest.approx(
-        -(MU * c.tissue_fn + slice_part + G * d), rel=0.05
-    )
+    assert c.force_world[0] == pytest.approx(-(MU * c.tissue_fn + slice_part + G * d), rel=0.05)
     assert c.force_world[1] == pytest.approx(0.0, abs=1e-9)
 
 
