@@ -101,7 +101,7 @@ __all__ = [
 Array = NDArray[np.float64]
 
 
-def crack_advance(trial: Array, slide: Array, dy: float, iters: int = 40) -> Array:
+def crack_advance(trial: Array, slide: Array, dy: float, iters: int = 12) -> Array:
     """The crack's advance c ≥ 0 per element in a step (m), law (B) of the module docstring.
 
     Parameters
@@ -115,21 +115,29 @@ def crack_advance(trial: Array, slide: Array, dy: float, iters: int = 40) -> Arr
     """
     A = np.maximum(np.asarray(trial, dtype=np.float64), 0.0)
     t2 = np.asarray(slide, dtype=np.float64) ** 2
-    plain = np.maximum(A - dy, 0.0)  # no slide: yield at δ_y
+    # h(c) = A − c − δ_y c² / (c² + d²) falls from A at c = 0 to < 0 at c = A:
+    # Newton safeguarded by bisection within the bracket [lo, hi]
+    c = np.clip(np.maximum(A - dy, np.sqrt(A * np.sqrt(t2) / dy)), 0.0, A)
     lo, hi = np.zeros_like(A), A.copy()
-    for _ in range(iters):  # h(c) = A − c − δ_y c² / (c² + d_t²) falls from A at c = 0
-        mid = 0.5 * (lo + hi)
-        h = A - mid - dy * mid**2 / np.maximum(mid**2 + t2, 1e-300)
-        lo, hi = np.where(h > 0.0, mid, lo), np.where(h > 0.0, hi, mid)
-    out: Array = np.where(t2 > 1e-24, 0.5 * (lo + hi), plain)
+    for _ in range(iters):
+        q = c**2 + t2
+        h = A - c - dy * c**2 / np.maximum(q, 1e-300)
+        lo, hi = np.where(h > 0.0, c, lo), np.where(h > 0.0, hi, c)
+        dh = -1.0 - 2.0 * dy * c * t2 / np.maximum(q**2, 1e-300)
+        step = c - h / dh
+        c = np.where((step > lo) & (step < hi), step, 0.5 * (lo + hi))
+    out: Array = np.where(t2 > 1e-24, c, np.maximum(A - dy, 0.0))
     return out
 
 
 def atkins_forces(G: float, length: float, mu: float, xi: Array) -> tuple[Array, Array]:
-    """Steady slicing's normal and tangential force on a straight edge, eq. (A) + friction, N."""
+    """Steady slicing's normal and tangential force on a straight edge, (A) + friction, N.
+
+    Friction needs a slide: at ξ = 0 (pushing straight in) the tangential force is 0.
+    """
     x = np.asarray(xi, dtype=np.float64)
     fn: Array = G * length / (1.0 + x**2)
-    return fn, fn * (np.abs(x) + mu)
+    return fn, fn * (np.abs(x) + mu * (x != 0.0))
 
 
 def clip_segment(a: Array, b: Array, lo: Array, hi: Array) -> tuple[float, float] | None:
@@ -151,6 +159,9 @@ def clip_segment(a: Array, b: Array, lo: Array, hi: Array) -> tuple[float, float
 
 
 _Z3 = np.zeros(3)
+
+#: The pre-slip spring along the edge over the normal layer's stiffness G ℓ / δ_y.
+PRESLIP_RATIO = 3.0
 
 
 @dataclass(frozen=True, eq=False)
@@ -275,12 +286,13 @@ class ContactModel:
         self.z_cut: Array = self.z_top.copy()
         self.prev: Array | None = None
         self.slip = 0.0
-        self._slip_k = 0.0
+        arc = float(np.linalg.norm(np.diff(self.blade.points, axis=0), axis=1).sum())
+        self.k_slip = PRESLIP_RATIO * toughness * arc / yield_m  # N/m: the pre-slip spring
         self.energy = Energy()
 
     def _release(self) -> None:
         """The edge leaves the tissue: the pre-slip spring lets go (its energy is dissipated)."""
-        self.energy.friction += 0.5 * self._slip_k * self.slip**2
+        self.energy.friction += 0.5 * self.k_slip * self.slip**2
         self.slip = 0.0
 
     def edge_world(self, R: Array, p: Array) -> Array:
@@ -353,16 +365,23 @@ class ContactModel:
             t_c /= np.linalg.norm(t_c)
             x_mid = (ds[:, None] * x_b).sum(axis=0) / ds.sum()
             trial = self.slip + float((ds * (d @ t_c)).sum() / ds.sum())
-            slip = min(self.dy, max(-self.dy, trial))
-            slid = trial - slip  # the slider's travel: the edge sliding through the tissue
+            ahead = 1 if trial * float(t_c @ u_hat) > 0.0 else -1
+            y_front = self.G * self._front(loc, ahead)
             z_f = np.maximum(z_e, self.z_bot[jj])  # the layer ends on the board
             old = self.z_cut[jj]
-            d_rel = slid * (t @ t_c)
+            d_rel = np.einsum("ij,ij->i", d, t)  # the element's slide along itself
             c = crack_advance(old - z_f, d_rel, self.dy)
+            delta = np.clip(old - c - z_f, 0.0, self.dy)
+            y_slice = float(
+                np.sum(self.G * ds * np.abs(d_rel) * c / np.maximum(c**2 + d_rel**2, 1e-300))
+            )
+            strength = self.mu * float(np.sum(self.kb * delta * ds)) + y_slice + y_front
+            cap = strength / self.k_slip
+            slip = min(cap, max(-cap, trial))
+            slid = trial - slip  # the slider's travel: the edge sliding through the tissue
             new = old - c
             area = float(np.sum(c)) * self.du
             self.z_cut[jj] = new
-            delta = np.clip(new - z_f, 0.0, self.dy)
             cut = c > 0.0
             xi = np.where(cut, np.abs(d_rel) / np.where(cut, c, 1.0), 0.0)
             f_b = self.kb * delta * ds
@@ -377,28 +396,20 @@ class ContactModel:
                     nn = (k_el[:, None] * n[el]).sum(axis=0)
                     xc = (k_el[:, None] * x_b[el]).sum(axis=0) / k_el.sum()
                     springs.append([float(k_el.sum()), 0.0, *xc, *(-nn / np.linalg.norm(nn))])
-            y_slice = float(
-                np.sum(self.G * ds * np.abs(d_rel) * c / np.maximum(c**2 + d_rel**2, 1e-300))
-            )
             if cut.any():
-                xi_mean = float(np.sum(ds * np.abs(xi) * cut) / np.sum(ds * cut))
-            ahead = 1 if trial * float(t_c @ u_hat) > 0.0 else -1
-            y_front = self.G * self._front(loc, ahead)
-            strength = self.mu * fn + y_slice + y_front
-            if strength <= 0.0:
-                self._release()
-            else:
-                self.slip = slip
-                self.energy.friction += self.mu * fn * abs(slid)
-                share = self.mu * fn / strength
-                f_t = -strength * self.slip / self.dy * t_c
+                xi_mean = float(np.sum(ds * xi * cut) / np.sum(ds * cut))
+            fric_part = self.mu * fn
+            self.slip = slip
+            if strength > 0.0:
+                self.energy.friction += fric_part * abs(slid)
+                f_t = -self.k_slip * slip * t_c
+                share = fric_part / strength
                 f_fric.append((share * f_t)[None])
                 f_frac.append(((1.0 - share) * f_t)[None])
                 pts_f.extend([x_mid[None], x_mid[None]])
-                self._slip_k = strength / self.dy
-                e_stored += 0.5 * self._slip_k * self.slip**2
-                if abs(trial) < self.dy:
-                    springs.append([strength / self.dy, 0.0, *x_mid, *t_c])
+                e_stored += 0.5 * self.k_slip * slip**2
+                if abs(trial) < cap:
+                    springs.append([self.k_slip, 0.0, *x_mid, *t_c])
         i = int(np.argmin(pts[:, 2]))
         plate_fn, f_plate, plate_springs = self.plate.step(pts[i], prev[i], dt)
         board_row = -1

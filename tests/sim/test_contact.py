@@ -80,40 +80,48 @@ def test_lifting_unloads_the_tissue_elastically() -> None:
     assert cm.step(EYE, np.array([0.0, 0.0, 0.1245]), 0.02).tissue_fn == 0.0
 
 
+def _law(A: float, d: float) -> tuple[float, float]:
+    """Crack advance and what is left compressed, law (B), for trial A and slide d."""
+    c = float(crack_advance(np.array([A]), np.array([d]), DY)[0])
+    return c, A - c
+
+
 def test_slicing_along_the_edge_cuts_deeper_by_the_slice_law_and_meets_the_front() -> None:
     cm = _pressed()  # edge 20 mm below the top, crack front dy below it, loaded at G
-    c = cm.step(EYE, np.array([0.005, 0.0, 0.12]), 0.02)  # 5 mm along: 1 mm past the pre-slip
+    c = cm.step(EYE, np.array([0.005, 0.0, 0.12]), 0.02)  # 5 mm along the edge
+    c_floor, left_floor = _law(DY, 0.005)  # the kerf floor under the edge
+    c_front, left_front = _law(0.02, 0.005)  # the 5 mm of fresh tissue the edge slid into
+    assert 0.0 < c_floor < DY and left_floor < DY
+    assert c.new_area_m2 == pytest.approx(0.005 * c_front + (L - 0.005) * c_floor, rel=0.03)
+    fn = G / DY * (0.005 * left_front + (L - 0.005) * left_floor)
+    assert c.tissue_fn == pytest.approx(fn, rel=0.03)
+    slice_part = G * (
+        0.005 * 0.005 * c_front / (c_front**2 + 0.005**2)
+        + (L - 0.005) * 0.005 * c_floor / (c_floor**2 + 0.005**2)
+    )  # the tangential part of law (A)
     d = 0.04 - 0.02 - DY  # the crack front ahead of the leading end, less dy
-    adv = float(crack_advance(np.array([DY]), np.array([0.001]), DY)[0])  # law (B), 1 mm slid
-    assert 0.0 < adv < DY
-    # the front: 5 mm of fresh tissue at depth 20 mm less the layer; the floor: law (B)
-    assert c.new_area_m2 == pytest.approx(0.005 * (0.02 - DY) + (L - 0.005) * adv, rel=0.05)
-    # the 5 mm of front loaded at G, the floor unloaded by the advance
-    assert c.tissue_fn == pytest.approx(G * (0.005 + (L - 0.005) * (1 - adv / DY)), rel=0.03)
-    xi = 0.001 / adv
-    slice_part = G * (L - 0.005) * xi / (1 + xi**2)  # the tangential part of law (A)
-    assert c.force_world[0] == pytest.approx(-(MU * c.tissue_fn + slice_part + G * d), rel=0.05)
+    assert c.force_world[0] == pytest.approx(-(MU * fn + slice_part + G * d), rel=0.05)
     assert c.force_world[1] == pytest.approx(0.0, abs=1e-9)
 
 
 def test_a_small_slide_stays_on_the_pre_slip_spring() -> None:
     cm = _pressed()
-    c = cm.step(EYE, np.array([0.001, 0.0, 0.12]), 0.02)  # 1 mm along: a quarter of dy
-    d = 0.04 - 0.02 - DY
-    assert c.new_area_m2 == pytest.approx(0.001 * (0.02 - DY), rel=0.05)  # only the front
-    assert c.force_world[0] == pytest.approx(-(MU * G * L + G * d) / 4, rel=0.03)
+    c = cm.step(EYE, np.array([2e-4, 0.0, 0.12]), 0.02)  # 0.2 mm along: within the pre-slip
+    assert c.force_world[0] == pytest.approx(-cm.k_slip * 2e-4, rel=1e-6)
     along = c.springs[np.abs(c.springs[:, 5]) > 0.99]
-    assert along[0, 0] == pytest.approx((MU * G * L + G * d) / DY, rel=0.03)
+    assert along[0, 0] == pytest.approx(cm.k_slip)
+    assert cm.k_slip == pytest.approx(3.0 * G * L / DY)  # PRESLIP_RATIO x the layer's
 
 
 def test_moving_back_in_the_kerf_meets_friction_and_no_front() -> None:
     cm = _pressed()
-    cm.step(EYE, np.array([0.010, 0.0, 0.12]), 0.02)  # 10 mm along, pre-slip saturated at +dy
-    fn = cm.step(EYE, np.array([0.010, 0.0, 0.12]), 0.02).tissue_fn
-    c = cm.step(EYE, np.array([0.005, 0.0, 0.12]), 0.02)  # 5 mm back: to -1 mm of pre-slip
-    assert c.new_area_m2 == pytest.approx(0.0, abs=1e-12)  # on the pre-slip spring: no slide
-    # the trailing end is 5 mm (> dy) inside the kerf: no crack front ahead of it
-    assert c.force_world[0] == pytest.approx(MU * fn * 0.001 / DY, rel=0.03)
+    cm.step(EYE, np.array([0.010, 0.0, 0.12]), 0.02)  # 10 mm along: sliding, deeper
+    c = cm.step(EYE, np.array([0.005, 0.0, 0.12]), 0.02)  # 5 mm back through the kerf
+    # sliding back: the floor cuts deeper by law (B); the trailing end is 5 mm inside the
+    # kerf (> dy), so no crack front ahead of it: friction and the slice part only
+    assert c.new_area_m2 > 0.0
+    assert c.force_world[0] > 0.0  # against the motion (-x)
+    assert c.force_world[0] < MU * c.tissue_fn + G * L * 0.5 + 1e-9  # (A): xi/(1+xi^2) <= 1/2
 
 
 def test_the_plate_is_a_spring_damper_on_the_edge_tip() -> None:
