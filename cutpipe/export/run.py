@@ -201,8 +201,9 @@ def _write(
     ep_path.parent.mkdir(parents=True)
     pq.write_table(layout.episodes_table(rows, ep_stats), ep_path)
     pq.write_table(layout.tasks_table([params.task]), root / "meta" / "tasks.parquet")
-    (root / "meta" / "info.json").write_text(json.dumps(info, indent=4) + "\n")
-    (root / "meta" / "stats.json").write_text(json.dumps(_json_stats(stats), indent=4) + "\n")
+    for name, doc in (("info.json", info), ("stats.json", _json_stats(stats))):
+        text = json.dumps(doc, indent=4, ensure_ascii=False)  # as LeRobot's write_json
+        (root / "meta" / name).write_text(text + "\n", encoding="utf-8")
     cals = {}
     for s in sources:
         if s.calibration is not None and s.calibration.content_hash not in cals:
@@ -214,7 +215,8 @@ def _write(
         "cameras": {c: {"height": h, "width": w} for c, (h, w) in cams.items()},
         "episodes": ep_reports, "calibrations": cals,
     }  # fmt: skip
-    (root / MARKER).write_text(json.dumps(sidecar, indent=2, sort_keys=True) + "\n")
+    text = json.dumps(sidecar, indent=2, sort_keys=True, ensure_ascii=False)
+    (root / MARKER).write_text(text + "\n", encoding="utf-8")
     return ExportResult(root, len(episodes), index, tuple(vinfo), sidecar)
 
 

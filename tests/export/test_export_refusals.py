@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
 import pytest
@@ -84,8 +85,11 @@ def test_a_failed_export_leaves_an_earlier_one_as_it_was(
     demos: Demos, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     out = tmp_path / "ds"
-    run_export([demos.demos[0].path], out, ExportParams(videos=False))
+    run_export([demos.demos[0].path], out, ExportParams(videos=False, task="découper la mousse"))
     before = (out / "meta/info.json").read_text()
+    assert pd.read_parquet(out / "meta/tasks.parquet").index.tolist() == ["découper la mousse"]
+    ep = pq.read_table(out / "meta/episodes/chunk-000/file-000.parquet")
+    assert ep.column("tasks").to_pylist() == [["découper la mousse"]]
 
     def boom(tasks: object) -> None:
         raise OSError("disk full")
