@@ -12,8 +12,11 @@ stay valid.
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections import deque
+from collections.abc import Generator, Mapping, Sequence
+from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass
+from itertools import islice
 from pathlib import Path
 from typing import Any
 
@@ -30,6 +33,9 @@ from cutpipe.export.video import VideoFile, encoder_for
 from cutpipe.ingest.images import decode_rgb
 
 __all__ = ["CameraWriter", "camera_sizes", "frame_indices", "video_key"]
+
+#: Images decoded ahead of the encoder (a few frames: bounded memory).
+PREFETCH = 4
 
 
 def video_key(camera: str) -> str:
@@ -124,6 +130,37 @@ class CameraWriter:
         out[: self.height, : self.width] = img
         return out
 
+    def _frames(
+        self,
+        images: CameraImages,
+        idx: NDArray[np.int64],
+        black: NDArray[np.uint8],
+        where: str,
+        report: dict[str, Any],
+    ) -> Generator[NDArray[np.uint8]]:
+        """The frames of ``idx`` (non-decreasing image indices), a few images decoded ahead
+        in a thread (OpenCV releases the GIL) while the encoder works; an image that does
+        not decode holds the previous frame."""
+        uniq, repeats = np.unique(idx, return_counts=True)
+        report["undecodable"] = 0
+        last = black
+        with ThreadPoolExecutor(max_workers=1) as pool:
+            ahead: deque[Future[NDArray[np.uint8] | None]] = deque()
+            todo = iter(uniq.tolist())
+            for i in islice(todo, PREFETCH):
+                ahead.append(pool.submit(decode_rgb, images.jobs[i]))
+            for n in repeats.tolist():
+                img = ahead.popleft().result()
+                nxt = next(todo, None)
+                if nxt is not None:
+                    ahead.append(pool.submit(decode_rgb, images.jobs[nxt]))
+                if img is None:
+                    report["undecodable"] += 1
+                else:
+                    last = self._pad(img, where)
+                for _ in range(n):
+                    yield last
+
     def add_episode(
         self, t_ns: NDArray[np.int64], images: CameraImages | None, where: str
     ) -> dict[str, Any]:
@@ -141,9 +178,8 @@ class CameraWriter:
         hist = np.zeros((3, 256), dtype=np.int64)
         report: dict[str, Any] = {"source": "recorded" if images else "missing: black frames"}
         black = np.zeros(self.shape, dtype=np.uint8)
-        if images is None:
-            frames: list[NDArray[np.uint8]] | None = None
-        else:
+        frames: Generator[NDArray[np.uint8]] | None = None
+        if images is not None:
             idx = frame_indices(images.t_ns, t_ns)
             age = (t_ns - images.t_ns[idx]) * 1e-9
             report.update(
@@ -151,22 +187,14 @@ class CameraWriter:
                 frames_before_first_image=int(np.sum(t_ns < images.t_ns[0])),
                 max_image_age_s=float(age[age >= 0].max()) if np.any(age >= 0) else 0.0,
             )
-            frames, last, undecodable = [], black, 0
-            decoded: dict[int, NDArray[np.uint8]] = {}
-            for i in idx.tolist():
-                if i not in decoded:
-                    img = decode_rgb(images.jobs[i])
-                    if img is None:
-                        undecodable += 1
-                    decoded = {i: last if img is None else self._pad(img, where)}
-                last = decoded[i]
-                frames.append(last)
-            report["undecodable"] = undecodable
+            frames = self._frames(images, idx, black, where, report)
         for k in range(len(t_ns)):
-            frame = black if frames is None else frames[k]
+            frame = black if frames is None else next(frames)
             f.file.write(frame)
             if k in sample:
                 hist += pixel_histogram(frame)
+        if frames is not None:
+            frames.close()  # ends its decoding thread
         self.histograms.append(hist)
         self.sampled.append(len(sample))
         key = video_key(self.camera)
