@@ -1,7 +1,9 @@
 """Bench of ``cutpipe export lerobot``: export time per demo-minute against PyAV encoding alone.
 
-Run: ``.venv/bin/python bench/bench_export.py [--store out/store] [--codec h264|av1] [--fps 50]``
-(after ``make run``: the sample store's aligned set, 4 demos, two 960x540 cameras).
+Run: ``.venv/bin/python bench/bench_export.py [--store out/store] [--codec h264|av1] [--fps 50]
+[--repeat N]`` (after ``make run``: the sample store's aligned set, 4 demos, two 960x540
+cameras). With ``--repeat N`` both are run N times, alternating, and the best of each shown:
+on a loaded machine one run of each can differ by half.
 
 Figures:
 
@@ -68,27 +70,32 @@ def main() -> int:
     ap.add_argument("--store", type=Path, default=Path("out/store"))
     ap.add_argument("--codec", default="h264", choices=["h264", "av1"])
     ap.add_argument("--fps", type=int, default=50)
+    ap.add_argument("--repeat", type=int, default=1, help="runs of each; the best is shown")
     args = ap.parse_args()
     aligned = sorted(args.store.glob("aligned_set-*"))
     if not aligned:
         print(f"no aligned_set in {args.store}: run `make run` first (or pass --store)")
         return 1
     params = ExportParams(fps=args.fps, codec=args.codec)
+    export_s, encode_s = [], []
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp)
-        t0 = time.perf_counter()
-        plan = plan_export([aligned[0]], out / "ds", params)
-        res = write_export(plan)
-        export_s = time.perf_counter() - t0
-        encode_s = encode_only(plan, out)
+        for r in range(args.repeat):  # alternate, so that a change of machine load hits both
+            t0 = time.perf_counter()
+            plan = plan_export([aligned[0]], out / "ds", params)
+            res = write_export(plan)
+            export_s.append(time.perf_counter() - t0)
+            encode_s.append(encode_only(plan, out))
+            print(f"run {r + 1}: export {export_s[-1]:.2f} s, encode {encode_s[-1]:.2f} s")
+    export, encode = min(export_s), min(encode_s)
     minutes = res.frames / args.fps / 60
     cams = ", ".join(res.videos)
     print(f"{aligned[0]}: {res.episodes} demos, {res.frames} frames at {args.fps} Hz "
           f"= {minutes:.2f} demo-minutes, cameras {cams}, codec {args.codec}")  # fmt: skip
-    print(f"export  {export_s:7.2f} s   {export_s / minutes:7.2f} s per demo-minute")
-    print(f"encode  {encode_s:7.2f} s   {encode_s / minutes:7.2f} s per demo-minute "
+    print(f"export  {export:7.2f} s   {export / minutes:7.2f} s per demo-minute")
+    print(f"encode  {encode:7.2f} s   {encode / minutes:7.2f} s per demo-minute "
           "(PyAV alone, same frames)")  # fmt: skip
-    print(f"ratio   {export_s / encode_s:7.2f}   export / encoding alone")
+    print(f"ratio   {export / encode:7.2f}   export / encoding alone (best of {args.repeat})")
     return 0
 
 
