@@ -34,29 +34,40 @@ def timed(cmd: list[str]) -> tuple[float, str]:
     return time.perf_counter() - t0, res.stdout
 
 
-def batch(tmp: Path) -> list[dict[str, Any]]:
-    """The three ways of running every scenario of pipelines/, each on a fresh store."""
+def batch(tmp: Path, repeat: int) -> list[dict[str, Any]]:
+    """The three ways of running every scenario of pipelines/, each on a fresh store.
+
+    With ``repeat`` > 1 the three alternate and each keeps its fastest time (the
+    machine is shared: the minimum is the least disturbed).
+    """
     stamps = ROOT / "pipelines" / ".stamps"
-    seq, rows = 0.0, []
-    for p in PIPES:
-        dt, out = timed([*CLI, "run", str(p), "--out", str(tmp / "seq"), "--json", "-q"])
-        seq += dt
-        rows += json.loads(out)["runs"]
-    shutil.rmtree(stamps, ignore_errors=True)
     cutpipe = " ".join(CLI)
-    make = ["make", "-C", "pipelines", "-j2", "all", f"STORE={tmp / 'make'}", f"CUTPIPE={cutpipe}"]
-    mk, _ = timed(make)
-    shutil.rmtree(stamps, ignore_errors=True)
     names = [str(p) for p in PIPES]
-    cl, _ = timed([*CLI, "run", *names, "--scheduler", "local:2", "--out", str(tmp / "cl"), "-q"])
+    best = {"seq": float("inf"), "make": float("inf"), "cluster": float("inf")}
+    rows: list[dict[str, Any]] = []
+    for i in range(repeat):
+        store = tmp / f"seq{i}"
+        seq, rows_i = 0.0, []
+        for p in PIPES:
+            dt, out = timed([*CLI, "run", str(p), "--out", str(store), "--json", "-q"])
+            seq += dt
+            rows_i += json.loads(out)["runs"]
+        if seq < best["seq"]:
+            best["seq"], rows = seq, rows_i
+        shutil.rmtree(stamps, ignore_errors=True)
+        make = ["make", "-C", "pipelines", "-j2", "all", f"STORE={tmp / f'make{i}'}"]
+        best["make"] = min(best["make"], timed([*make, f"CUTPIPE={cutpipe}"])[0])
+        shutil.rmtree(stamps, ignore_errors=True)
+        cl = [*CLI, "run", *names, "--scheduler", "local:2", "--out", str(tmp / f"cl{i}"), "-q"]
+        best["cluster"] = min(best["cluster"], timed(cl)[0])
+    seq, mk, cl_s = best["seq"], best["make"], best["cluster"]
     print(
-        f"sample batch ({len(PIPES)} scenarios, cold store), this machine ({os.cpu_count()} cores):"
+        f"sample batch ({len(PIPES)} scenarios, cold store), this machine "
+        f"({os.cpu_count()} cores), best of {repeat}:"
     )
-    print(f"  sequential (cutpipe run per file)  {seq:7.1f} s   1.00")
-    print(f"  make -C pipelines -j2 all          {mk:7.1f} s   {mk / seq:.2f}")
-    print(
-        f"  cutpipe run ... --scheduler local:2 {cl:6.1f} s   {cl / seq:.2f}  (incl. cluster start)"
-    )
+    print(f"  sequential (cutpipe run per file)   {seq:7.1f} s   1.00")
+    print(f"  make -C pipelines -j2 all           {mk:7.1f} s   {mk / seq:.2f}")
+    print(f"  cutpipe run ... --scheduler local:2 {cl_s:7.1f} s   {cl_s / seq:.2f}  (incl. start)")
     return rows
 
 
@@ -215,6 +226,7 @@ def model(pf: dict[str, float], st: dict[str, float], task_s: float, args: Any) 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--skip-batch", action="store_true", help="model only (stage costs: defaults)")
+    ap.add_argument("--repeat", type=int, default=1, help="batch runs of each kind (best kept)")
     ap.add_argument("--storage-gbs", type=float, default=1.0)
     ap.add_argument("--net-gbs", type=float, default=1.25)
     ap.add_argument("--rtt-ms", type=float, default=1.0)
@@ -224,7 +236,7 @@ def main() -> None:
         rows: list[dict[str, Any]] = []
     else:
         with tempfile.TemporaryDirectory() as tmp:
-            rows = batch(Path(tmp))
+            rows = batch(Path(tmp), args.repeat)
     task_s = overhead()
     pf = per_frame()
     st = (

@@ -24,8 +24,11 @@ __all__ = ["CHUNK_FRAMES", "detect_chunk", "detect_on_cluster"]
 
 #: Frames per detection task: a multiple of the local batch, so the results are the same.
 CHUNK_FRAMES = 2 * BATCH_SIZE
-#: Chunks in flight per worker of the cluster (bounds the memory of one recording's images).
+#: Chunks of one recording in flight per worker thread of the cluster, and at most: bounds
+#: the images of one recording held by the scheduler and workers (many recordings ingest
+#: at once, each feeding the whole cluster).
 IN_FLIGHT_PER_WORKER = 2
+MAX_IN_FLIGHT = 32
 
 
 def detect_chunk(
@@ -83,7 +86,8 @@ def detect_on_cluster(
     run = uuid.uuid4().hex[:8]
     out: list[DetectionRow] = []
     with _client() as client:
-        limit = IN_FLIGHT_PER_WORKER * max(1, len(client.scheduler_info()["workers"]))
+        threads = sum(client.nthreads().values())
+        limit = max(1, min(IN_FLIGHT_PER_WORKER * threads, MAX_IN_FLIGHT))
         pending: deque[Any] = deque()
 
         def collect() -> None:

@@ -170,7 +170,12 @@ def run_pipelines(
                 rows[spec.key] = fut.result()
                 view.done(spec, ok=True)
             else:
-                errors[spec.key] = fut.exception()
+                try:
+                    errors[spec.key] = fut.exception()
+                except KeyboardInterrupt:
+                    raise
+                except BaseException as err:  # cancelled: the scheduler or client went away
+                    errors[spec.key] = err
                 view.done(spec, ok=False)
         client.unsubscribe_topic(PROGRESS_TOPIC)
     result.rows = [rows[s.key] for s in plan if s.key in rows]

@@ -185,9 +185,21 @@ def test_a_failed_task_names_its_stage_and_input_and_the_rerun_finishes_the_rest
     assert kinds.count("aligned_set") == 1 and kinds.count("simulation") == 1  # "good" finished
     # The recording is repaired: the rerun does only the tasks of "bad".
     shutil.copy(demos[2], bad)
-    again = _cli(str(pipe), "--out", str(store), "--scheduler", cluster.scheduler_address)
+    again = CliRunner().invoke(
+        APP,
+        [str(pipe), "--out", str(store), "--json", "-q"],
+        env={"CUTPIPE_SCHEDULER": cluster.scheduler_address},
+    )
     assert again.exit_code == 0, again.output
     done = [
         (r["stage"], r["scenario"]) for r in json.loads(again.output)["runs"] if not r["skipped"]
     ]
     assert done == [("align", "bad"), ("fit", "bad"), ("simulate", "bad")]
+
+
+def test_a_local_cluster_needs_a_worker_count(small_pipeline: Path, tmp_path: Path) -> None:
+    res = CliRunner().invoke(
+        APP, [str(small_pipeline), "--out", str(tmp_path), "--scheduler", "local:0"]
+    )
+    assert res.exit_code == 1
+    assert "local:N needs N >= 1" in str(res.exception)
