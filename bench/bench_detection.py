@@ -34,12 +34,9 @@ def main() -> None:
     args = ap.parse_args()
     cam, spec = reference_camera(), MarkerSpec()
     rng = np.random.default_rng(0)
-    distinct = [
-        encode_image(
-            render_marker_image(cam, random_marker_pose(cam, spec, d, rng), spec, rng), "jpeg", 90
-        )
-        for d in np.linspace(0.5, 1.5, 24)
-    ]
+    distinct = [encode_image(render_marker_image(cam, random_marker_pose(cam, spec, d, rng), spec,
+                                                 rng), "jpeg", 90)
+                for d in np.linspace(0.5, 1.5, 24)]
     jobs = [ImageJob("cam1", i, "jpeg", distinct[i % len(distinct)]) for i in range(args.frames)]
     cv2.setNumThreads(1)
     det = cv2.aruco.ArucoDetector(cv2.aruco.getPredefinedDictionary(cv2.aruco.DICT_6X6_250))
@@ -49,9 +46,8 @@ def main() -> None:
         gray = cv2.imdecode(np.frombuffer(j.data, np.uint8), cv2.IMREAD_GRAYSCALE)
         corners, ids, _ = det.detectMarkers(gray)
         if ids is not None:
-            cv2.solvePnP(
-                obj, corners[0].reshape(4, 2), cam.K, cam.D, flags=cv2.SOLVEPNP_IPPE_SQUARE
-            )
+            cv2.solvePnP(obj, corners[0].reshape(4, 2), cam.K, cam.D,
+                         flags=cv2.SOLVEPNP_IPPE_SQUARE)
     bare = args.frames / (time.perf_counter() - t0)
     t0 = time.perf_counter()
     rows = detect_jobs(jobs[: args.frames // 3], {"cam1": cam}, spec, workers=1)

@@ -60,16 +60,13 @@ def bare_wrench(path: Path) -> tuple[int, float]:
 
 
 def cutpipe_wrench(path: Path, store: Path) -> tuple[int, float]:
-    none = {k: f"/absent/{k}" for k in ("cam1_image", "cam2_image", "flange_pose", "joint_states")}
+    none = {k: f"/absent/{k}" for k in ("cam1_image", "cam2_image", "flange_pose",
+                                        "joint_states")}
     cfg = Config(topics=TopicMap(**none))
     t0 = time.perf_counter()
     data = ingest_recording(path, cfg)
-    Store(store).write(
-        data,
-        key=f"{time.time_ns():064x}",
-        params=ingest_params(cfg),
-        inputs={"recording": InputRef(str(path), "0" * 64)},
-    )
+    Store(store).write(data, key=f"{time.time_ns():064x}", params=ingest_params(cfg),
+                       inputs={"recording": InputRef(str(path), "0" * 64)})
     return data.tables["wrench"].num_rows, time.perf_counter() - t0
 
 
@@ -82,9 +79,8 @@ def bare_detection(path: Path) -> tuple[int, float]:
     n = 0
     with AnyReader([path]) as reader:
         K, D = {}, {}
-        for c, _, raw in reader.messages(
-            [c for c in reader.connections if c.topic.endswith("camera_info")]
-        ):
+        for c, _, raw in reader.messages([c for c in reader.connections
+                                          if c.topic.endswith("camera_info")]):
             msg = reader.deserialize(raw, c.msgtype)
             K[c.topic.split("/")[1]] = msg.k.reshape(3, 3)
             D[c.topic.split("/")[1]] = msg.d
@@ -94,9 +90,8 @@ def bare_detection(path: Path) -> tuple[int, float]:
             corners, ids, _ = detector.detectMarkers(gray)
             cam = c.topic.split("/")[1]
             if ids is not None:
-                cv2.solvePnP(
-                    obj, corners[0].reshape(4, 2), K[cam], D[cam], flags=cv2.SOLVEPNP_IPPE_SQUARE
-                )
+                cv2.solvePnP(obj, corners[0].reshape(4, 2), K[cam], D[cam],
+                             flags=cv2.SOLVEPNP_IPPE_SQUARE)
             n += 1
     return n, time.perf_counter() - t0
 
@@ -105,12 +100,8 @@ def cutpipe_full(path: Path, store: Path) -> tuple[int, float]:
     cfg = Config()
     t0 = time.perf_counter()
     data = ingest_recording(path, cfg)
-    Store(store).write(
-        data,
-        key=f"{time.time_ns():064x}",
-        params=ingest_params(cfg),
-        inputs={"recording": InputRef(str(path), "0" * 64)},
-    )
+    Store(store).write(data, key=f"{time.time_ns():064x}", params=ingest_params(cfg),
+                       inputs={"recording": InputRef(str(path), "0" * 64)})
     return data.tables["marker_observations"].num_rows, time.perf_counter() - t0
 
 
@@ -135,20 +126,14 @@ def main() -> None:
         n_i, t_det_bare = best(bare_detection, path, repeat=1)
         n_i2, t_full = best(cutpipe_full, path, store, repeat=1)
         assert n_i == n_i2
-    print(
-        f"recording: {path.name}, {mb:.0f} MB, {n_w} wrench msgs, {n_i} images; "
-        f"{usable_cores()} cores"
-    )
+    print(f"recording: {path.name}, {mb:.0f} MB, {n_w} wrench msgs, {n_i} images; "
+          f"{usable_cores()} cores")
     print(f"wrench  bare AnyReader byte loop : {n_w / t_bare:10,.0f} msgs/s")
-    print(
-        f"wrench  cutpipe ingest (to store): {n_w / t_cut:10,.0f} msgs/s   "
-        f"ratio {t_bare / t_cut:.2f}"
-    )
+    print(f"wrench  cutpipe ingest (to store): {n_w / t_cut:10,.0f} msgs/s   "
+          f"ratio {t_bare / t_cut:.2f}")
     print(f"images  bare 1-process loop      : {n_i / t_det_bare:10,.1f} frames/s")
-    print(
-        f"images  cutpipe whole ingest     : {n_i / t_full:10,.1f} frames/s   "
-        f"ratio {t_det_bare / t_full:.2f}  ({t_full:.1f} s for the recording)"
-    )
+    print(f"images  cutpipe whole ingest     : {n_i / t_full:10,.1f} frames/s   "
+          f"ratio {t_det_bare / t_full:.2f}  ({t_full:.1f} s for the recording)")
 
 
 if __name__ == "__main__":

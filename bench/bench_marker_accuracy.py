@@ -42,10 +42,8 @@ def _opencv(method: int) -> cv2.aruco.ArucoDetector:
     return cv2.aruco.ArucoDetector(cv2.aruco.getPredefinedDictionary(cv2.aruco.DICT_6X6_250), p)
 
 
-DETECTORS = {
-    "opencv": _opencv(cv2.aruco.CORNER_REFINE_NONE),
-    "subpix": _opencv(cv2.aruco.CORNER_REFINE_SUBPIX),
-}
+DETECTORS = {"opencv": _opencv(cv2.aruco.CORNER_REFINE_NONE),
+             "subpix": _opencv(cv2.aruco.CORNER_REFINE_SUBPIX)}
 
 
 def _pose_opencv(det: cv2.aruco.ArucoDetector, img: np.ndarray) -> np.ndarray | None:
@@ -72,16 +70,8 @@ def _render(which: str, T: np.ndarray, rng: np.random.Generator) -> np.ndarray:
     blur, margin = rng.uniform(0.3, 1.2), rng.uniform(0.6, 1.5)
     if which == "reference":
         return render_reference(CAM, T, SPEC, rng, blur_px=blur, margin_cells=margin)
-    img = render_marker_image(
-        CAM,
-        T,
-        SPEC,
-        rng,
-        blur_px=blur,
-        margin_cells=margin,
-        gain=rng.uniform(0.7, 1.2),
-        noise_std=rng.uniform(1.0, 3.0),
-    )
+    img = render_marker_image(CAM, T, SPEC, rng, blur_px=blur, margin_cells=margin,
+                              gain=rng.uniform(0.7, 1.2), noise_std=rng.uniform(1.0, 3.0))
     q = int(rng.integers(70, 96))
     return cv2.imdecode(cv2.imencode(".jpg", img, [cv2.IMWRITE_JPEG_QUALITY, q])[1], 0)
 
@@ -92,23 +82,19 @@ def main() -> None:
     ap.add_argument("--seed", type=int, default=0)
     args = ap.parse_args()
     t0 = time.perf_counter()
-    print(
-        f"{'renderer':<10}{'dist m':>7}  {'method':<8}{'pos med':>9}{'pos p90':>9}"
-        f"{'ori med':>9}{'ori p90':>9}  missed"
-    )
+    print(f"{'renderer':<10}{'dist m':>7}  {'method':<8}{'pos med':>9}{'pos p90':>9}"
+          f"{'ori med':>9}{'ori p90':>9}  missed")
     for which in ("cutpipe", "reference"):
         for dist in (0.5, 1.0, 1.5):
             rng = np.random.default_rng(args.seed + int(dist * 10))
-            errs: dict[str, list[tuple[float, float]]] = {"opencv": [], "subpix": [], "cutpipe": []}
+            errs: dict[str, list[tuple[float, float]]] = {"opencv": [], "subpix": [],
+                                                          "cutpipe": []}
             for _ in range(args.poses):
                 T = random_marker_pose(CAM, SPEC, dist, rng)
                 img = _render(which, T, rng)
                 for name in errs:
-                    est = (
-                        _pose_cutpipe(img)
-                        if name == "cutpipe"
-                        else _pose_opencv(DETECTORS[name], img)
-                    )
+                    est = _pose_cutpipe(img) if name == "cutpipe" else _pose_opencv(
+                        DETECTORS[name], img)
                     if est is None:
                         errs[name].append((np.inf, np.inf))
                         continue
@@ -118,15 +104,11 @@ def main() -> None:
             for name, e in errs.items():
                 a = np.array(e)
                 miss = int(np.sum(~np.isfinite(a[:, 0])))
-                print(
-                    f"{which:<10}{dist:>7.1f}  {name:<8}{np.median(a[:, 0]):>9.3f}"
-                    f"{np.percentile(a[:, 0], 90):>9.3f}{np.median(a[:, 1]):>9.3f}"
-                    f"{np.percentile(a[:, 1], 90):>9.3f}  {miss}"
-                )
-    print(
-        f"({args.poses} poses per row; position mm, orientation deg; "
-        f"{time.perf_counter() - t0:.0f} s)"
-    )
+                print(f"{which:<10}{dist:>7.1f}  {name:<8}{np.median(a[:, 0]):>9.3f}"
+                      f"{np.percentile(a[:, 0], 90):>9.3f}{np.median(a[:, 1]):>9.3f}"
+                      f"{np.percentile(a[:, 1], 90):>9.3f}  {miss}")
+    print(f"({args.poses} poses per row; position mm, orientation deg; "
+          f"{time.perf_counter() - t0:.0f} s)")
 
 
 if __name__ == "__main__":
