@@ -37,7 +37,7 @@ clean:
 # All scenarios as one task graph on a Dask cluster (docs/cluster.md): shared recordings
 # and calibrations are computed once, independent ones in parallel. Always runs; the store
 # skips what it has.
-SCHEDULER ?= local:2
+SCHEDULER ?= $(or $(CUTPIPE_SCHEDULER),local:2)
 .PHONY: cluster
 cluster:
 	$(CUTPIPE) run $(addsuffix .toml,$(SCENARIOS)) --out $(STORE) --scheduler $(SCHEDULER) --quiet
