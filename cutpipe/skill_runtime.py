@@ -47,26 +47,47 @@ def _exp(r: A) -> A:  # unit quaternion of a rotation vector
     return np.concatenate([[np.cos(a / 2)], r * k])
 
 
-def load(folder: str | Path, content_hash: str | None = None) -> dict[str, A]:
-    """A skill folder's arrays, verified: kind, version, sha256 of skill.npz and content_hash.
+def _verified(folder: Path, content_hash: str | None) -> dict[str, bytes]:
+    """The bytes of every data file of a skill folder, checked against its manifest.
 
-    ``content_hash`` pins the skill (as ``cutpipe inspect`` prints it); refuses any mismatch.
+    Checks kind and version, that the manifest's ``files`` are plain names of
+    the folder (``skill.npz``, and ``vic.npz`` when present) and not links, their
+    sha256, and the ``content_hash`` over them (pinned when given).
     """
-    folder = Path(folder)
     m = json.loads((folder / "manifest.json").read_text())
     if m.get("kind") != KIND or m.get("schema_version") not in VERSIONS:
         raise ValueError(
             f"{folder}: not a {KIND} v{VERSION} file: {m.get('kind')} v{m.get('schema_version')}"
         )
-    f, files = folder / "skill.npz", m.get("files") or {}
-    data = b"" if f.is_symlink() else f.read_bytes()  # hashed and loaded from the same bytes
+    files = m.get("files") or {}
+    names = set(files) if isinstance(files, dict) else set()
+    if "skill.npz" not in names or not names <= {"skill.npz", "vic.npz"}:
+        raise ValueError(f"{folder}: manifest files {sorted(names)} are not a skill's")
+    data = {}
+    for name in sorted(names):
+        f = folder / name
+        data[name] = b"" if f.is_symlink() or not f.is_file() else f.read_bytes()
     whole = sha256(json.dumps(files, sort_keys=True, separators=(",", ":")).encode()).hexdigest()
-    if files != {"skill.npz": sha256(data).hexdigest()} or m.get("content_hash") != whole:
-        raise ValueError(f"{folder}: skill.npz does not match its manifest hashes (modified?)")
+    if any(sha256(b).hexdigest() != files[n] for n, b in data.items()) or (
+        m.get("content_hash") != whole
+    ):
+        raise ValueError(f"{folder}: skill files do not match their manifest hashes (modified?)")
     if content_hash is not None and content_hash != whole:
         raise ValueError(f"{folder}: content hash {whole} is not the expected {content_hash}")
+    return data  # hashed and loaded from the same bytes
+
+
+def _arrays(data: bytes) -> dict[str, A]:
     with np.load(io.BytesIO(data), allow_pickle=False) as npz:
         return {k: npz[k] for k in npz.files}
+
+
+def load(folder: str | Path, content_hash: str | None = None) -> dict[str, A]:
+    """A skill folder's DMP arrays, verified: kind, version, sha256 of its files, content_hash.
+
+    ``content_hash`` pins the skill (as ``cutpipe inspect`` prints it); refuses any mismatch.
+    """
+    return _arrays(_verified(Path(folder), content_hash)["skill.npz"])
 
 
 def rollout(
@@ -103,14 +124,10 @@ def rollout(
 # -- the variable-impedance skill (Wu & Billard; docs/variable-impedance.md) --
 
 
-def load_vic(folder: str | Path) -> dict[str, A] | None:
-    """The arrays of a skill's ``vic.npz``, or None when the skill has none."""
-    load(folder)  # checks kind and version
-    f = Path(folder) / "vic.npz"
-    if not f.is_file():
-        return None
-    with np.load(f, allow_pickle=False) as npz:
-        return {k: npz[k] for k in npz.files}
+def load_vic(folder: str | Path, content_hash: str | None = None) -> dict[str, A] | None:
+    """The arrays of a skill's ``vic.npz`` (verified as in :func:`load`), or None without one."""
+    data = _verified(Path(folder), content_hash)
+    return _arrays(data["vic.npz"]) if "vic.npz" in data else None
 
 
 def _gauss_weights(priors: A, mu: A, cov: A, u: A) -> A:  # (K, n), normalised over K

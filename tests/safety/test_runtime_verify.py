@@ -26,7 +26,7 @@ def test_a_skill_whose_goal_was_moved_is_refused(small_store, tmp_path):
         moved = {k: npz[k] for k in npz.files}
     moved["x_goal"] = moved["x_goal"] + np.array([0.5, 0.0, 0.0])
     (folder / "skill.npz").write_bytes(npz_bytes(moved))
-    with pytest.raises(ValueError, match="does not match its manifest hashes"):
+    with pytest.raises(ValueError, match="do not match their manifest hashes"):
         skill_runtime.load(folder)
     np.testing.assert_array_equal(arrays["x_goal"], small_store["skill"].arrays("skill")["x_goal"])
 
@@ -43,5 +43,5 @@ def test_a_skill_npz_that_is_a_link_is_refused(small_store, tmp_path):
     folder = copy_skill(small_store, tmp_path)
     (folder / "skill.npz").rename(tmp_path / "elsewhere.npz")
     (folder / "skill.npz").symlink_to(tmp_path / "elsewhere.npz")
-    with pytest.raises(ValueError, match="does not match"):
+    with pytest.raises(ValueError, match="do not match"):
         skill_runtime.load(folder)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import hashlib
 import json
 import shutil
 from pathlib import Path
@@ -102,6 +103,9 @@ def test_a_version_1_skill_still_loads_without_a_vic_part(skill, tmp_path) -> No
     (old / "vic.npz").unlink()
     m = json.loads((old / "manifest.json").read_text())
     m["schema_version"] = 1
+    m["files"] = {"skill.npz": m["files"]["skill.npz"]}  # as a v1 skill's manifest has them
+    whole = json.dumps(m["files"], sort_keys=True, separators=(",", ":")).encode()
+    m["content_hash"] = hashlib.sha256(whole).hexdigest()
     (old / "manifest.json").write_text(json.dumps(m))
     assert skill_runtime.load(old)["x0"].shape == (3,)
     assert skill_runtime.load_vic(old) is None
