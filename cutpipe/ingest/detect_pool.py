@@ -21,7 +21,9 @@ parent, and are killed at once when the parent fails or is interrupted.
 from __future__ import annotations
 
 import os
+import signal
 import sys
+import threading
 import time
 import types
 from collections import deque
@@ -99,15 +101,21 @@ def _batches(jobs: Iterable[ImageJob], size: int) -> Iterator[list[ImageJob]]:
 
 
 @contextmanager
-def _no_main_module() -> Iterator[None]:
-    """Spawned workers import no main module: not the CLI nor what it imported."""
+def _spawning_workers() -> Iterator[None]:
+    """While workers are spawned: no main module for them to import (not the CLI nor what it
+    imported), and SIGINT ignored, which they inherit, so a Ctrl-C while they start up is
+    the parent's alone (Python keeps an inherited ignored SIGINT)."""
     main = sys.modules.get("__main__")
     sys.modules["__main__"] = types.ModuleType("__main__")
+    in_main = threading.current_thread() is threading.main_thread()
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN) if in_main else None
     try:
         yield
     finally:
         if main is not None:
             sys.modules["__main__"] = main
+        if in_main:
+            signal.signal(signal.SIGINT, previous)
 
 
 def _kill_workers(pool: ProcessPoolExecutor) -> None:
@@ -128,7 +136,7 @@ def start_pool(n_workers: int) -> tuple[ProcessPoolExecutor, list[Future[int]]]:
         n_workers, mp_context=get_context("spawn"), initializer=init_worker, initargs=(os.getpid(),)
     )
     try:
-        with _no_main_module():
+        with _spawning_workers():
             # Start every worker now, while no main module is set.
             ready = [pool.submit(ping) for _ in range(n_workers)]
     except BaseException:

@@ -80,3 +80,45 @@ def test_a_jpeg_libjpeg_reports_damaged_is_corrupt() -> None:
     zeroed = bytearray(jpg)
     zeroed[sos + 400 : sos + 430] = bytes(30)
     assert decode_gray_checked(ImageJob("cam1", 0, "jpeg", bytes(zeroed)))[1]
+
+
+def _bag_with_known_forces(tmp_path: Path) -> tuple[Path, list[float]]:
+    ms = 1_000_000
+    fz = [3.0 + 0.01 * np.sin(0.3 * i) for i in range(200)]
+    msgs = [wrench(i * ms, force=(1.5, -2.25, f), torque=(0.1, 0.2, 0.3)) for i, f in enumerate(fz)]
+    return write_foreign(tmp_path / "demo.bag", "bag1", msgs), fz
+
+
+def _classify(path: Path, clean) -> str:
+    from cutpipe.core.errors import CutpipeError
+
+    try:
+        got = ingest_recording(path, Config())
+    except CutpipeError:
+        return "refused"
+    a, b = clean.tables["wrench"].to_pandas(), got.tables["wrench"].to_pandas()
+    if a.equals(b):
+        return "equal"
+    dropped = sum(got.report["wrench"]["dropped"].values())
+    m = a.merge(b, on="t_ns", suffixes=("", "_g"))
+    changed = any((m[c] != m[f"{c}_g"]).any() for c in ("fx", "fy", "fz", "tx", "ty", "tz"))
+    return "counted" if dropped and not changed and len(b) + dropped == len(a) else "silent"
+
+
+@pytest.mark.parametrize("case", ["exponent_flip", "sign_exponent_flip", "zeroed", "truncated"])
+def test_a_mutated_bag_never_differs_without_a_count(tmp_path: Path, case: str) -> None:
+    path, fz = _bag_with_known_forces(tmp_path)
+    clean = ingest_recording(path, Config())
+    data = bytearray(path.read_bytes())
+    at = data.find(np.float64(fz[80]).tobytes())  # fz of sample 80, little endian
+    assert at > 0
+    if case == "exponent_flip":
+        data[at + 7] ^= 0x20  # 3.0 becomes 3.0 * 2**512
+    elif case == "sign_exponent_flip":
+        data[at + 7] ^= 0x40  # into the subnormal range
+    elif case == "zeroed":
+        data[at : at + 8] = bytes(8)  # 3.0 becomes 0.0: a one-sample spike
+    else:
+        data = data[: len(data) * 2 // 3]
+    path.write_bytes(bytes(data))
+    assert _classify(path, clean) in ("refused", "equal", "counted")
