@@ -70,7 +70,8 @@ def check_finite(
     t_ns : array, shape (n,), int64 nanoseconds, optional
         Named for the first bad sample; the index is named otherwise.
     """
-    v = np.asarray(values, dtype=np.float64).reshape(len(np.asarray(values)), -1)
+    v = np.asarray(values, dtype=np.float64)
+    v = v.reshape(len(v), -1) if v.size else v.reshape(0, len(columns))
     bad = ~np.isfinite(v)
     if not bad.any():
         return

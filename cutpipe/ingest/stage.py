@@ -221,6 +221,8 @@ def _wrench_table(
     raws: list[bytes | memoryview], encoding: str, topic: str, where: str, limits: plausible.Limits
 ) -> tuple[pa.Table, dict[str, Any]]:
     cols = decode.decode_wrench(raws, encoding, topic=topic, path=where)
+    if len(cols.t_ns) == 0:
+        raise IngestError(f"{topic} in {where}: no readable samples (damaged recording?)")
     names = ("fx", "fy", "fz", "tx", "ty", "tz")
     decode.check_stamps(cols.t_ns, topic, where)
     decode.check_finite(cols.values, names, topic, where, t_ns=cols.t_ns)
