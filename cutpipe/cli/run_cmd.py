@@ -15,6 +15,7 @@ from cutpipe.calibrate.run import run_calibrate
 from cutpipe.cli.common import JsonOpt, progress_bar
 from cutpipe.core.artifacts import Artifact, Store
 from cutpipe.core.errors import ConfigError
+from cutpipe.core.outdir import check_replaceable_file
 from cutpipe.ingest.run import run_ingest
 from cutpipe.learn.run import run_fit
 from cutpipe.pipeline import Pipeline, load_pipeline
@@ -31,6 +32,24 @@ def _make_escape(p: Path | str) -> str:
     return str(p).replace(" ", "\\ ").replace("$", "$$")
 
 
+def _dep_file(stamp: Path) -> Path:
+    return stamp.with_name(stamp.name + ".d")
+
+
+def _is_stamp(path: Path) -> bool:
+    """A file ``--stamp`` wrote: a JSON list of stage rows."""
+    try:
+        return isinstance(json.loads(path.read_text()), list)
+    except (UnicodeDecodeError, ValueError):
+        return False
+
+
+def _is_dep(stamp: Path) -> Callable[[Path], bool]:
+    """A ``stamp.d`` this command wrote: it starts with the make rule of ``stamp``."""
+    head = f"{_make_escape(stamp)}: ".encode()
+    return lambda path: path.read_bytes().startswith(head)
+
+
 def write_stamp(stamp: Path, pipe: Pipeline, rows: list[dict[str, Any]]) -> None:
     """Touch ``stamp`` and write ``stamp.d``: a make rule naming every input of the pipeline.
 
@@ -40,8 +59,7 @@ def write_stamp(stamp: Path, pipe: Pipeline, rows: list[dict[str, Any]]) -> None
     deps = [_make_escape(p) for p in pipe.inputs()]
     text = f"{_make_escape(stamp)}: " + " \\\n  ".join(deps) + "\n\n"
     text += "".join(f"{d}:\n" for d in deps)
-    dep = stamp.with_name(stamp.name + ".d")
-    dep.write_text(text)
+    _dep_file(stamp).write_text(text)
     stamp.write_text(json.dumps(rows, indent=1) + "\n")
 
 
@@ -76,6 +94,9 @@ def run(
     t_start = time.perf_counter()
     pipe = load_pipeline(pipeline)
     cfg = pipe.base_config()
+    if stamp is not None:
+        check_replaceable_file(stamp, _is_stamp, "run stamp (a JSON list)")
+        check_replaceable_file(_dep_file(stamp), _is_dep(stamp), "make dependency file")
     store = Store(out or pipe.store)
     rows: list[dict[str, Any]] = []
 

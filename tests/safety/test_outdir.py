@@ -112,3 +112,13 @@ def test_synth_replaces_only_its_own_recordings(tmp_path):
         check_synth_target(rec)
     (tmp_path / "calibration_seed7.truth.json").write_text("{}")
     check_synth_target(rec)
+
+
+def test_run_stamp_replaces_only_its_own_files(cli, small_pipeline, tmp_path):
+    mine = tmp_path / "notes.md"
+    mine.write_text("# my notes\n")
+    refused(cli("run", small_pipeline, "--stamp", mine), "not a run stamp")
+    assert mine.read_text() == "# my notes\n"
+    stamp = tmp_path / "ok.stamp"
+    (tmp_path / "ok.stamp.d").write_text("all: mine\n")
+    refused(cli("run", small_pipeline, "--stamp", stamp), "not a make dependency file")
