@@ -21,7 +21,6 @@ import hashlib
 import json
 import os
 import shutil
-import stat
 import uuid
 from collections.abc import Callable, Collection, Iterator, Mapping
 from dataclasses import dataclass, field
@@ -40,11 +39,13 @@ from cutpipe.core.npz import npz_bytes
 from cutpipe.core.outdir import check_store_root
 from cutpipe.core.schemas import KINDS, READABLE_VERSIONS, KindSpec
 from cutpipe.core.sweep import OWNER, sweep_dead_writes, write_owner
+from cutpipe.core.verify import DATA_SUFFIXES, data_file_hashes, hash_path, verified_files
 
 __all__ = [
     "Artifact",
     "ArtifactData",
     "InputRef",
+    "DATA_SUFFIXES",
     "Store",
     "artifacts_written",
     "canonical_json",
@@ -53,9 +54,6 @@ __all__ = [
 ]
 
 MANIFEST = "manifest.json"
-#: The suffixes of an artifact's data files: what the content hash covers.
-DATA_SUFFIXES = (".parquet", ".npz")
-_BLOCK = 1 << 20
 
 
 _WRITTEN = [0]
@@ -69,19 +67,6 @@ def artifacts_written() -> int:
 def canonical_json(obj: Any) -> str:
     """JSON with sorted keys and no whitespace: the form that is hashed."""
     return json.dumps(obj, sort_keys=True, separators=(",", ":"), allow_nan=False)
-
-
-def hash_path(path: Path) -> str:
-    """sha256 of a file's bytes, or of a folder's files (relative names and bytes, sorted)."""
-    h = hashlib.sha256()
-    files = [path] if path.is_file() else sorted(p for p in path.rglob("*") if p.is_file())
-    for f in files:
-        if f is not path:
-            h.update(f.relative_to(path).as_posix().encode() + b"\0")
-        with f.open("rb") as fh:
-            while block := fh.read(_BLOCK):
-                h.update(block)
-    return h.hexdigest()
 
 
 @dataclass(frozen=True)
@@ -275,7 +260,7 @@ def open_artifact(path: Path, kind: str | Collection[str] | None = None) -> Arti
                 f"{path}: expected an artifact of kind {' or '.join(sorted(kinds))}, "
                 f"got {spec.kind}"
             )
-    files = _verified_files(path, manifest)
+    files = verified_files(path, manifest, MANIFEST)
     content = _content_hash(files)
     if "content_hash" in manifest and manifest["content_hash"] != content:
         raise ArtifactError(
@@ -287,84 +272,6 @@ def open_artifact(path: Path, kind: str | Collection[str] | None = None) -> Arti
     art = Artifact(path, manifest, spec)
     art.hashed_here = hashed_here
     return art
-
-
-def _is_plain_name(name: object) -> bool:
-    """A file name inside the folder itself: no separator, no ``..``, not absolute."""
-    return (
-        isinstance(name, str)
-        and name not in ("", ".", "..")
-        and "/" not in name
-        and "\\" not in name
-        and "\0" not in name
-        and not os.path.isabs(name)
-    )
-
-
-def _data_files(folder: Path) -> list[Path]:
-    """The data files of an artifact folder (``*.parquet``, ``*.npz``), sorted; no symlinks.
-
-    Checked with ``lstat``: a data file that is a symbolic link (or not a regular
-    file) is refused, so an artifact never reads outside its folder.
-    """
-    out = []
-    for p in sorted(folder.iterdir()):
-        if p.suffix not in DATA_SUFFIXES:
-            continue
-        mode = p.lstat().st_mode
-        if stat.S_ISLNK(mode) or not stat.S_ISREG(mode):
-            raise ArtifactError(
-                f"{folder}: data file {p.name} is a link or not a regular file; "
-                "an artifact holds its own files"
-            )
-        out.append(p)
-    return out
-
-
-def _data_file_hashes(folder: Path) -> dict[str, str]:
-    """sha256 of every data file of an artifact folder (``*.parquet``, ``*.npz``), by name."""
-    return {p.name: hash_path(p) for p in _data_files(folder)}
-
-
-def _verified_files(path: Path, manifest: dict[str, Any]) -> dict[str, str]:
-    """The data files' hashes, recomputed; the manifest's ``files`` (if any) must equal them.
-
-    Every data file in the folder is hashed, whatever the manifest lists: a file
-    left out of ``files`` is still verified, and a listed name must be a plain
-    file name inside the folder. The messages name only files of the folder.
-    """
-    listed = manifest.get("files")
-    if listed is not None:
-        if not isinstance(listed, dict) or not all(isinstance(v, str) for v in listed.values()):
-            raise ArtifactError(f"{path / MANIFEST}: 'files' must map file names to sha256 hex")
-        bad = sum(not _is_plain_name(name) for name in listed)
-        if bad:
-            raise ArtifactError(
-                f"{path / MANIFEST}: {bad} 'files' entr{'y is' if bad == 1 else 'ies are'} not "
-                "a plain file name inside the artifact folder; refused"
-            )
-    actual = _data_file_hashes(path)
-    if listed is None:
-        return actual
-    for name in sorted(listed):
-        f = path / name
-        try:
-            mode = f.lstat().st_mode
-        except FileNotFoundError:
-            raise ArtifactError(
-                f"{path}: data file {name} listed in the manifest is missing"
-            ) from None
-        if stat.S_ISLNK(mode) or not stat.S_ISREG(mode):
-            raise ArtifactError(f"{path}: data file {name} is a link or not a regular file")
-        digest = actual.get(name) or hash_path(f)
-        if digest != listed[name]:
-            raise ArtifactError(f"{f}: content does not match its manifest hash (modified?)")
-    unlisted = sorted(set(actual) - set(listed))
-    if unlisted:
-        raise ArtifactError(
-            f"{path}: data file {unlisted[0]} is not listed in the manifest (added or renamed?)"
-        )
-    return {name: listed[name] for name in sorted(listed)}
 
 
 def _content_hash(files: Mapping[str, str]) -> str:
@@ -474,7 +381,7 @@ class Store:
                 _write_npz(arrays, tmp / f"{name}.npz")
                 check_arrays(arrays, spec, name, f"{data.kind} npz {name!r}")
                 npz[name] = [a.describe() for a in spec.npz_spec(name).arrays if a.name in arrays]
-            files = _data_file_hashes(tmp)
+            files = data_file_hashes(tmp)
             content = _content_hash(files)
             manifest = {
                 "kind": data.kind,
