@@ -12,6 +12,7 @@ import typer
 
 from cutpipe.cli.common import JsonOpt, progress_bar
 from cutpipe.core.errors import ConfigError
+from cutpipe.core.outdir import check_replaceable_file
 
 if TYPE_CHECKING:
     from cutpipe.core.artifacts import Artifact, Store
@@ -26,6 +27,24 @@ def _names(store: Store) -> set[str]:
 
 def _make_escape(p: Path | str) -> str:
     return str(p).replace(" ", "\\ ").replace("$", "$$")
+
+
+def _dep_file(stamp: Path) -> Path:
+    return stamp.with_name(stamp.name + ".d")
+
+
+def _is_stamp(path: Path) -> bool:
+    """A file ``--stamp`` wrote: a JSON list of stage rows."""
+    try:
+        return isinstance(json.loads(path.read_text()), list)
+    except (UnicodeDecodeError, ValueError):
+        return False
+
+
+def _is_dep(stamp: Path) -> Callable[[Path], bool]:
+    """A ``stamp.d`` this command wrote: it starts with the make rule of ``stamp``."""
+    head = f"{_make_escape(stamp)}: ".encode()
+    return lambda path: path.read_bytes().startswith(head)
 
 
 def write_stamp(stamp: Path, pipe: Pipeline, rows: list[dict[str, Any]]) -> None:
@@ -43,8 +62,7 @@ def write_stamp(stamp: Path, pipe: Pipeline, rows: list[dict[str, Any]]) -> None
     deps = [_make_escape(p) for p in dict.fromkeys([*pipe.inputs(), *folders, *manifests])]
     text = f"{_make_escape(stamp)}: " + " \\\n  ".join(deps) + "\n\n"
     text += "".join(f"{d}:\n" for d in deps)
-    dep = stamp.with_name(stamp.name + ".d")
-    dep.write_text(text)
+    _dep_file(stamp).write_text(text)
     stamp.write_text(json.dumps(rows, indent=1) + "\n")
 
 
@@ -119,6 +137,9 @@ def run(
     t_start = time.perf_counter()
     pipe = load_pipeline(pipeline)
     cfg = pipe.base_config()
+    if stamp is not None:
+        check_replaceable_file(stamp, _is_stamp, "run stamp (a JSON list)")
+        check_replaceable_file(_dep_file(stamp), _is_dep(stamp), "make dependency file")
     store = Store(out or pipe.store)
     rows: list[dict[str, Any]] = []
 
