@@ -30,7 +30,8 @@ class LatentReference:
     dim_trace : list of dict
         Encode-decode errors of each latent dimension tried by ``auto`` (else empty).
     bic_trace : list of dict
-        ``{"k", "bic", "gmr_vs_mean_m"}`` of each K tried by ``bic`` or ``auto`` (else empty).
+        ``{"k", "bic", "gmr_vs_mean_m", "em"}`` of each GMM fitted by ``bic`` or ``auto``
+        (else empty); ``em`` 1 when EM ran.
     """
 
     pca: LatentPCA
@@ -126,16 +127,33 @@ def _search_k(
 ) -> TimeGMM:
     """The GMM of ``"bic"`` (least BIC over ``ks``) or ``"auto"`` (smallest K within tolerance).
 
-    ``trace`` receives ``{"k", "bic", "gmr_vs_mean_m"}`` for every K fitted; ``"auto"``
-    stops at the first K within ``params.gmr_tol_m`` and otherwise keeps the closest.
+    ``trace`` receives ``{"k", "bic", "gmr_vs_mean_m", "em"}`` for every GMM fitted;
+    ``"auto"`` stops at the first K within ``params.gmr_tol_m`` and otherwise keeps the
+    closest. With ``gmm = "slices_em"`` it first walks K on the time slices alone (no EM,
+    milliseconds each, ``em`` 0) up to the first K they bring within the tolerance, and
+    runs EM (``em`` 1) from that K on: EM moves components into the contact and needs
+    at least as many as the slices; the K below are not worth its time.
     """
-    fits = []
-    for k in ks:
-        g = TimeGMM(k, params.reg_covar, params.random_state, params.gmm_method).fit(t, z)
+    method = params.gmm_method
+    todo = list(ks)
+    if params.components == "auto" and method == "slices_em":
+        for i, k in enumerate(ks):
+            g = TimeGMM(k, params.reg_covar, params.random_state, "slices").fit(t, z)
+            err = gmr_vs_mean_m(pca, g, demos)
+            trace.append({"k": k, "bic": g.bic_, "gmr_vs_mean_m": err, "em": 0.0})
+            if err <= params.gmr_tol_m:
+                todo = ks[i:]
+                break
+        else:
+            todo = ks[-1:]
+    fits, rows = [], []
+    for k in todo:
+        g = TimeGMM(k, params.reg_covar, params.random_state, method).fit(t, z)
         err = gmr_vs_mean_m(pca, g, demos)
         fits.append(g)
-        trace.append({"k": k, "bic": g.bic_, "gmr_vs_mean_m": err})
+        rows.append({"k": k, "bic": g.bic_, "gmr_vs_mean_m": err, "em": float(method != "slices")})
+        trace.append(rows[-1])
         if params.components == "auto" and err <= params.gmr_tol_m:
             return g
     key = "bic" if params.components == "bic" else "gmr_vs_mean_m"
-    return fits[int(np.argmin([row[key] for row in trace]))]
+    return fits[int(np.argmin([row[key] for row in rows]))]

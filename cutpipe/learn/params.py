@@ -7,7 +7,7 @@ ry, rz) live in the nested table ``[fit.admittance]``::
     [fit]
     latent_dim = "auto"      # or an integer >= 1
     components = "auto"      # or an integer K, "bic", or "paper" (K = 10, k-means + EM)
-    gmm = "slices"           # or "slices_em", "kmeans_em" (the paper's)
+    gmm = "slices_em"        # or "slices", "kmeans_em" (the paper's)
     [fit.admittance]
     M = [2.0, 2.0, 2.0, 0.05, 0.05, 0.05]
     K = 500.0                # a scalar applies to all six axes
@@ -82,7 +82,7 @@ class FitParams:
     recon_tol_m: float = 0.001
     recon_tol_rad: float = 0.005
     components: str | int = "auto"
-    gmm: str = "slices"
+    gmm: str = "slices_em"
     bic_min: int = 2
     bic_max: int = 30
     gmr_tol_m: float = 0.001

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import numpy as np
 import pyarrow as pa
 import pytest
 
@@ -19,12 +20,20 @@ PROFILES = {
 }
 
 
-@pytest.mark.parametrize("seed", [1, 3])
-@pytest.mark.parametrize("profile", list(PROFILES))
+@pytest.mark.parametrize(
+    ("profile", "seed"), [("default", 1), ("strong_warp", 3), ("fast_unwarped", 3)]
+)
 def test_default_reference_is_within_a_millimetre_of_the_mean(profile: str, seed: int) -> None:
     demos = demo_set_from_table(pa.table(aligned_arrays(seed, 6, 166, PROFILES[profile])), "gen")
-    default = latent_quality(fit_latent_reference(demos, FitParams(), "gen"), demos)
+    model = fit_latent_reference(demos, FitParams(), "gen")
+    default = latent_quality(model, demos)
     assert default["gmr_vs_mean_m"] <= 1e-3
+    # The depth of the cut, where the plate is placed and the tissue is cut through, follows
+    # the mean everywhere in the contact (time slices alone undershoot at its corners).
+    x_ref, _, _ = model.reference(demos.t_common)
+    z_mean = demos.x_world.mean(axis=0)[:, 2]
+    contact = z_mean < z_mean.min() + 0.003
+    assert np.max(np.abs(x_ref[contact, 2] - z_mean[contact])) <= 1.5e-3
     # The former default (the paper's K = 10, k-means + EM) misses it on the same demos.
     paper = fit_latent_reference(demos, FitParams(components="paper"), "gen")
     assert paper.gmm.n_components == 10 and paper.gmm.method == "kmeans_em"

@@ -31,7 +31,7 @@ def test_skill_meets_the_quality_targets_and_reports_table_1(skill4: Artifact) -
     assert one["latent_dim"] == 1 and 0.2 < one["explained_ratio"] < 0.5
     assert one["pe_avg_m"] > s["pe_avg_m"]  # the paper's 1-D latent loses the cut's shape
     assert s["gmr_vs_mean_m"] <= 1e-3  # the default: K chosen for it, see below
-    assert s["components_rule"] == "auto" and s["gmm_method"] == "slices"
+    assert s["components_rule"] == "auto" and s["gmm_method"] == "slices_em"
     assert skill4.report["provenance"]["calibration"] == "c" * 64
     assert "calibration" in skill4.manifest["inputs"]
 
@@ -154,13 +154,19 @@ def test_default_components_bring_the_reference_within_a_millimetre_of_the_mean(
 ) -> None:
     # The paper's K = 10 k-means + EM misses the 1 mm target on the generator's demos: EM
     # places its components where the joint density needs them (the contact phase), not
-    # where the mean curves (the fast free-space approach and retreat). The default builds
-    # the components on equal time slices and searches K ("auto") for the target.
+    # where the mean curves (the fast free-space approach and retreat). The default starts
+    # EM from equal time slices and searches K ("auto") for the target.
     s = summarize(skill4)
     assert s["gmr_vs_mean_m"] <= 1e-3 and 10 < s["n_components"] <= 20
+    # K walks up on the time slices alone (no EM) to the first K they bring within 1 mm,
+    # then EM runs from there to the first K within 1 mm.
     trace = skill4.report["bic_trace"]
-    assert [r["k"] for r in trace] == list(range(2, s["n_components"] + 1))
-    assert all(r["gmr_vs_mean_m"] > 1e-3 for r in trace[:-1])
+    slices = [r for r in trace if r["em"] == 0.0]
+    em = [r for r in trace if r["em"] == 1.0]
+    assert [r["k"] for r in slices] == list(range(2, slices[-1]["k"] + 1))
+    assert [r["k"] for r in em] == list(range(slices[-1]["k"], s["n_components"] + 1))
+    assert all(r["gmr_vs_mean_m"] > 1e-3 for r in slices[:-1] + em[:-1])
+    assert slices[-1]["gmr_vs_mean_m"] <= 1e-3 and em[-1]["gmr_vs_mean_m"] <= 1e-3
     assert s["rollout_rmse_m"] < 0.15e-3 and s["goal_error_m"] < 0.01e-3
     art, _ = run_fit(store, aligned4.path, Config(), components="paper")
     paper = summarize(art)
