@@ -24,12 +24,14 @@ def report(
         cutpipe report out/store/skill-* -o out/report   # then open out/report/index.html
     """
     from cutpipe.core.artifacts import open_artifact
-    from cutpipe.report.page import write_report
+    from cutpipe.report.page import fmt_value, write_report
 
     art = open_artifact(artifact)
     result = write_report(art, out)
     lines = [f"{p.name}" for p in result.pictures]
-    lines += [f"{r['label']:40} {r['value']!s:>12} {r['unit']}" for r in result.table]
+    lines += [
+        f"{r['label']:40} {fmt_value(r['value'], r['unit']):>12} {r['unit']}" for r in result.table
+    ]
     lines.append(f"report of {art.kind} {art.path.name}: {result.folder / 'index.html'}")
     summary = {
         "kind": art.kind,

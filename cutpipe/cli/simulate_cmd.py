@@ -18,6 +18,10 @@ from cutpipe.cli.common import (
 )
 
 
+def _pct(v: float | None) -> str:
+    return "   n/a  " if v is None else f"{v:6.1f} %"
+
+
 def simulate(
     skill: Annotated[Path, typer.Argument(help="A `skill` artifact folder.")],
     out: OutOpt,
@@ -65,7 +69,8 @@ def simulate(
     lines = [
         f"{'reused' if skipped else 'wrote'} simulation of {skill} on {s['robot']} "
         f"({s['rate_hz']:.0f} Hz)",
-        "  controller  offset   peak F   plate F  fz min   cut len  depth  limit  success",
+        "  controller  offset   peak F   plate F  fz min   cut/block cut/ref  depth  limit"
+        "  success",
     ]
     for r in s["runs"]:
         i = s["plate_offsets_m"].index(r["offset_m"])
@@ -74,7 +79,8 @@ def simulate(
         lines.append(
             f"  {r['controller']:<10} {r['offset_m'] * 1e3:+5.0f} mm"
             f" {r['peak_contact_force_n']:7.1f} N {r['peak_plate_force_n']:7.1f} N {fz:7.1f} N"
-            f" {r['cut_length_pct']:6.1f} % {r['cut_depth_pct']:5.1f} %"
+            f"  {_pct(r['cut_length_block_pct'])} {r['cut_length_pct']:5.1f} %"
+            f" {r['cut_depth_pct']:5.1f} %"
             f" {r['joint_limit_hits']:5d}  {'yes' if r['success'] else 'no'}{stop}"
         )
     for c, g in s["peak_force_growth_n_per_m"].items():

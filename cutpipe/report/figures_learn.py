@@ -6,7 +6,7 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from cutpipe.core.artifacts import Artifact
-from cutpipe.report.figures_stages import Page
+from cutpipe.report.figures_stages import Page, equal_3d
 from cutpipe.viz.learn_data import Curves, SkillData, aligned_data, skill_data
 
 __all__ = ["aligned_set_figures", "skill_figures", "skill_fig3"]
@@ -118,7 +118,7 @@ def skill_figures(art: Artifact) -> Page:
         " vs the demos"
     )
     page.append(("fig6_reference", fig, "Fig. 6: the reference and the DMP rollout vs the demos."))
-    fig3d = Figure(figsize=(6, 5), layout="constrained")
+    fig3d = Figure(figsize=(7, 6.5), layout="constrained")
     ax = fig3d.add_subplot(1, 1, 1, projection="3d")
     if s.demos is not None:
         for x in s.demos.x:
@@ -127,7 +127,8 @@ def skill_figures(art: Artifact) -> Page:
     ax.plot(
         s.roll_x[:, 0], s.roll_x[:, 1], s.roll_x[:, 2], "--", color="tab:pink", label="DMP rollout"
     )
+    equal_3d(ax, np.concatenate([s.ref_x, s.roll_x, *(s.demos.x if s.demos is not None else [])]))
     ax.legend(fontsize=8)
-    ax.set_title("DMP rollout vs the reference (W)")
+    ax.set_title("DMP rollout vs the reference in W (equal axis scales)")
     page.append(("rollout", fig3d, "The DMP rollout against the GMR reference in the world."))
     return page

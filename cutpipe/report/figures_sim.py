@@ -1,38 +1,146 @@
-"""Report pictures of a ``simulation`` artifact: force curves per plate offset (Table 2)."""
+"""Report pictures of a ``simulation`` artifact: IVAC against the position baseline (Table 2).
+
+One plot per quantity, both controllers overlaid on one scale, failed runs
+marked with a cross: the comparison the paper makes.
+"""
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
+from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
 from cutpipe.core.artifacts import Artifact
+from cutpipe.sim.summary import summarize
 from cutpipe.viz.sim_data import simulation_runs
 
-__all__ = ["simulation_figures"]
+__all__ = ["CONTROLLER_STYLE", "simulation_figures"]
+
+#: Colour and marker of each controller, the same in every picture.
+CONTROLLER_STYLE = {"ivac": ("tab:blue", "o"), "position": ("tab:orange", "s")}
+
+
+def _style(c: str) -> tuple[str, str]:
+    return CONTROLLER_STYLE.get(c, ("tab:gray", "^"))
+
+
+def _by_offset(ax: Axes, s: dict[str, Any], value: Any, ylabel: str, title: str) -> None:
+    """``value(run)`` against the plate offset, one line per controller, failures crossed."""
+    for c in s["controllers"]:
+        runs = [r for r in s["runs"] if r["controller"] == c]
+        off = np.array([r["offset_m"] * 1e3 for r in runs])
+        v = np.array([np.nan if value(r) is None else value(r) for r in runs], dtype=np.float64)
+        color, marker = _style(c)
+        ax.plot(off, v, marker=marker, color=color, lw=1.2, ms=5, label=c)
+        bad = np.array([not r["success"] for r in runs])
+        if bad.any():
+            ax.plot(off[bad], v[bad], "x", color="tab:red", ms=10, mew=2)
+    ax.plot([], [], "x", color="tab:red", ms=8, mew=2, label="failed run")
+    ax.set_xlabel("plate offset, mm")
+    ax.set_ylabel(ylabel)
+    ax.set_title(title, fontsize=10)
+    ax.grid(alpha=0.3)
 
 
 def simulation_figures(art: Artifact) -> list[tuple[str, Figure, str]]:
-    """fz over time per offset for each controller, and the peak force against the offset."""
+    """Table 2's forces, the cut and the peak force against the offset; fz over time per offset."""
+    s = summarize(art)
     runs = simulation_runs(art)
-    controllers = sorted({r.controller for r in runs})
-    fig = Figure(figsize=(12, 4 * len(controllers)), layout="constrained")
-    for i, c in enumerate(controllers):
-        ax = fig.add_subplot(len(controllers), 2, 2 * i + 1)
-        mine = [r for r in runs if r.controller == c]
-        colors = [(v, 0.2, 1 - v) for v in np.linspace(0, 1, max(len(mine), 2))]
-        for r, col in zip(mine, colors, strict=False):
-            ax.plot(r.t, r.wrench[:, 2], color=col, lw=0.9, label=f"{r.offset_m * 1e3:+.0f} mm")
-        ax.set_title(f"{c}: fz at the flange per plate offset")
-        ax.set_xlabel("t, s")
-        ax.set_ylabel("fz, N")
+    ok = {(r["controller"], r["offset_m"]): r["success"] for r in s["runs"]}
+
+    fig = Figure(figsize=(12, 7.5), layout="constrained")
+    t2 = s["table2"]
+    for j, (axis, unit) in enumerate((("fx", "N"), ("fy", "N"), ("fz", "N"))):
+        ax = fig.add_subplot(2, 3, j + 1)
+        for c in s["controllers"]:
+            color, marker = _style(c)
+            off = np.array(s["plate_offsets_m"]) * 1e3
+            lo, hi, mean = (
+                np.array(t2[c][axis][k], dtype=np.float64) for k in ("min", "max", "mean")
+            )
+            n = min(len(off), len(mean))
+            ax.fill_between(off[:n], lo[:n], hi[:n], color=color, alpha=0.15, lw=0)
+            ax.plot(
+                off[:n], mean[:n], marker=marker, color=color, label=f"{c} mean (band: min..max)"
+            )
+        ax.set_xlabel("plate offset, mm")
+        ax.set_ylabel(f"{axis}, {unit}")
+        ax.set_title(f"Table 2: {axis} at the flange (E)", fontsize=10)
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=7, ncol=2)
-        axp = fig.add_subplot(len(controllers), 2, 2 * i + 2)
-        peak = [float(np.max(np.linalg.norm(r.wrench[:, :3], axis=1))) for r in mine]
-        axp.plot([r.offset_m * 1e3 for r in mine], peak, "o-")
-        axp.set_title(f"{c}: peak |F| against the plate offset")
-        axp.set_xlabel("plate offset, mm")
-        axp.set_ylabel("peak |F|, N")
-        axp.grid(alpha=0.3)
-    caption = "Contact force per plate offset, IVAC and the position baseline (paper, Table 2)."
-    return [("simulation", fig, caption)]
+        if j == 0:
+            ax.legend(fontsize=7)
+    _by_offset(
+        fig.add_subplot(2, 3, 4),
+        s,
+        lambda r: r["peak_contact_force_n"],
+        "peak |F| of the contact, N",
+        "peak contact force",
+    )
+    ax = fig.add_subplot(2, 3, 5)
+    _by_offset(
+        ax,
+        s,
+        lambda r: r["cut_length_block_pct"],
+        "cut through, % of the block's length",
+        "cut length (of the block)",
+    )
+    ax.set_ylim(-5, 105)
+    ax.legend(fontsize=7)
+    ax = fig.add_subplot(2, 3, 6)
+    _by_offset(ax, s, lambda r: r["cut_depth_pct"], "shallowest cut, % of a through cut", "depth")
+    ax.set_ylim(-5, 105)
+    pages = [
+        (
+            "simulation_table2",
+            fig,
+            "Table 2 and the cut against the plate offset: IVAC and the position baseline "
+            "on one scale per quantity; a red cross marks a failed run.",
+        )
+    ]
+
+    offsets = sorted({r.offset_m for r in runs})
+    cols = min(4, len(offsets))
+    rows = -(-len(offsets) // cols)
+    fig2 = Figure(figsize=(3.2 * cols, 2.6 * rows + 0.6), layout="constrained")
+    axes = fig2.subplots(rows, cols, sharex=True, sharey=True, squeeze=False)
+    for k, o in enumerate(offsets):
+        ax = axes[k // cols][k % cols]
+        failed = []
+        for r in runs:
+            if r.offset_m != o:
+                continue
+            color, _ = _style(r.controller)
+            good = ok.get((r.controller, r.offset_m), True)
+            ax.plot(
+                r.t,
+                r.wrench[:, 2],
+                color=color,
+                lw=0.9,
+                ls="-" if good else "--",
+                label=r.controller,
+            )
+            if not good:
+                failed.append(r.controller)
+        note = f" (failed: {', '.join(failed)})" if failed else ""
+        ax.set_title(
+            f"plate {o * 1e3:+.0f} mm{note}", fontsize=9, color="tab:red" if failed else "black"
+        )
+        ax.grid(alpha=0.3)
+        if k % cols == 0:
+            ax.set_ylabel("fz at E, N")
+        if k // cols == rows - 1:
+            ax.set_xlabel("t, s")
+    for k in range(len(offsets), rows * cols):
+        axes[k // cols][k % cols].set_visible(False)
+    axes[0][0].legend(fontsize=7)
+    pages.append(
+        (
+            "simulation_fz",
+            fig2,
+            "fz at the flange over time, one panel per plate offset, both controllers on one "
+            "scale (dashed, red title: a failed run).",
+        )
+    )
+    return pages

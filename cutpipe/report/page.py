@@ -17,6 +17,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from cutpipe.core.artifacts import Artifact
 from cutpipe.core.errors import ArtifactError
 from cutpipe.report.figures_learn import aligned_set_figures, skill_figures
@@ -28,7 +30,7 @@ from cutpipe.report.figures_stages import (
     recording_figures,
 )
 
-__all__ = ["PAGES", "ReportResult", "skill_table", "write_report"]
+__all__ = ["PAGES", "ReportResult", "fmt_value", "simulation_table", "skill_table", "write_report"]
 
 #: The report page of every artifact kind.
 PAGES: dict[str, Callable[[Artifact], Page]] = {
@@ -88,13 +90,84 @@ def skill_table(summary: dict[str, Any]) -> list[dict[str, Any]]:
     return rows
 
 
-def _fmt(v: Any) -> str:
+#: Decimals of a figure by its unit: what the measurement resolves, no more.
+DECIMALS = {"mm": 2, "deg": 2, "s": 2, "N": 1, "N·m": 2, "%": 1, "": 3}
+
+
+def fmt_value(v: Any, unit: str = "") -> str:
+    """A figure rounded to its unit's precision (:data:`DECIMALS`); ints and text as they are."""
     if v is None:
         return ""
-    return f"{v:.4g}" if isinstance(v, float) else html.escape(str(v))
+    if isinstance(v, bool) or not isinstance(v, float):
+        return str(v)
+    if not np.isfinite(v):
+        return str(v)
+    d = DECIMALS.get(unit, 3)
+    if v != 0 and abs(v) < 0.5 * 10.0**-d:  # below the unit's resolution: two significant digits
+        return f"{v:.2g}"
+    text = f"{v:.{d}f}"
+    return text[1:] if text.startswith("-") and float(text) == 0 else text
 
 
-def _html(art: Artifact, pics: list[tuple[str, str]], table: list[dict[str, Any]]) -> str:
+def _fmt(v: Any, unit: str = "") -> str:
+    return html.escape(fmt_value(v, unit))
+
+
+#: Table 2 columns of the simulation page: (summary key or wrench axis, label, unit).
+TABLE2 = (
+    *((f"{a}.{s}", f"{a} {s}", "N") for a in ("fx", "fy", "fz") for s in ("max", "min", "mean")),
+    ("peak_contact_force_n", "peak |F|", "N"),
+    ("cut_length_block_pct", "cut, % of block", "%"),
+    ("cut_length_pct", "cut, % of reference's", "%"),
+    ("cut_depth_pct", "depth", "%"),
+)
+
+
+def simulation_table(summary: dict[str, Any]) -> list[dict[str, Any]]:
+    """Rows of Table 2, one per plate offset and controller (both controllers side by side)."""
+    offsets = summary["plate_offsets_m"]
+    rows = []
+    for run in sorted(summary["runs"], key=lambda r: (r["offset_m"], r["controller"])):
+        c, i = run["controller"], offsets.index(run["offset_m"])
+        row: dict[str, Any] = {"offset_mm": run["offset_m"] * 1e3, "controller": c}
+        for key, _label, _unit in TABLE2:
+            if "." in key:
+                axis, stat = key.split(".")
+                row[key] = summary["table2"][c][axis][stat][i]
+            else:
+                row[key] = run.get(key)
+        row["success"] = run["success"]
+        row["stop_reason"] = run.get("stop_reason") or ""
+        rows.append(row)
+    return rows
+
+
+def _table2_html(rows: list[dict[str, Any]]) -> str:
+    head = "".join(f"<th>{html.escape(label)}, {unit}</th>" for _k, label, unit in TABLE2)
+    out = [
+        "<h2>Table 2: the wrench at the flange and the cut, per plate offset</h2>",
+        "<table class='num'><tr><th>plate offset, mm</th><th>controller</th>"
+        + head
+        + "<th>result</th></tr>",
+    ]
+    for r in rows:
+        cells = "".join(f"<td>{_fmt(r[k], unit)}</td>" for k, _label, unit in TABLE2)
+        result = "ok" if r["success"] else f"failed {html.escape(r['stop_reason'])}".strip()
+        cls = "" if r["success"] else " class='failed'"
+        out.append(
+            f"<tr{cls}><td>{r['offset_mm']:+.0f}</td><td>{html.escape(r['controller'])}</td>"
+            f"{cells}<td>{result}</td></tr>"
+        )
+    out.append("</table>")
+    return "\n".join(out)
+
+
+def _html(
+    art: Artifact,
+    pics: list[tuple[str, str]],
+    table: list[dict[str, Any]],
+    table2: list[dict[str, Any]] | None = None,
+) -> str:
     m = art.manifest
     head = [
         ("kind", art.kind),
@@ -106,9 +179,11 @@ def _html(art: Artifact, pics: list[tuple[str, str]], table: list[dict[str, Any]
     parts = [
         "<!doctype html><html><head><meta charset='utf-8'>",
         f"<title>cutpipe report: {html.escape(art.path.name)}</title>",
-        "<style>body{font-family:sans-serif;max-width:1300px;margin:2em auto}"
+        "<style>body{font-family:sans-serif;max-width:1250px;margin:1em auto;padding:0 1em}"
         "img{max-width:100%;border:1px solid #ddd}td,th{padding:2px 10px;text-align:left}"
-        "table{border-collapse:collapse}tr:nth-child(even){background:#f4f4f4}</style>",
+        "table{border-collapse:collapse}tr:nth-child(even){background:#f4f4f4}"
+        "table.num{font-size:13px}table.num td{text-align:right}tr.failed td{color:#b00}"
+        "details{margin:1em 0}summary{cursor:pointer;font-weight:bold}</style>",
         "</head><body>",
         f"<h1>{html.escape(art.kind)} <code>{html.escape(art.path.name)}</code></h1>",
         "<table>" + "".join(f"<tr><th>{k}</th><td>{_fmt(v)}</td></tr>" for k, v in head),
@@ -116,19 +191,25 @@ def _html(art: Artifact, pics: list[tuple[str, str]], table: list[dict[str, Any]
     ]
     if table:
         parts.append(
-            "<h2>Summary (Table 1 style)</h2><table><tr><th>figure</th>"
+            "<h2>Table 1: the skill's quality</h2><table class='num'><tr><th>figure</th>"
             "<th>chosen d</th><th>d = 1 (paper)</th><th>unit</th></tr>"
         )
         for r in table:
             parts.append(
-                f"<tr><td>{html.escape(r['label'])}</td><td>{_fmt(r['value'])}</td>"
-                f"<td>{_fmt(r['value_1d'])}</td><td>{r['unit']}</td></tr>"
+                f"<tr><td style='text-align:left'>{html.escape(r['label'])}</td>"
+                f"<td>{_fmt(r['value'], r['unit'])}</td>"
+                f"<td>{_fmt(r['value_1d'], r['unit'])}</td><td>{r['unit']}</td></tr>"
             )
         parts.append("</table>")
+    if table2:
+        parts.append(_table2_html(table2))
     for name, caption in pics:
         parts.append(f"<h2>{html.escape(caption)}</h2><img src='{name}' alt='{name}'>")
     report = json.dumps(art.report, indent=2, sort_keys=True, default=str)
-    parts.append(f"<h2>Report of the run</h2><pre>{html.escape(report)}</pre></body></html>")
+    parts.append(
+        "<details><summary>The run's report (raw JSON of the manifest)</summary>"
+        f"<pre>{html.escape(report)}</pre></details></body></html>"
+    )
     return "\n".join(parts) + "\n"
 
 
@@ -156,7 +237,12 @@ def write_report(art: Artifact, out: Path, dpi: int = 110) -> ReportResult:
             from cutpipe.learn.summary import summarize
 
             table = skill_table(summarize(art))
-        (tmp / "index.html").write_text(_html(art, pics, table))
+        table2: list[dict[str, Any]] = []
+        if art.kind == "simulation":
+            from cutpipe.sim.summary import summarize as sim_summary
+
+            table2 = simulation_table(sim_summary(art))
+        (tmp / "index.html").write_text(_html(art, pics, table, table2))
         if out.exists():
             old = out.with_name(f".{out.name}.old-{uuid.uuid4().hex[:8]}")
             out.rename(old)

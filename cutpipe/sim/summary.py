@@ -40,6 +40,30 @@ def _growth(offsets: list[float], peaks: list[float]) -> float | None:
     return float(np.polyfit(o, p, 1)[0])
 
 
+def block_cut_pct(art: Artifact) -> dict[tuple[str, float], float]:
+    """Cut length of every run as a share of the block's length, %, from the kerf table.
+
+    A bin is cut through where its depth reaches that of a through cut, the
+    block's height less ``tissue_yield_m`` and ``through_tol_m`` (as in
+    :mod:`cutpipe.sim.metrics`); the share is over every bin of the block.
+    Empty for an artifact without a kerf table or its parameters.
+    """
+    p = art.manifest.get("params", {}).get("simulate", {})
+    if not art.has_table("kerf") or not {"tissue_size_m", "tissue_yield_m"} <= set(p):
+        return {}
+    through = float(p["tissue_size_m"][2]) - float(p["tissue_yield_m"]) - float(
+        p.get("through_tol_m", 0.0)
+    )
+    k = art.table("kerf").to_pydict()
+    ctrl, off = np.asarray(k["controller"]), np.asarray(k["offset_m"], dtype=np.float64)
+    depth = np.asarray(k["depth_m"], dtype=np.float64)
+    out = {}
+    for c, o in sorted(set(zip(ctrl.tolist(), off.tolist(), strict=True))):
+        sel = (ctrl == c) & (off == o)
+        out[(str(c), float(o))] = float(100.0 * np.mean(depth[sel] >= through - 1e-12))
+    return out
+
+
 def summarize(art: Artifact) -> dict[str, Any]:
     """Scene and per-run figures of a simulation (N, N·m, m, rad, %).
 
@@ -64,6 +88,7 @@ def summarize(art: Artifact) -> dict[str, Any]:
             "(a simulation of another program?); rerun cutpipe simulate for them"
         )
     runs = rep["runs"]
+    block = block_cut_pct(art)
     ctrls = list(dict.fromkeys(r["controller"] for r in runs))
     offsets = sorted({float(r["offset_m"]) for r in runs})
     by = {(r["controller"], float(r["offset_m"])): r for r in runs}
@@ -86,7 +111,9 @@ def summarize(art: Artifact) -> dict[str, Any]:
         "controllers": ctrls,
         "plate_offsets_m": offsets,
         "runs": [
-            {"controller": r["controller"], "offset_m": r["offset_m"]} | {k: r[k] for k in RUN_KEYS}
+            {"controller": r["controller"], "offset_m": r["offset_m"]}
+            | {k: r[k] for k in RUN_KEYS}
+            | {"cut_length_block_pct": block.get((r["controller"], float(r["offset_m"])))}
             for r in runs
         ],
         "table2": table2,
