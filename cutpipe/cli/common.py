@@ -10,12 +10,12 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
-from rich.console import Console
-from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 
 from cutpipe.core.progress import Progress as StageProgress
 
 if TYPE_CHECKING:
+    from rich.console import Console
+
     from cutpipe.core.config import Config
 
 __all__ = [
@@ -28,7 +28,13 @@ __all__ = [
     "stderr",
 ]
 
-stderr = Console(stderr=True)
+
+
+def stderr() -> Console:
+    """The console of progress bars (stderr), made on first use."""
+    from rich.console import Console
+
+    return Console(stderr=True)
 
 OutOpt = Annotated[
     Path,
@@ -71,12 +77,20 @@ def progress_bar(quiet: bool = False) -> Iterator[StageProgress]:
     if quiet:
         yield StageProgress()
         return
+    from rich.progress import (
+        BarColumn,
+        MofNCompleteColumn,
+        Progress,
+        TextColumn,
+        TimeRemainingColumn,
+    )
+
     bar = Progress(
         TextColumn("{task.description}"),
         BarColumn(),
         MofNCompleteColumn(),
         TimeRemainingColumn(),
-        console=stderr,
+        console=stderr(),
         transient=False,
     )
     task: list[Any] = []

@@ -7,7 +7,6 @@ import sys
 
 import typer
 
-from cutpipe import __version__
 from cutpipe.cli import (
     align_cmd,
     calibrate_cmd,
@@ -50,6 +49,8 @@ app.add_typer(synth.app, name="synth")
 
 def _version(value: bool) -> None:
     if value:
+        from cutpipe import __version__
+
         typer.echo(f"cutpipe {__version__}")
         raise typer.Exit()
 

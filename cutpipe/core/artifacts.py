@@ -32,7 +32,7 @@ import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
 
-from cutpipe import __version__
+import cutpipe
 from cutpipe.core.errors import ArtifactError, SchemaVersionError, library_reason
 from cutpipe.core.npz import npz_bytes
 from cutpipe.core.schemas import KINDS, READABLE_VERSIONS, KindSpec
@@ -104,7 +104,7 @@ def _key(kind: str, params: Mapping[str, Any], inputs: Mapping[str, InputRef]) -
         {
             "kind": kind,
             "schema_version": spec.version,
-            "cutpipe_version": __version__,
+            "cutpipe_version": cutpipe.__version__,
             "params": params,
             "inputs": {name: ref.content_hash for name, ref in sorted(inputs.items())},
         }
@@ -151,7 +151,10 @@ class Artifact:
         if not file.is_file():
             raise ArtifactError(f"{self.path}: {self.kind} artifact has no table {name!r}")
         try:
-            table = pq.read_table(file)
+            # ParquetFile, not read_table: the dataset API read_table goes through imports
+            # pandas (1-2 s of start-up for `cutpipe inspect`); one file reads the same.
+            with pq.ParquetFile(file) as pf:
+                table = pf.read()
         except (OSError, pa.ArrowException) as err:
             raise ArtifactError(
                 f"{file}: unreadable Parquet table ({library_reason(err)})"
@@ -421,7 +424,7 @@ class Store:
             manifest = {
                 "kind": data.kind,
                 "schema_version": spec.version,
-                "cutpipe_version": __version__,
+                "cutpipe_version": cutpipe.__version__,
                 "created": datetime.now(UTC).isoformat(timespec="seconds"),
                 "key": key,
                 "content_hash": content,

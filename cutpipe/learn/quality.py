@@ -11,19 +11,10 @@ from cutpipe.core.frames import quat_angle, quat_mean
 from cutpipe.learn.demos import DemoSet
 from cutpipe.learn.latent import FEATURES
 from cutpipe.learn.model import LatentReference
+from cutpipe.learn.names import QUALITY_SCALARS
 
 __all__ = ["QUALITY_SCALARS", "latent_quality"]
 
-#: The scalar figures of the quality report (the paper's Table 1 and their split).
-QUALITY_SCALARS = (
-    "explained_ratio",
-    "pe_avg_m",
-    "oe_avg_rad",
-    "pca_recon_m",
-    "pca_recon_rad",
-    "gmr_vs_mean_m",
-    "gmr_vs_mean_rad",
-)
 
 Array = NDArray[np.float64]
 

@@ -6,7 +6,7 @@ from typing import Any
 
 from cutpipe.core.artifacts import Artifact
 from cutpipe.core.errors import ArtifactError
-from cutpipe.learn.quality import QUALITY_SCALARS
+from cutpipe.learn.names import QUALITY_SCALARS
 
 __all__ = ["SUMMARY_KEYS", "summarize"]
 

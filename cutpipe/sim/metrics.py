@@ -31,10 +31,10 @@ from numpy.typing import NDArray
 
 from cutpipe.sim.contact import ContactModel
 from cutpipe.sim.controller import RunTrace
+from cutpipe.sim.names import AXES
 
 __all__ = ["AXES", "CHATTER_EPS_N", "chatter_rate", "run_figures"]
 
-AXES = ("fx", "fy", "fz", "tx", "ty", "tz")
 
 #: Increments of fz up to this (N) do not count as a change of direction.
 CHATTER_EPS_N = 0.02

@@ -8,7 +8,7 @@ import numpy as np
 
 from cutpipe.core.artifacts import Artifact
 from cutpipe.core.errors import ArtifactError
-from cutpipe.sim.metrics import AXES
+from cutpipe.sim.names import AXES
 
 __all__ = ["RUN_KEYS", "summarize"]
 

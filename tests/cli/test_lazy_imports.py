@@ -45,3 +45,11 @@ def test_inspect_of_a_recording_loads_no_model_dependency() -> None:
     )
     loaded = _loaded(code)
     assert loaded.isdisjoint({"sklearn", "matplotlib", "pinocchio", "rerun", "cv2"})
+
+
+@pytest.mark.parametrize(
+    "module", ["cutpipe.learn.summary", "cutpipe.sim.summary", "cutpipe.calibrate.summary"]
+)
+def test_inspect_summaries_load_no_model_dependency(module: str) -> None:
+    loaded = _loaded(f"import {module}")
+    assert loaded.isdisjoint({"sklearn", "scipy", "matplotlib", "pinocchio", "rerun", "cv2"})
