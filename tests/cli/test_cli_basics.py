@@ -56,3 +56,18 @@ def test_bad_config_names_the_key(cli, tmp_path):
 
 def test_inspect_of_a_folder_that_is_no_artifact(cli, tmp_path):
     one_line_error(cli("inspect", tmp_path), tmp_path.name)
+
+
+@pytest.mark.parametrize("command", COMMANDS)
+def test_every_example_names_files_that_exist(cli, command):
+    import re
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[2]
+    text = cli(*command.split(), "--help").out
+    example = text[text.index("Example") :]
+    for token in re.findall(r"sample_data/[\w./*-]+", example):
+        assert list(root.glob(token)), f"{command}: {token} does not exist"
+    # the store paths are those `make run` makes (out/store/<kind>-*), never made-up keys
+    for token in re.findall(r"\S*store/\w+-\S+", example):
+        assert token.startswith("out/store/") and token.endswith("-*"), (command, token)
