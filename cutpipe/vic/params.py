@@ -71,8 +71,8 @@ class VicParams:
     follow_tau_s: float = 0.5
     va_epsilon_m: float = 0.002
     tank_max_j: float = 2.0
-    tank_threshold_j: float = 0.5
-    tank_s0_j: float = 1.0
+    tank_threshold_j: float = 1.5
+    tank_s0_j: float = 1.5
     random_state: int = 0
 
     def phase_params(self) -> PhaseParams:
