@@ -574,6 +574,7 @@ def _vic_arrays() -> tuple[ArraySpec, ...]:
         _arr("cut_dir", (3,), "", "W", "unit horizontal cut direction"),
         _arr("surface_normal", (3,), "", "W", "n: vertical, pointing into the tissue"),
         _arr("start", (3,), "m", "W", "mean start position of the demos"),
+        _arr("contact", (3,), "m", "W", "mean position of the first contact in the demos"),
     ]
     for n, u, d in (
         ("gain_a", "", "a of eq. (14)"),

@@ -10,8 +10,9 @@ optional attractor) and a switch:
   never runs back) and along ``e3`` at once, along ``e2`` (``e1`` turned 90°
   about the normal of the cutting plane, i.e. the depth direction) with the
   time constant ``follow_tau_s``;
-  eq. (6): when ``|(x − ξ_m*)ᵀ e2| ≥ φ`` a disturbance has pulled the knife
-  off, ``ξ_m*`` freezes and the DS switches to
+  eq. (6): when ``(x − ξ_m*)ᵀ e2 ≥ φ`` a disturbance has pulled the knife
+  off (up, out of the tissue: one-sided, since the DS modulation itself moves
+  the knife along −e2, into the tissue), ``ξ_m*`` freezes and the DS switches to
 * ``return``: DS2 with the attractor ``ξ_m*`` (eq. (5), ``b_2`` from the
   target); within ``return_tol_m`` of it the cut resumes (the distance then
   is the *return error*);
@@ -117,7 +118,7 @@ class CoupledDS:
         if self.mode == "cut":
             e1, e2, e3 = self.frame(x)
             d = x - self.xi_m
-            if abs(float(d @ e2)) >= p.phi_m:
+            if float(d @ e2) >= p.phi_m:  # pulled out of the tissue (see the module)
                 self.mode = "return"
                 self.disturbances.append(self.xi_m.copy())
             else:

@@ -12,7 +12,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from cutpipe.core.artifacts import Artifact
-from cutpipe.vic.demos import aligned_damping, phased_demos
+from cutpipe.vic.demos import PhasedDemos, aligned_damping, phased_demos
 from cutpipe.vic.gmr_nd import GMRModel
 from cutpipe.vic.io_models import fit_io_models
 from cutpipe.vic.motion import DS_OF_PHASE, ds_accuracy, fit_motion_model
@@ -33,6 +33,17 @@ def _gmr(prefix: str, m: GMRModel) -> dict[str, Array]:
         f"{prefix}_means": m.means,
         f"{prefix}_covariances": m.covariances,
     }
+
+
+def _first_contact(pd: PhasedDemos, threshold: float) -> Array:
+    """Mean flange position at the first sample with ``|F| > threshold``, m in W."""
+    pts = []
+    for i in range(pd.demos.n_demos):
+        f = np.linalg.norm(pd.demos.wrench_flange[i, :, :3], axis=1)
+        k = int(np.argmax(f > threshold))
+        pts.append(pd.demos.x_world[i, k])
+    out: Array = np.mean(pts, axis=0)
+    return out
 
 
 def fit_vic(aligned: Artifact, params: VicParams) -> tuple[dict[str, Array], dict[str, Any]]:
@@ -80,6 +91,7 @@ def fit_vic(aligned: Artifact, params: VicParams) -> tuple[dict[str, Array], dic
         cut_dir=pd.cut_dir_world,
         surface_normal=np.array([0.0, 0.0, -1.0]),
         start=pd.demos.x_world[:, 0].mean(axis=0),
+        contact=_first_contact(pd, params.contact_force_n),
     )
     lam0 = float(np.linalg.norm(np.asarray(g.predict(np.zeros((1, 3))))[0] * pd.cut_dir_world))
     arrays.update(

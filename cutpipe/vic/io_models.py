@@ -8,10 +8,11 @@
 
 The damping comes from the optional ``/human/arm_damping`` topic when every demo
 has it; otherwise it is *estimated* from the demos' force and velocity as
-``d_i = |F_i| / (|v_i| + v0)`` per axis of W (``v0`` = 0.02 m/s), clipped to
-[``d_min``, ``d_max``]: the damping that would turn the measured speed into the
-measured force, a crude stand-in for an arm-impedance identification, and the
-report says which was used. Each model is fitted on 60 % of the samples and its
+``d_i = d_min + |F_i| / (|v_i| + v0)`` per axis of W (``v0`` = 0.02 m/s),
+clipped to ``d_max``: a resting arm's damping ``d_min`` (30 N·s/m by default,
+the order of a relaxed human arm's) plus the damping that would turn the
+measured speed into the measured force, a crude stand-in for an arm-impedance
+identification; the report says which was used. Each model is fitted on 60 % of the samples and its
 RMSE measured on the other 40 % (the paper's split).
 """
 
@@ -56,8 +57,8 @@ def force_world(pd: PhasedDemos) -> Array:
 
 
 def damping_estimate(force: Array, velocity: Array, d_min: float, d_max: float) -> Array:
-    """``clip(|F_i| / (|v_i| + v0), d_min, d_max)`` per axis, N·s/m (see the module)."""
-    out: Array = np.clip(np.abs(force) / (np.abs(velocity) + V0), d_min, d_max)
+    """``min(d_min + |F_i| / (|v_i| + v0), d_max)`` per axis, N·s/m (see the module)."""
+    out: Array = np.clip(d_min + np.abs(force) / (np.abs(velocity) + V0), d_min, d_max)
     return out
 
 
@@ -75,7 +76,7 @@ def fit_io_models(
     pd: PhasedDemos,
     damping: Array | None,
     *,
-    d_min: float = 5.0,
+    d_min: float = 30.0,
     d_max: float = 160.0,
     random_state: int = 0,
 ) -> IOModels:
@@ -94,7 +95,7 @@ def fit_io_models(
     source = "topic /human/arm_damping"
     if damping is None:
         damping = damping_estimate(f, v, d_min, d_max)
-        source = "estimate |F| / (|v| + 0.02 m/s) per axis (no damping topic)"
+        source = f"estimate {d_min:g} + |F| / (|v| + 0.02 m/s) per axis (no damping topic)"
     X, F, D = d.x_world.reshape(-1, 3), f.reshape(-1, 3), damping.reshape(-1, 3)
     tr, te = _split(len(X), random_state)
     force = fit_gmr(X[tr], F[tr], "position -> force GMR", random_state=random_state)

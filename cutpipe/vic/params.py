@@ -64,7 +64,7 @@ class VicParams:
     gain_a: float = 1.0
     v_max_m_s: float = 0.2
     damping_max_n_s_m: float = 160.0
-    damping_min_n_s_m: float = 5.0
+    damping_min_n_s_m: float = 30.0
     phi_m: float = 0.005
     reach_m: float = 0.002
     return_tol_m: float = 0.001

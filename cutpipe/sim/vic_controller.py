@@ -1,0 +1,181 @@
+"""The force-feedback variable-impedance controller of Wu & Billard, one control step at a time.
+
+Per step, at the flange position ``x``, velocity ``ẋ`` and the measured force
+``F_r`` (the environment's force on the knife, W):
+
+1. motion: the coupled DS (:class:`cutpipe.vic.coupled.CoupledDS`) gives ``f``;
+   with VA (``…+va``) in the approach, eqs. (10)–(11): the speed is the learned
+   ``v_d = f_gmrV(F_r)`` along DS2's direction while ``γ < 0``, along the
+   surface normal ``n`` once past the expected contact (``γ > 0``); the first
+   contact (``|F_r| > contact_force_n``) shifts the attractors by
+   ``e_target = ((x_contact − x_contact*)·n) n``;
+2. modulation (``…+dsmod``, cut only), eq. (13): ``ẋ_n = −(F_d·e2) / ‖D_d(F_d) e2‖ e2``
+   with ``F_d = f_gmrF(x − e_target)``;
+3. damping, eqs. (3), (14): ``Λ = diag(λ1, λ2, λ3)`` on ``Q = [e1 e2 e3]``
+   (``e1`` along ``f``): ``fixed-impedance``: all ``λ1C``; ``position-vi``:
+   ``λ1 = a‖D_d(F_d(x)) e1‖``, ``λ2 = λ3 = a‖D_d(F_d(x)) e2‖``; ``ffbvi…``:
+   ``λ1 = a‖D_d(F_r) e1‖`` (force feedback), ``λ2 = λ3`` as position-vi;
+   clipped to [d_min, d_max] (160 N·s/m);
+4. force: the energy tank's eq. (21) (:class:`cutpipe.sim.energy_tank.EnergyTank`),
+   ``λ1 = λ1C + λ1V``.
+
+Where the knife stalls (speed below 5 mm/s for 0.3 s) the phase ends: in the
+approach once it has touched the tissue (the tissue holds it before DS2's
+attractor: the cut starts there), in the cut within 10 mm of DS1's attractor,
+in the return within 3 φ of the point of disturbance (the tissue holds it
+there; the distance is the return error). A stall elsewhere for
+``STUCK_S`` is a stuck knife: the run stops and fails.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+
+from cutpipe.sim.energy_tank import EnergyTank
+from cutpipe.vic.coupled import CoupledDS, CoupledParams
+from cutpipe.vic.gmr_nd import gmr_condition
+from cutpipe.vic.seds import seds_velocity
+
+__all__ = ["VIC_CONTROLLERS", "VicController"]
+
+Array = NDArray[np.float64]
+
+#: Below this speed for STALL_S the knife has stalled (m/s, s); a stalled cut ends within END_M.
+STALL_M_S, STALL_S, END_M, STUCK_S = 0.005, 0.3, 0.01, 2.0
+
+#: The paper's five experiments (Table I), in order.
+VIC_CONTROLLERS = ("fixed-impedance", "position-vi", "ffbvi", "ffbvi+dsmod", "ffbvi+dsmod+va")
+
+
+def _ds(vic: dict[str, Array], name: str):  # type: ignore[no-untyped-def]
+    pri, mu, cov = vic[f"{name}_priors"], vic[f"{name}_means"], vic[f"{name}_covariances"]
+    return lambda x, att: seds_velocity(pri, mu, cov, x - att)
+
+
+@dataclass
+class VicController:
+    """State of the controller over one run (the coupled DS, the tank, the VA shift)."""
+
+    vic: dict[str, Array]
+    variant: str
+    tank_enabled: bool = True
+    contact_force_n: float = 1.0
+    ds: CoupledDS = field(init=False)
+    tank: EnergyTank = field(init=False)
+    contacted: bool = False
+    stall_s: float = 0.0
+    last: dict[str, float] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        v = self.vic
+        p = CoupledParams(
+            float(v["phi_m"]), float(v["reach_m"]), float(v["return_tol_m"]),
+            float(v["follow_tau_s"]), float(v["v_max_m_s"]),
+        )  # fmt: skip
+        self.ds = CoupledDS(
+            _ds(v, "ds1"), _ds(v, "ds2"), _ds(v, "ds3"),
+            v["ds2_attractor"], v["ds1_attractor"], v["ds3_attractor"], v["cut_dir"], p,
+        )  # fmt: skip
+        self.tank = EnergyTank(
+            float(v["tank_max_j"]), float(v["tank_threshold_j"]), float(v["tank_s0_j"]),
+            self.tank_enabled,
+        )  # fmt: skip
+        self.n = np.asarray(v["surface_normal"], dtype=np.float64)
+        self.a = float(v["gain_a"])
+        self.lo, self.hi = float(v["damping_min_n_s_m"]), float(v["damping_max_n_s_m"])
+        self.lam1c = float(v["lambda_1c_n_s_m"])
+
+    def _damping(self, force: Array) -> Array:
+        """The GPR mean at one force (its training solve done once, at the first call)."""
+        v = self.vic
+        if not hasattr(self, "_alpha"):
+            # as cutpipe.vic.gpr.gpr_mean: mean(x) = C k(x, X) @ alpha * std + mean
+            X, y = v["gpr_x_train"], v["gpr_y_train"]
+            eye = np.eye(len(X))
+            d = (X[:, None] - X[None]) / v["gpr_length_scale"]
+            K = float(v["gpr_constant"]) * np.exp(-0.5 * np.sum(d * d, axis=2))
+            K += (float(v["gpr_noise"]) + 1e-10) * eye
+            L = np.linalg.cholesky(K)
+            yn = (y - v["gpr_y_mean"]) / v["gpr_y_std"]
+            self._alpha = np.linalg.solve(L.T, np.linalg.solve(L, yn))
+        d = (force[None] - v["gpr_x_train"]) / v["gpr_length_scale"]
+        ks = float(v["gpr_constant"]) * np.exp(-0.5 * np.sum(d * d, axis=1))
+        out: Array = ks @ self._alpha * v["gpr_y_std"] + v["gpr_y_mean"]
+        return out
+
+    def _gmr(self, name: str, u: Array) -> Array:
+        v = self.vic
+        out: Array = gmr_condition(
+            v[f"{name}_priors"], v[f"{name}_means"], v[f"{name}_covariances"], u[None]
+        )[0]
+        return out
+
+    def _stall(self, x: Array, xdot: Array, dt: float) -> None:
+        """Where the knife stalls in contact, the phase ends (see the module)."""
+        ds = self.ds
+        self.stall_s = self.stall_s + dt if float(np.linalg.norm(xdot)) < STALL_M_S else 0.0
+        if self.stall_s < STALL_S:
+            return
+        if ds.mode == "approach" and self.contacted:
+            ds.mode, ds.xi_m = "cut", x.copy()
+            self.stall_s = 0.0
+        elif ds.mode == "cut" and np.linalg.norm(x - ds.cut_end - ds.e_target) < END_M:
+            ds.mode = "leave"
+            self.stall_s = 0.0
+        elif ds.mode == "return" and np.linalg.norm(x - ds.xi_m) < 3 * ds.params.phi_m:
+            ds.return_errors.append(float(np.linalg.norm(x - ds.xi_m)))
+            ds.mode = "cut"
+            self.stall_s = 0.0
+
+    def force(self, x: Array, xdot: Array, f_r: Array, dt: float) -> Array:
+        """The control force ``F_c`` (3,) N in W for this step."""
+        ds, variant = self.ds, self.variant
+        self._stall(x, xdot, dt)
+        f = ds.step(x, dt)
+        touching = float(np.linalg.norm(f_r)) > self.contact_force_n
+        if "va" in variant.split("+") and ds.mode == "approach":
+            if touching and not self.contacted:
+                shift = float((x - self.vic["contact"]) @ self.n)
+                ds.e_target = shift * self.n
+            v_d = float(self._gmr("speed_gmr", f_r)[0])
+            v_d = min(max(v_d, 0.0), float(self.vic["v_max_m_s"]))
+            goal = ds.cut_start + ds.e_target
+            gamma = float(self.n @ (x - goal + float(self.vic["va_epsilon_m"]) * self.n))
+            nf = float(np.linalg.norm(f))
+            if gamma > 0 and not self.contacted and not touching:
+                f = self.n * v_d
+            elif nf > 1e-9:
+                f = f / nf * min(v_d, nf) if self.contacted or touching else f / nf * v_d
+        self.contacted = self.contacted or touching
+        nf = float(np.linalg.norm(f))
+        e1 = f / nf if nf > 1e-6 else np.asarray(self.vic["cut_dir"], dtype=np.float64)
+        normal = np.cross(self.vic["cut_dir"], np.array([0.0, 0.0, 1.0]))
+        e2 = np.cross(normal, e1)
+        e2 = e2 / (float(np.linalg.norm(e2)) or 1.0)
+        e3 = np.cross(e1, e2)
+        f_n = np.zeros(3)
+        F_d = self._gmr("force_gmr", x - ds.e_target)
+        d_pos = self._damping(F_d)
+        if "dsmod" in variant.split("+") and ds.mode == "cut":
+            d2 = max(float(np.linalg.norm(d_pos * e2)), self.lo)
+            f_n = -float(F_d @ e2) / d2 * e2
+        if variant == "fixed-impedance":
+            lam = np.full(3, self.lam1c)
+        else:
+            d_1 = self._damping(f_r) if variant.startswith("ffbvi") else d_pos
+            l1 = self.a * float(np.linalg.norm(d_1 * e1))
+            l2 = self.a * float(np.linalg.norm(d_pos * e2))
+            lam = np.clip(np.array([l1, l2, l2]), self.lo, self.hi)
+        Q = np.column_stack([e1, e2, e3])
+        D = Q @ np.diag(lam) @ Q.T
+        D_c = Q @ np.diag([min(self.lam1c, lam[0]), lam[1], lam[2]]) @ Q.T
+        lam_v = float(lam[0] - min(self.lam1c, lam[0]))
+        st = self.tank.step(xdot, D, D_c, f, f_n, lam_v, e1, dt)
+        self.last = {
+            "lambda1": float(lam[0]), "lambda2": float(lam[1]), "tank_j": st.s,
+            "power_w": st.power_in, "fn_mps": float(np.linalg.norm(f_n)),
+        }  # fmt: skip
+        return st.force

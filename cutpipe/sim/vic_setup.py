@@ -1,0 +1,115 @@
+"""Set up the variable-impedance experiments: the arm, the tissue, the expected cut, a trial."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from cutpipe.core.artifacts import Artifact
+from cutpipe.sim.contact import ContactModel, TissueBox
+from cutpipe.sim.errors import SimulationError
+from cutpipe.sim.params import SimParams
+from cutpipe.sim.robot import Robot
+from cutpipe.sim.setup import Reference, nominal_box, place_robot, reference_from_skill
+from cutpipe.sim.torque_loop import LoopParams, Push, TorqueRun, run_torque_loop
+from cutpipe.sim.vic_controller import VicController
+
+__all__ = ["Trial", "VicSim", "run_trial", "vic_sim"]
+
+Array = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class Trial:
+    """One run: controller, tissue toughness G (its hardness, N/m), surface offset (m), push."""
+
+    controller: str
+    toughness_n_m: float
+    surface_offset_m: float = 0.0
+    push: Push | None = None
+    tank: bool = True
+
+
+@dataclass(frozen=True, eq=False)
+class VicSim:
+    """What every trial shares: the skill's VIC arrays, arm, start, orientation, tissue."""
+
+    vic: dict[str, Array]
+    robot: Robot
+    q0: Array
+    R_d: Array
+    box0: TissueBox
+    expected: NDArray[np.bool_]
+    params: SimParams
+
+
+def _contact(p: SimParams, box0: TissueBox, offset: float, toughness: float) -> ContactModel:
+    box = TissueBox(box0.centre_xy, box0.u_axis, box0.size, box0.z_plate + offset)
+    return ContactModel(
+        np.array(p.knife_edge_m), box, toughness, p.mu, p.plate_stiffness_n_m,
+        p.plate_damping_n_s_m, p.plate_mu, p.kerf_bin_m, p.tissue_yield_m,
+        p.plate_shear_stiffness_n_m,
+    )  # fmt: skip
+
+
+def vic_sim(skill: Artifact, params: SimParams) -> VicSim:
+    """The shared setup of a skill with a ``vic.npz``.
+
+    Raises
+    ------
+    SimulationError
+        The skill has no variable-impedance part.
+    """
+    if not (skill.path / "vic.npz").is_file():
+        raise SimulationError(
+            f"{skill.path}: the skill has no variable-impedance part (vic.npz); refit it "
+            "with [vic] enabled from demos with contact"
+        )
+    vic = skill.arrays("vic")
+    ref: Reference = reference_from_skill(skill)
+    box0 = nominal_box(ref, params)
+    robot, q0 = place_robot(ref, params, str(skill.path))
+    edge = np.array(params.knife_edge_m)
+    low = int(
+        np.argmin(
+            (np.einsum("nij,kj->nki", ref.R_world_flange, edge) + ref.p_world[:, None])[..., 2].min(
+                axis=1
+            )
+        )
+    )
+    # the tissue's top where the demos first touched it (the VA's expected contact)
+    edge_at_contact = edge @ ref.R_world_flange[low].T + vic["contact"]
+    height = float(edge_at_contact[:, 2].min()) - box0.z_plate
+    if height < 0.003:
+        raise SimulationError(
+            f"{skill.path}: the demos' first contact is {height * 1e3:.1f} mm above the deepest "
+            "point of the cut; too shallow a tissue to cut"
+        )
+    size = (box0.size[0], box0.size[1], height)
+    box0 = TissueBox(box0.centre_xy, box0.u_axis, size, box0.z_plate)
+    cm = _contact(params, box0, 0.0, params.toughness_n_m)
+    for k in range(len(ref.t)):
+        cm.step(ref.R_world_flange[k], ref.p_world[k], ref.dt)
+    expected = cm.through_cut(0.5 * params.through_tol_m)
+    return VicSim(vic, robot, q0, ref.R_world_flange[low], box0, expected, params)
+
+
+def run_trial(sim: VicSim, trial: Trial, loop: LoopParams | None = None) -> TorqueRun:
+    """Run one trial and add the cut figures (the existing sim's definitions)."""
+    p = sim.params
+    cm = _contact(p, sim.box0, trial.surface_offset_m, trial.toughness_n_m)
+    ctrl = VicController(sim.vic, trial.controller, trial.tank)
+    run = run_torque_loop(sim.robot, sim.q0, sim.R_d, cm, ctrl, loop or LoopParams(), trial.push)
+    through = cm.through_cut(p.through_tol_m)
+    depth = cm.depth_fraction(p.through_tol_m)
+    n_exp = int(sim.expected.sum())
+    fig: dict[str, Any] = run.figures
+    fig["cut_length_pct"] = 100.0 * float(through[sim.expected].sum()) / max(n_exp, 1)
+    fig["cut_depth_pct"] = 100.0 * float(depth[sim.expected].min()) if n_exp else 0.0
+    fig["success"] = bool(
+        fig["cut_length_pct"] >= 99.9 and fig["cut_depth_pct"] >= 99.9 and not fig["stop_reason"]
+    )
+    return run
