@@ -16,7 +16,8 @@ turns from the start orientation to the cut's ``R_d`` with the time constant
 integrated semi-implicitly (q̇ then q), the loop's own damping (``D_r`` on ω
 and ``d_q`` on q̇, ``B = D_r J_ωᵀJ_ω + d_q I``) implicitly,
 ``(M + Δt B) Δq̇ = Δt (M q̈ − B q̇)``: the wrist's inertia (2.6e-4 kg·m² on
-the UR5e's last joint) would make an explicit damping unstable at 1 kHz. ``F_push`` is a human's push (the
+the UR5e's last joint) would make an explicit damping unstable at 1 kHz.
+``F_push`` is a human's push (the
 disturbance of the paper's Fig. 12).
 """
 
@@ -112,7 +113,7 @@ def run_torque_loop(
         J = pin.getFrameJacobian(model, data, fid, _LWA)
         J_e = pin.getFrameJacobian(model, data, fid, _LOCAL)
         twist = J @ dq
-        x, v, w = X.translation, twist[:3], twist[3:]
+        x, v = X.translation, twist[:3]
         c = contact.step(X.rotation, x, dt)
         f_r = c.force_world
         F_c = ctrl.force(x, v, f_r, dt)
