@@ -20,7 +20,9 @@ optional attractor) and a switch:
 
 ``e_target`` (the VA strategy's correction ``x_contact − x_r*``, eq. (11)'s
 context) shifts DS1's and DS3's attractors. The command is capped at
-``v_max`` (0.2 m/s, the paper's limit). The slow follow along ``e2`` is this
+``v_max`` (0.2 m/s, the paper's limit) and, away from the attractor, floored
+at ``v_min`` (this implementation's addition, see :class:`CoupledParams`).
+The slow follow along ``e2`` is this
 implementation's reading of eq. (6): with ``ξ_m*`` reset to the last
 position every loop, a push at 1 kHz would never exceed ``φ`` in one step.
 """
@@ -55,6 +57,10 @@ class CoupledParams:
         Time constant of the moving attractor along ``e2``.
     v_max : float, m/s
         Cap of the commanded speed.
+    v_min : float, m/s
+        Floor of the commanded speed farther than ``2 reach_m`` from the active
+        attractor: a SEDS fitted to demos that start a phase from rest is slow
+        near that start, and the knife would stall there against the tissue.
     """
 
     phi_m: float = 0.005
@@ -62,6 +68,7 @@ class CoupledParams:
     return_tol_m: float = 0.001
     follow_tau_s: float = 0.5
     v_max: float = 0.2
+    v_min: float = 0.02
 
 
 @dataclass
@@ -137,6 +144,10 @@ class CoupledDS:
             v = self.ds1(x[None], target1)[0]
         else:
             v = self.ds3(x[None], self.leave_end + self.e_target)[0]
+        target = {"approach": self.cut_start + self.e_target, "return": self.xi_m,
+                  "cut": target1}.get(self.mode, self.leave_end + self.e_target)  # fmt: skip
         speed = float(np.linalg.norm(v))
+        if 1e-12 < speed < p.v_min and np.linalg.norm(x - target) > 2 * p.reach_m:
+            v, speed = v * (p.v_min / speed), p.v_min
         out: Array = v * (p.v_max / speed) if speed > p.v_max else v
         return out

@@ -7,7 +7,7 @@
     required = false        # true: refuse (exit 1) when it cannot be fitted
     seds_components = 2
     seds_objective = "mse"  # or "likelihood"
-    gain_a = 1.0            # a of eq. (14)
+    gain_a = 3.0            # a of eq. (14)
     v_max_m_s = 0.2         # the paper's speed limit
     damping_max_n_s_m = 160.0
     phi_m = 0.005           # φ of eq. (6)
@@ -61,7 +61,7 @@ class VicParams:
     depth_fraction: float = 0.75
     seds_components: int = 2
     seds_objective: str = "mse"
-    gain_a: float = 1.0
+    gain_a: float = 3.0
     v_max_m_s: float = 0.2
     damping_max_n_s_m: float = 160.0
     damping_min_n_s_m: float = 30.0

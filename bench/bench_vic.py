@@ -1,0 +1,182 @@
+"""Benchmark of the variable-impedance skill (Wu & Billard): fit, Tables I-III, Fig. 12, loop rate.
+
+    .venv/bin/python bench/bench_vic.py [SKILL_DIR] [--trials N] [--rate HZ] [--only PARTS]
+
+SKILL_DIR: a skill with a vic.npz (default: the newest in out/store). PARTS: a
+comma list of fit, table1, table3, fig12 (default all). Prints
+
+* fit: the SEDS fit time and accuracy per phase (position / velocity RMSE,
+  DTW, convergence) against the DMP fit on the same aligned set (time, PE_avg);
+* table1: the five controllers on two tissue hardnesses (toughness G = 100
+  and 200 N/m), N randomised trials each (G ± 10 %, surface ± 1 mm): cut depth
+  %, cut length %, peak approach force, success rate; Table II: per-trial peak
+  and mean ± std normal force in the cut for ffbvi and the full method;
+* table3: the surface 25 mm above, at and 25 mm below the expected height, with
+  (ffbvi+dsmod+va) and without VA (ffbvi+dsmod): peak approach force, success;
+* fig12: a push mid-approach and mid-cut: return error (mm), success;
+* the loop rate of the torque-level simulation as a real-time factor (target
+  >= 20x), against the bare pinocchio dynamics step measured in the same run.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import time
+from pathlib import Path
+
+import numpy as np
+
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+import pinocchio as pin  # noqa: E402
+
+from cutpipe.core.artifacts import open_artifact  # noqa: E402
+from cutpipe.learn.params import FitParams  # noqa: E402
+from cutpipe.learn.stage import fit  # noqa: E402
+from cutpipe.sim.params import SimParams  # noqa: E402
+from cutpipe.sim.torque_loop import LoopParams, Push  # noqa: E402
+from cutpipe.sim.vic_controller import VIC_CONTROLLERS  # noqa: E402
+from cutpipe.sim.vic_setup import Trial, VicSim, run_trial, vic_sim  # noqa: E402
+from cutpipe.vic.fit import fit_vic  # noqa: E402
+from cutpipe.vic.params import VicParams  # noqa: E402
+
+HARDNESS = (100.0, 200.0)
+
+
+def bench_fit(skill) -> None:  # type: ignore[no-untyped-def]
+    aligned = open_artifact(Path(skill.manifest["inputs"]["aligned_set"]["path"]))
+    t0 = time.perf_counter()
+    dmp = fit(aligned, FitParams())
+    t_dmp = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    _arrays, rep = fit_vic(aligned, VicParams())
+    t_vic = time.perf_counter() - t0
+    pe = dmp.report["quality"]["pe_avg_m"]
+    print(f"fit: DMP skill {t_dmp:.2f} s, PE_avg {pe * 1e3:.2f} mm (the DMP's path error)")
+    print(f"fit: VIC skill {t_vic:.2f} s (3 SEDS + IO models); damping: {rep['damping_source']}")
+    print("  DS   phase  fit s   pos RMSE mm  vel RMSE mm/s  DTW mm  converged mm")
+    for ds, ph in (("ds2", 1), ("ds1", 2), ("ds3", 3)):
+        a = rep["ds_accuracy"][ds]
+        print(
+            f"  {ds}  {ph}      {a['fit_s']:5.2f}  {a['pos_rmse_m'] * 1e3:10.2f}  "
+            f"{a['vel_rmse_m_s'] * 1e3:12.2f}  {a['dtw_m'] * 1e3:6.1f}  "
+            f"{a['converged_max_m'] * 1e3:10.4f}"
+        )
+    worst = max(a["pos_rmse_m"] for a in rep["ds_accuracy"].values())
+    print(
+        f"  target: every pos RMSE <= DMP PE_avg: worst {worst * 1e3:.2f} mm vs {pe * 1e3:.2f} mm"
+    )
+    print(f"  IO models held-out RMSE: {rep['io_test_rmse']}")
+
+
+def _trials(sim: VicSim, ctrl: str, g: float, n: int, offset: float, rng, loop):  # type: ignore[no-untyped-def]
+    out = []
+    for _ in range(n):
+        tr = Trial(ctrl, g * rng.uniform(0.9, 1.1), offset + rng.uniform(-0.001, 0.001))
+        out.append(run_trial(sim, tr, loop).figures)
+    return out
+
+
+def bench_table1(sim: VicSim, n: int, loop: LoopParams) -> None:
+    rng = np.random.default_rng(0)
+    t0 = time.perf_counter()
+    rows = {}
+    print(f"Table I ({n} trials per controller and hardness)")
+    print("  controller        G N/m  depth %  length %  peak approach N  success %")
+    for ctrl in VIC_CONTROLLERS:
+        for g in HARDNESS:
+            figs = _trials(sim, ctrl, g, n, 0.0, rng, loop)
+            rows[(ctrl, g)] = figs
+            print(
+                f"  {ctrl:16s}  {g:5.0f}  {np.mean([f['cut_depth_pct'] for f in figs]):7.1f}"
+                f"  {np.mean([f['cut_length_pct'] for f in figs]):8.1f}"
+                f"  {max(f['peak_approach_force_n'] for f in figs):15.2f}"
+                f"  {100 * np.mean([f['success'] for f in figs]):9.1f}"
+                f"   passive {all(f['passive'] for f in figs)}"
+            )
+    print(f"  Table I took {time.perf_counter() - t0:.0f} s")
+    print("Table II (per trial: peak and mean +- std normal force in the cut, N)")
+    for ctrl in ("ffbvi+dsmod+va", "ffbvi"):
+        for g in HARDNESS:
+            for i, f in enumerate(rows[(ctrl, g)]):
+                print(
+                    f"  {ctrl:16s} G {g:5.0f} trial {i + 1}: peak {f['cut_force_peak_n']:6.2f}"
+                    f"  mean {f['cut_force_mean_n']:5.2f} +- {f['cut_force_std_n']:4.2f}"
+                    f"  length {f['cut_length_pct']:5.1f} %  depth {f['cut_depth_pct']:5.1f} %"
+                )
+
+
+def bench_table3(sim: VicSim, n: int, loop: LoopParams) -> None:
+    rng = np.random.default_rng(1)
+    t0 = time.perf_counter()
+    print(f"Table III ({n} trials each): peak approach force, N (fail = no success)")
+    for ctrl in ("ffbvi+dsmod+va", "ffbvi+dsmod"):
+        at0 = None
+        for off, label in ((0.0, "expected"), (0.025, "25 mm higher"), (-0.025, "25 mm lower")):
+            figs = _trials(sim, ctrl, HARDNESS[0], n, off, rng, loop)
+            peaks = [f["peak_approach_force_n"] if f["success"] else None for f in figs]
+            ok = [p for p in peaks if p is not None]
+            at0 = (max(ok) if ok else None) if off == 0.0 else at0
+            ratio = f"{max(ok) / at0:.2f}x of expected" if ok and at0 else ""
+            cells = " ".join("fail" if p is None else f"{p:.2f}" for p in peaks)
+            print(f"  {ctrl:16s} {label:13s}: {cells}  {ratio}")
+    print(f"  Table III took {time.perf_counter() - t0:.0f} s")
+
+
+def bench_fig12(sim: VicSim, loop: LoopParams) -> None:
+    up = np.array([0.0, 0.0, 25.0])
+    for mode, t in (("approach", 0.5), ("cut", 0.3)):
+        tr = Trial("ffbvi+dsmod+va", HARDNESS[0], push=Push(mode, t, 0.3, up))
+        f = run_trial(sim, tr, loop).figures
+        print(
+            f"Fig. 12: push 25 N up for 0.3 s in the {mode}: disturbances {f['disturbances']}, "
+            f"return error {[round(e, 2) for e in f['return_error_mm']]} mm, success "
+            f"{f['success']} ({f['stop_reason'] or 'done'})"
+        )
+
+
+def bench_rate(sim: VicSim, loop: LoopParams) -> None:
+    f = run_trial(sim, Trial("ffbvi+dsmod+va", HARDNESS[0]), loop).figures
+    m, d = sim.robot.model, sim.robot.data
+    q, dq, tau = sim.q0.copy(), np.zeros(sim.robot.nq), np.zeros(sim.robot.nq)
+    t0 = time.perf_counter()
+    for _ in range(2000):
+        pin.computeJointJacobians(m, d, q)
+        pin.aba(m, d, q, dq, tau)
+    bare = 2000 / (time.perf_counter() - t0)
+    rate = f["steps"] / f["wall_s"]
+    print(
+        f"loop: {rate:.0f} steps/s = {f['real_time_factor']:.2f}x real time at "
+        f"{loop.rate_hz:g} Hz (target >= 20x); bare pinocchio step {bare:.0f}/s "
+        f"(ratio loop/bare {rate / bare:.3f})"
+    )
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("skill", nargs="?", type=Path)
+    ap.add_argument("--trials", type=int, default=6)
+    ap.add_argument("--rate", type=float, default=500.0)
+    ap.add_argument("--only", default="fit,table1,table3,fig12,rate")
+    a = ap.parse_args()
+    skill_dir = a.skill or max(Path("out/store").glob("skill-*"), key=lambda p: p.stat().st_mtime)
+    skill = open_artifact(skill_dir, "skill")
+    parts = set(a.only.split(","))
+    loop = LoopParams(rate_hz=a.rate, t_max_s=25.0)
+    if "fit" in parts:
+        bench_fit(skill)
+    sim = vic_sim(skill, SimParams())
+    if "table1" in parts:
+        bench_table1(sim, a.trials, loop)
+    if "table3" in parts:
+        bench_table3(sim, a.trials, loop)
+    if "fig12" in parts:
+        bench_fig12(sim, loop)
+    if "rate" in parts:
+        bench_rate(sim, loop)
+
+
+if __name__ == "__main__":
+    main()
