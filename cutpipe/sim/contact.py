@@ -101,7 +101,7 @@ __all__ = [
 Array = NDArray[np.float64]
 
 
-def crack_advance(trial: Array, slide: Array, dy: float, iters: int = 12) -> Array:
+def crack_advance(trial: Array, slide: Array, dy: float, iters: int = 1) -> Array:
     """The crack's advance c ≥ 0 per element in a step (m), law (B) of the module docstring.
 
     Parameters
@@ -115,18 +115,35 @@ def crack_advance(trial: Array, slide: Array, dy: float, iters: int = 12) -> Arr
     """
     A = np.maximum(np.asarray(trial, dtype=np.float64), 0.0)
     t2 = np.asarray(slide, dtype=np.float64) ** 2
-    # h(c) = A − c − δ_y c² / (c² + d²) falls from A at c = 0 to < 0 at c = A:
-    # Newton safeguarded by bisection within the bracket [lo, hi]
-    c = np.clip(np.maximum(A - dy, np.sqrt(A * np.sqrt(t2) / dy)), 0.0, A)
-    lo, hi = np.zeros_like(A), A.copy()
+    out: Array = np.maximum(A - dy, 0.0)  # no slide: a plain yield at δ_y
+    sl = np.flatnonzero((t2 > 1e-24) & (A > 0.0))
+    if not len(sl):
+        return out
+    a, d2 = A[sl], t2[sl]
+    # h(c) = 0 is the cubic c³ + b c² + e c + f = 0 (b = δ_y − A, e = d², f = −A d²); h
+    # falls strictly for c ≥ 0, so it has one root in (0, A): Cardano or, with three
+    # real roots, the trigonometric form, then Newton steps to polish it
+    b, e, f = dy - a, d2, -a * d2
+    p = e - b * b / 3.0
+    q = 2.0 * b**3 / 27.0 - b * e / 3.0 + f
+    disc = (q / 2.0) ** 2 + (p / 3.0) ** 3
+    sq = np.sqrt(np.maximum(disc, 0.0))
+    one = np.cbrt(-q / 2.0 + sq) + np.cbrt(-q / 2.0 - sq)
+    r = 2.0 * np.sqrt(np.maximum(-p / 3.0, 0.0))
+    arg = np.clip(3.0 * q / np.minimum(p * r, -1e-300), -1.0, 1.0)
+    phi = np.arccos(arg) / 3.0
+    roots = np.stack([one, *(r * np.cos(phi - 2.0 * np.pi * k / 3.0) for k in range(3))]) - b / 3.0
+    roots = np.where(np.isfinite(roots), roots, np.inf)
+    ok = (roots >= -1e-15) & (roots <= a * (1.0 + 1e-12) + 1e-15)
+    ok[0] &= disc >= 0.0
+    ok[1:] &= disc < 0.0
+    c = np.clip(np.where(ok, roots, np.inf).min(axis=0), 0.0, a)
+    c = np.where(np.isfinite(c), c, np.maximum(a - dy, 0.0))
     for _ in range(iters):
-        q = c**2 + t2
-        h = A - c - dy * c**2 / np.maximum(q, 1e-300)
-        lo, hi = np.where(h > 0.0, c, lo), np.where(h > 0.0, hi, c)
-        dh = -1.0 - 2.0 * dy * c * t2 / np.maximum(q**2, 1e-300)
-        step = c - h / dh
-        c = np.where((step > lo) & (step < hi), step, 0.5 * (lo + hi))
-    out: Array = np.where(t2 > 1e-24, c, np.maximum(A - dy, 0.0))
+        qq = c * c + d2
+        h = a - c - dy * c * c / qq
+        c = np.clip(c + h / (1.0 + 2.0 * dy * c * d2 / (qq * qq)), 0.0, a)
+    out[sl] = c
     return out
 
 
