@@ -10,6 +10,10 @@ import typer
 from cutpipe.cli.common import ConfigOpt, JsonOpt, OutOpt, emit, progress_bar
 
 
+def _pct(v: float | None) -> str:
+    return "   -  " if v is None else f"{v:+5.1f} %"
+
+
 def simulate(
     skill: Annotated[Path, typer.Argument(help="A `skill` artifact folder.")],
     out: OutOpt,
@@ -60,17 +64,20 @@ def simulate(
     lines = [
         f"{'reused' if skipped else 'wrote'} simulation of {skill} on {s['robot']} "
         f"({s['rate_hz']:.0f} Hz)",
-        "  controller  offset   peak F   plate F  fz min   cut len  depth  limit  success",
+        "  controller        offset   peak F   plate F  fz min   cut len  depth  limit  success"
+        "  separated  energy",
     ]
     for r in s["runs"]:
         i = s["plate_offsets_m"].index(r["offset_m"])
         fz = s["table2"][r["controller"]]["fz"]["min"][i]
         stop = f"  {r['stop_reason']}" if r["stop_reason"] else ""
         lines.append(
-            f"  {r['controller']:<10} {r['offset_m'] * 1e3:+5.0f} mm"
+            f"  {r['controller']:<16} {r['offset_m'] * 1e3:+5.0f} mm"
             f" {r['peak_contact_force_n']:7.1f} N {r['peak_plate_force_n']:7.1f} N {fz:7.1f} N"
             f" {r['cut_length_pct']:6.1f} % {r['cut_depth_pct']:5.1f} %"
-            f" {r['joint_limit_hits']:5d}  {'yes' if r['success'] else 'no'}{stop}"
+            f" {r['joint_limit_hits']:5d}  {'yes' if r['success'] else 'no':>7}"
+            f"  {'yes' if r.get('separated') else 'no':>9}  {_pct(r.get('energy_residual_pct'))}"
+            f"{stop}"
         )
     for c, g in s["peak_force_growth_n_per_m"].items():
         if g is not None:

@@ -10,7 +10,7 @@ from cutpipe.core.artifacts import Artifact
 from cutpipe.core.errors import ArtifactError
 from cutpipe.sim.metrics import AXES
 
-__all__ = ["RUN_KEYS", "summarize"]
+__all__ = ["RUN_KEYS", "RUN_KEYS_V2", "summarize"]
 
 #: Per-run figures of the summary (besides controller and offset_m).
 RUN_KEYS = (
@@ -28,6 +28,19 @@ RUN_KEYS = (
     "plate_chatter_per_s",
     "stability_index_max",
     "stop_reason",
+)
+
+#: Figures of schema version 2 (None in a version-1 simulation).
+RUN_KEYS_V2 = (
+    "separated",
+    "peak_normal_force_n",
+    "slice_force_err_pct",
+    "knife_work_j",
+    "fracture_energy_j",
+    "friction_energy_j",
+    "board_energy_j",
+    "stored_energy_j",
+    "energy_residual_pct",
 )
 
 
@@ -85,7 +98,9 @@ def summarize(art: Artifact) -> dict[str, Any]:
         "controllers": ctrls,
         "plate_offsets_m": offsets,
         "runs": [
-            {"controller": r["controller"], "offset_m": r["offset_m"]} | {k: r[k] for k in RUN_KEYS}
+            {"controller": r["controller"], "offset_m": r["offset_m"]}
+            | {k: r[k] for k in RUN_KEYS}
+            | {k: r.get(k) for k in RUN_KEYS_V2}
             for r in runs
         ],
         "table2": table2,
