@@ -18,6 +18,7 @@ import numpy as np
 import pyarrow as pa
 from numpy.typing import NDArray
 
+from cutpipe.align.damping import resample_damping, warp_damping
 from cutpipe.align.dtw import TOOL_POINT_ITERATIONS, dtw_align, warp_series
 from cutpipe.align.errors import AlignError
 from cutpipe.align.fusion import Measurement, fuse_poses
@@ -40,6 +41,8 @@ WRENCH = ("fx", "fy", "fz", "tx", "ty", "tz")
 #: (normalised errors against the truth), used when ``corner_noise_px = 0``.
 SIGMA_PER_REPROJ = 1.1
 CAL_KEYS = ("T_marker_flange", "force_bias", "torque_bias", "mass_kg", "com_sensor_m")
+#: The calibration entries the gravity identification gives (it needs [tool] T_flange_sensor).
+GRAVITY_KEYS = ("force_bias", "torque_bias", "mass_kg", "com_sensor_m")
 
 
 def demo_name(recording: Artifact) -> str:
@@ -88,13 +91,22 @@ def check_recording(recording: Artifact, params: AlignParams) -> dict[str, Any]:
     }
 
 
-def _calibration(cal: Mapping[str, Any], config: Config) -> dict[str, Array]:
+def check_calibration(
+    cal: Mapping[str, Any], config: Config, where: str = "calibration"
+) -> dict[str, Array]:
+    """The arrays align needs; refuses a calibration that lacks a part, saying how to redo it."""
     missing = [k for k in CAL_KEYS if k not in cal]
     cams = [c for c in ("cam1", "cam2") if f"T_world_{c}" in cal]
     if missing or not cams:
+        if any(k in GRAVITY_KEYS for k in missing):
+            raise AlignError(
+                f"{where}: no gravity part (bias, mass): rerun cutpipe calibrate with --config "
+                "naming [tool] T_flange_sensor"
+            )
+        lacks = missing + ([] if cams else ["T_world_cam1/T_world_cam2"])
         raise AlignError(
-            "calibration lacks "
-            + ", ".join(missing + ([] if cams else ["T_world_cam1/T_world_cam2"]))
+            f"{where}: calibration lacks {', '.join(lacks)}: rerun cutpipe calibrate on a "
+            "session the cameras see"
         )
     out = {k: np.asarray(v, dtype=np.float64) for k, v in cal.items() if k != "mass_kg"}
     out["mass_kg"] = np.asarray(float(np.asarray(cal["mass_kg"])))
@@ -145,7 +157,7 @@ def align_demo(
     params : AlignParams
     """
     figures = check_recording(recording, params)
-    cal = _calibration(calibration, config)
+    cal = check_calibration(calibration, config)
     T_world_cam = {c: cal[f"T_world_{c}"] for c in ("cam1", "cam2") if f"T_world_{c}" in cal}
     streams = camera_streams(
         recording.table("marker_observations"),
@@ -248,6 +260,9 @@ def align_demo(
         "warnings": warnings,
     }
     tables = {"demo": pa.table(cols), "camera_poses": camera_poses}
+    if recording.has_table("arm_damping"):
+        damping = recording.table("arm_damping")
+        tables["arm_damping"] = resample_damping(damping, grid[sel], cols["t"])
     x_sel = fused.p_world[sel]
     try:
         ph = segment_phases(cols["t"], x_sel, wrench[a:b, :3], PhaseParams(), report["name"])
@@ -325,6 +340,10 @@ def align_set(demos: Sequence[Artifact], params: AlignParams) -> ArtifactData:
         "warnings": warnings,
     }
     tables = {"aligned": pa.concat_tables(parts), "paths": pa.concat_tables(path_parts)}
+    if all(d.has_table("arm_damping") for d in demos):
+        tables["arm_damping"] = warp_damping(
+            [d.table("arm_damping") for d in demos], names, res.j_of_i
+        )
     if phase_parts:
         tables["phases"] = pa.concat_tables(phase_parts)
     return ArtifactData("aligned_set", tables, {}, report)

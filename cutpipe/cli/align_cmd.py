@@ -7,7 +7,15 @@ from typing import Annotated
 
 import typer
 
-from cutpipe.cli.common import ConfigOpt, JsonOpt, OutOpt, emit, progress_bar
+from cutpipe.cli.common import (
+    ConfigOpt,
+    JsonOpt,
+    OutOpt,
+    PrintPathOpt,
+    emit,
+    load_checked_config,
+    progress_bar,
+)
 
 
 def align(
@@ -21,6 +29,7 @@ def align(
     out: OutOpt,
     config: ConfigOpt = None,
     as_json: JsonOpt = False,
+    print_path: PrintPathOpt = False,
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress bar.")] = False,
 ) -> None:
     """Fuse the tool pose, compensate the wrench and DTW-align the demos of one scenario.
@@ -29,13 +38,14 @@ def align(
 
     Example:
 
-        cutpipe align sample_data/demos/*.mcap --calibration store/calibration-1234 --out store
+    \b
+        cutpipe align sample_data/demos/*.mcap --calibration out/store/calibration-* \\
+            --out out/store --config sample_data/cutpipe.toml
     """
     from cutpipe.align.run import run_align
     from cutpipe.core.artifacts import Store
-    from cutpipe.core.config import load_config
 
-    cfg = load_config(config)
+    cfg = load_checked_config(config)
     with progress_bar(quiet) as progress:
         demo_arts, aligned = run_align(Store(out), demos, calibration, cfg, progress)
     lines = []
@@ -52,4 +62,4 @@ def align(
         "demos": [{"path": str(a.path), "report": a.report} for a in demo_arts],
         "aligned_set": aligned.report,
     }
-    emit(summary, aligned.path, as_json, lines)
+    emit(summary, aligned.path, as_json, lines, print_path)

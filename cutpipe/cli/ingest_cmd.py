@@ -7,7 +7,15 @@ from typing import Annotated
 
 import typer
 
-from cutpipe.cli.common import ConfigOpt, JsonOpt, OutOpt, emit, progress_bar
+from cutpipe.cli.common import (
+    ConfigOpt,
+    JsonOpt,
+    OutOpt,
+    PrintPathOpt,
+    emit,
+    load_checked_config,
+    progress_bar,
+)
 
 
 def ingest(
@@ -17,6 +25,7 @@ def ingest(
     out: OutOpt,
     config: ConfigOpt = None,
     as_json: JsonOpt = False,
+    print_path: PrintPathOpt = False,
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress bar.")] = False,
 ) -> None:
     """Read a recording (MCAP, ROS 1 bag, ROS 2 bag) into a `recording` artifact.
@@ -26,13 +35,13 @@ def ingest(
 
     Example:
 
-        cutpipe ingest sample_data/calibration/calib.mcap --out store
+    \b
+        cutpipe ingest sample_data/calibration/calibration_seed7.mcap --out out/store
     """
     from cutpipe.core.artifacts import Store
-    from cutpipe.core.config import load_config
     from cutpipe.ingest.run import run_ingest
 
-    cfg = load_config(config)
+    cfg = load_checked_config(config)
     with progress_bar(quiet) as progress:
         art, skipped = run_ingest(Store(out), recording, cfg, progress)
     report = art.report
@@ -47,4 +56,4 @@ def ingest(
     if "wrench" in report:
         lines.append(f"  wrench: {report['wrench']['gaps']} gaps (dropped samples)")
     lines += [f"  warning: {w}" for w in report.get("warnings", [])]
-    emit({"skipped": skipped, "report": report}, art.path, as_json, lines)
+    emit({"skipped": skipped, "report": report}, art.path, as_json, lines, print_path)

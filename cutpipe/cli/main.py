@@ -22,16 +22,17 @@ from cutpipe.cli import (
     synth,
     view_cmd,
 )
-from cutpipe.core.errors import CutpipeError
+from cutpipe.core.errors import CutpipeError, one_line
 
 app = typer.Typer(
     name="cutpipe",
     help=(
         "From sensorised-knife cutting demonstrations to robot skill files.\n\n"
-        "Example: cutpipe ingest sample_data/calibration/calib.mcap --out store"
+        "Example: cutpipe run sample_data/pipeline.toml --out out/store"
     ),
     no_args_is_help=True,
     pretty_exceptions_enable=False,
+    rich_markup_mode=None,
     add_completion=False,
 )
 app.command("ingest")(ingest_cmd.ingest)
@@ -71,11 +72,23 @@ def main() -> None:
     except CutpipeError as err:
         if os.environ.get("CUTPIPE_DEBUG") == "1":
             raise
-        typer.echo(f"error: {err}", err=True)
+        typer.echo(one_line(f"error: {err}"), err=True)
         sys.exit(1)
     except KeyboardInterrupt:
-        typer.echo("error: interrupted", err=True)
-        sys.exit(130)
+        _interrupted()
+    except SystemExit as err:
+        if err.code == 130:  # typer turns Ctrl-C into exit code 130, silently
+            _interrupted()
+        raise
+
+
+def _interrupted() -> None:
+    """Ctrl-C: one line; every artifact finished so far is kept, a rerun resumes."""
+    from cutpipe.core.artifacts import artifacts_written
+
+    n = artifacts_written()
+    typer.echo(f"interrupted; {n} artifact{'s' * (n != 1)} kept, rerun to resume", err=True)
+    sys.exit(130)
 
 
 if __name__ == "__main__":

@@ -10,7 +10,7 @@ from typing import Annotated
 
 import typer
 
-from cutpipe.cli.common import JsonOpt, emit
+from cutpipe.cli.common import JsonOpt, PrintPathOpt, emit
 
 
 def view(
@@ -25,15 +25,17 @@ def view(
         bool, typer.Option("--spawn", help="Open the file in the rerun viewer afterwards.")
     ] = False,
     as_json: JsonOpt = False,
+    print_path: PrintPathOpt = False,
 ) -> None:
     """Write a rerun recording of artifacts, one blueprint tab per artifact.
 
     Example:
 
-        cutpipe view out/store/skill-0123abcd4567ef89 -o skill.rrd && rerun skill.rrd
+    \b
+        cutpipe view out/store/skill-* -o out/skill.rrd   # then: rerun out/skill.rrd
     """
     from cutpipe.core.artifacts import open_artifact
-    from cutpipe.viz import write_rrd
+    from cutpipe.viz.view import write_rrd
 
     arts = [open_artifact(p) for p in artifacts]
     target = out or arts[0].path.with_suffix(".rrd")
@@ -49,4 +51,4 @@ def view(
     }
     lines = [f"{a.kind:12} {a.path}" for a in arts]
     lines.append(f"wrote {result.bytes / 1e6:.2f} MB; open it with: rerun {result.path}")
-    emit(summary, result.path, as_json, lines)
+    emit(summary, result.path, as_json, lines, print_path)

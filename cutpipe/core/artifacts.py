@@ -23,6 +23,7 @@ import os
 import shutil
 import stat
 import uuid
+import zipfile
 from collections.abc import Callable, Collection, Iterator, Mapping
 from dataclasses import dataclass, field
 from datetime import UTC, datetime
@@ -34,17 +35,19 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from cutpipe import __version__
-from cutpipe.core.errors import ArtifactError, SchemaVersionError
+from cutpipe.core.errors import ArtifactError, SchemaVersionError, library_reason
 from cutpipe.core.fingerprint import code_fingerprint
 from cutpipe.core.npz import npz_bytes
 from cutpipe.core.outdir import check_store_root
 from cutpipe.core.schemas import KINDS, READABLE_VERSIONS, KindSpec
+from cutpipe.core.sweep import OWNER, sweep_dead_writes, write_owner
 
 __all__ = [
     "Artifact",
     "ArtifactData",
     "InputRef",
     "Store",
+    "artifacts_written",
     "canonical_json",
     "hash_path",
     "open_artifact",
@@ -54,6 +57,14 @@ MANIFEST = "manifest.json"
 #: The suffixes of an artifact's data files: what the content hash covers.
 DATA_SUFFIXES = (".parquet", ".npz")
 _BLOCK = 1 << 20
+
+
+_WRITTEN = [0]
+
+
+def artifacts_written() -> int:
+    """How many artifacts this process has written (completed and renamed into place)."""
+    return _WRITTEN[0]
 
 
 def canonical_json(obj: Any) -> str:
@@ -161,7 +172,9 @@ class Artifact:
         try:
             table = pq.read_table(file)
         except (OSError, pa.ArrowException) as err:
-            raise ArtifactError(f"{file}: unreadable Parquet table ({err})") from err
+            raise ArtifactError(
+                f"{file}: unreadable Parquet table ({library_reason(err)})"
+            ) from err
         return conform_table(table, self.spec, name, str(file))
 
     def arrays(self, name: str) -> dict[str, np.ndarray]:
@@ -169,11 +182,18 @@ class Artifact:
         file = self.path / f"{name}.npz"
         if not file.is_file():
             raise ArtifactError(f"{self.path}: {self.kind} artifact has no arrays {name!r}")
+        if not zipfile.is_zipfile(file):
+            raise ArtifactError(
+                f"{file}: not an npz (a zip of .npy arrays); write it with numpy.savez"
+            )
         try:
             with np.load(file, allow_pickle=False) as npz:
                 arrays = {k: npz[k] for k in npz.files}
-        except (OSError, ValueError) as err:
-            raise ArtifactError(f"{file}: unreadable npz ({err})") from err
+        except (OSError, ValueError, zipfile.BadZipFile) as err:
+            reason = "object arrays" if "pickle" in str(err) else str(err).splitlines()[0][:80]
+            raise ArtifactError(
+                f"{file}: unreadable npz ({reason}); arrays must be numeric"
+            ) from err
         check_arrays(arrays, self.spec, name, str(file))
         return arrays
 
@@ -224,10 +244,37 @@ def conform_table(table: pa.Table, spec: KindSpec, name: str, where: str) -> pa.
     return pa.Table.from_arrays(cols, schema=tspec.arrow_schema())
 
 
+#: The manifest's optional entries and the JSON type each must have when present.
+_MANIFEST_TYPES: dict[str, tuple[type, str]] = {
+    "files": (dict, "an object of file name -> sha256"),
+    "tables": (dict, "an object of table name -> {rows, fields}"),
+    "npz": (dict, "an object of npz name -> arrays"),
+    "inputs": (dict, "an object of input name -> {path, content_hash}"),
+    "params": (dict, "an object"),
+    "report": (dict, "an object"),
+    "key": (str, "a string"),
+    "content_hash": (str, "a string"),
+    "created": (str, "a string"),
+    "cutpipe_version": (str, "a string"),
+}
+
+
 def _check_manifest(path: Path, manifest: Any) -> KindSpec:
     where = str(path / MANIFEST)
     if not isinstance(manifest, dict) or "kind" not in manifest:
         raise ArtifactError(f"{where}: not a cutpipe manifest (no 'kind')")
+    for key, (typ, what) in _MANIFEST_TYPES.items():
+        if key in manifest and not isinstance(manifest[key], typ):
+            got = type(manifest[key]).__name__
+            raise ArtifactError(f"{where}: '{key}' must be {what}, got a JSON {got}")
+    for key in ("files", "tables", "inputs", "npz"):
+        for name, entry in manifest.get(key, {}).items():
+            want = str if key == "files" else (list if key == "npz" else dict)
+            if not isinstance(entry, want):
+                raise ArtifactError(
+                    f"{where}: '{key}' entry {name!r} must be a JSON {want.__name__}, "
+                    f"got {type(entry).__name__}"
+                )
     spec = _spec(str(manifest["kind"]), where)
     version = manifest.get("schema_version")
     if not isinstance(version, int):
@@ -260,7 +307,7 @@ def open_artifact(path: Path, kind: str | Collection[str] | None = None) -> Arti
     try:
         manifest = json.loads(mfile.read_text())
     except (OSError, ValueError) as err:
-        raise ArtifactError(f"{mfile}: unreadable manifest ({err})") from err
+        raise ArtifactError(f"{mfile}: unreadable manifest ({library_reason(err)})") from err
     spec = _check_manifest(path, manifest)
     if kind is not None:
         kinds = {kind} if isinstance(kind, str) else set(kind)
@@ -371,6 +418,8 @@ class Store:
     def __init__(self, root: Path) -> None:
         self.root = Path(root)
         check_store_root(self.root)
+        #: The temporary folders of dead writers removed on opening (:mod:`cutpipe.core.sweep`).
+        self.swept = sweep_dead_writes(self.root)
 
     def artifact_paths(self) -> list[Path]:
         """The artifact folders of the store, sorted (hidden temporary and lock folders aside)."""
@@ -454,6 +503,7 @@ class Store:
         self.root.mkdir(parents=True, exist_ok=True)
         tmp = self.root / f".tmp-{data.kind}-{os.getpid()}-{uuid.uuid4().hex[:8]}"
         tmp.mkdir()
+        write_owner(tmp)
         try:
             tables: dict[str, Any] = {}
             for name, table in sorted(data.tables.items()):
@@ -486,6 +536,7 @@ class Store:
             }
             text = json.dumps(manifest, indent=2, sort_keys=True, allow_nan=False) + "\n"
             (tmp / MANIFEST).write_text(text)
+            (tmp / OWNER).unlink()
             for p in tmp.iterdir():
                 with p.open("rb") as fh:
                     os.fsync(fh.fileno())
@@ -494,6 +545,7 @@ class Store:
                 final.rename(final.with_name(f".damaged-{final.name}-{uuid.uuid4().hex[:8]}"))
             try:
                 os.rename(tmp, final)
+                _WRITTEN[0] += 1
             except OSError:
                 if not (final / MANIFEST).is_file():
                     raise

@@ -12,12 +12,12 @@ from dataclasses import dataclass
 from functools import cache
 from pathlib import Path
 from types import TracebackType
-from typing import Literal, Self
+from typing import Any, Literal, Self
 
 from rosbags.typesys import Stores, get_typestore
 from rosbags.typesys.store import Typestore
 
-from cutpipe.core.errors import IngestError
+from cutpipe.core.errors import IngestError, library_reason
 
 __all__ = ["Encoding", "Raw", "Recording", "TopicInfo", "default_typestore", "normalize_msgtype"]
 
@@ -79,6 +79,10 @@ class Recording:
         self.topics: dict[str, TopicInfo] = {}
         self._refused: dict[str, str] = {}
         self._stores: dict[str, Typestore] = {}
+        #: What the container reader had to say (recovered data, dropped values), for the report.
+        self.warnings: list[str] = []
+        #: The recovery of a damaged container (what was kept and lost), None if intact.
+        self.recovery: dict[str, Any] | None = None
 
     def __enter__(self) -> Self:
         return self
@@ -124,5 +128,7 @@ class Recording:
                 return store.deserialize_ros1(raw, info.msgtype)
             return store.deserialize_cdr(raw, info.msgtype)
         except Exception as err:  # rosbags raises SerdeError, KeyError, struct.error, ...
-            msg = f"{topic} in {self.name}: cannot deserialize {info.msgtype} ({err!r})"
+            msg = (
+                f"{topic} in {self.name}: cannot deserialize {info.msgtype} ({library_reason(err)})"
+            )
             raise IngestError(msg) from err

@@ -28,8 +28,9 @@ from cutpipe.core.config import Config
 from cutpipe.core.errors import IngestError
 from cutpipe.core.frames import continuous_quat_signs
 from cutpipe.core.progress import Progress
-from cutpipe.ingest import decode
+from cutpipe.ingest import decode, plausible
 from cutpipe.ingest.containers import Recording, open_recording
+from cutpipe.ingest.damping import damping_table
 from cutpipe.ingest.detect_pool import DetectionRow, detect_jobs
 
 __all__ = ["INGEST_VERSION", "Detector", "Progress", "ingest_params", "ingest_recording"]
@@ -48,7 +49,12 @@ INGEST_VERSION = 2
 def ingest_params(config: Config) -> dict[str, Any]:
     """The parameters that determine ingest's output (hashed into the artifact key)."""
     params = config.params_of("marker", "topics")
-    params["ingest"] = {"require": list(config.ingest.require), "version": INGEST_VERSION}
+    params["ingest"] = {
+        "require": list(config.ingest.require),
+        "force_range_n": config.ingest.force_range_n,
+        "torque_range_nm": config.ingest.torque_range_nm,
+        "version": INGEST_VERSION,
+    }
     return params
 
 
@@ -58,6 +64,7 @@ def _role_topics(config: Config) -> dict[str, str]:
         "wrench": t.wrench,
         "flange_pose": t.flange_pose,
         "joint_states": t.joint_states,
+        "arm_damping": t.arm_damping,
         "cam1": t.cam1_image,
         "cam2": t.cam2_image,
     }
@@ -145,6 +152,7 @@ def ingest_recording(
         raw_wrench: list[bytes | memoryview] = []
         poses: list[Any] = []
         joints: list[Any] = []
+        damping: list[Any] = []
         n_images = sum(rec.topics[roles[c]].count for c in cameras)
         progress.start("detecting markers", n_images)
 
@@ -157,6 +165,8 @@ def ingest_recording(
                     poses.append(rec.deserialize(raw, topic))
                 elif role == "joint_states":
                     joints.append(rec.deserialize(raw, topic))
+                elif role == "arm_damping":
+                    damping.append(rec.deserialize(raw, topic))
                 else:
                     msg = rec.deserialize(raw, topic)
                     yield decode.image_job_from_msg(
@@ -166,13 +176,13 @@ def ingest_recording(
         if detect is not None:
             rows = detect(images(), cameras, config.marker, progress.advance)
         else:
-            # A pool costs a second to start: not worth it for a handful of images.
-            workers = config.ingest.workers or (1 if n_images < 32 else None)
+            # Without a configured count, the pool is started only when it pays for itself.
             rows = detect_jobs(
                 images(),
                 cameras,
                 config.marker,
-                workers=workers,
+                workers=config.ingest.workers or None,
+                n_jobs=n_images,
                 on_done=progress.advance,
             )
         tables: dict[str, pa.Table] = {}
@@ -180,30 +190,45 @@ def ingest_recording(
             "source": str(path),
             "topics": {t: {"type": i.msgtype, "count": i.count} for t, i in rec.topics.items()},
             "roles_present": sorted(roles),
-            "warnings": [],
+            "warnings": list(rec.warnings),
         }
+        if rec.recovery is not None:
+            report["recovered"] = rec.recovery
+        limits = plausible.Limits(
+            force_range_n=config.ingest.force_range_n, torque_range_nm=config.ingest.torque_range_nm
+        )
         if "wrench" in roles:
             tables["wrench"], report["wrench"] = _wrench_table(
-                raw_wrench, rec.topics[roles["wrench"]].encoding, roles["wrench"], where
+                raw_wrench, rec.topics[roles["wrench"]].encoding, roles["wrench"], where, limits
             )
+            _warn_dropped(report, roles["wrench"], report["wrench"]["dropped"])
         timing: dict[str, dict[str, int]] = {}
         if "wrench" in roles:
             timing[roles["wrench"]] = {
                 k: report["wrench"][k] for k in ("out_of_order", "duplicates")
             }
         if "flange_pose" in roles:
-            tables["flange_pose"], timing[roles["flange_pose"]] = _pose_table(
-                poses, roles["flange_pose"], where
+            tables["flange_pose"], timing[roles["flange_pose"]], dropped = _pose_table(
+                poses, roles["flange_pose"], where, limits
             )
+            report["flange_pose"] = {"samples": tables["flange_pose"].num_rows, "dropped": dropped}
+            _warn_dropped(report, roles["flange_pose"], dropped)
         if "joint_states" in roles:
             tables["joint_states"], timing[roles["joint_states"]] = _joint_table(
                 joints, roles["joint_states"], where
             )
+        if "arm_damping" in roles:
+            tables["arm_damping"] = damping_table(damping, roles["arm_damping"], where)
     if cameras:
         tables["camera_info"] = _camera_table(cameras)
         tables["marker_observations"], report["cameras"] = _observations(rows, roles, where)
         for cam, counts in report["cameras"].items():
             timing[roles[cam]] = {k: counts.pop(k) for k in ("out_of_order", "duplicates")}
+            if counts["corrupt"]:
+                report["warnings"].append(
+                    f"{roles[cam]}: {counts['corrupt']} corrupt JPEG images (libjpeg reported "
+                    "damaged data) not used"
+                )
             if counts["detected"] == 0:
                 report["warnings"].append(
                     f"{roles[cam]}: marker {config.marker.marker_id} never detected"
@@ -218,14 +243,23 @@ def ingest_recording(
     return ArtifactData(kind="recording", tables=tables, report=report)
 
 
+def _warn_dropped(report: dict[str, Any], topic: str, dropped: dict[str, int]) -> None:
+    if n := sum(dropped.values()):
+        why = ", ".join(f"{c} {r}" for r, c in dropped.items() if c)
+        report["warnings"].append(f"{topic}: {n} implausible samples dropped ({why})")
+
+
 def _wrench_table(
-    raws: list[bytes | memoryview], encoding: str, topic: str, where: str
+    raws: list[bytes | memoryview], encoding: str, topic: str, where: str, limits: plausible.Limits
 ) -> tuple[pa.Table, dict[str, Any]]:
     cols = decode.decode_wrench(raws, encoding, topic=topic, path=where)
     names = ("fx", "fy", "fz", "tx", "ty", "tz")
     decode.check_finite(cols.values, names, topic, where, t_ns=cols.t_ns)
     order = decode.order_stamps(cols.t_ns, cols.values, topic, where)
     t_ns, values = cols.t_ns[order.index], cols.values[order.index]
+    ranges = np.array([limits.force_range_n] * 3 + [limits.torque_range_nm] * 3)
+    keep, dropped = _plausible(values, ranges, limits)
+    t_ns, values = t_ns[keep], values[keep]
     table = pa.table(
         {
             "t_ns": t_ns,
@@ -241,20 +275,39 @@ def _wrench_table(
         "rate_hz": 1.0 / period,
         "frame_id": cols.frame_id,
         **order.as_dict(),
+        "dropped": dropped,
     }
 
 
-def _pose_table(msgs: list[Any], topic: str, where: str) -> tuple[pa.Table, dict[str, int]]:
+def _plausible(
+    values: np.ndarray, ranges: np.ndarray, limits: plausible.Limits, quat_norm: Any = None
+) -> tuple[np.ndarray, dict[str, int]]:
+    """The rows to keep and the count of implausible ones dropped, per reason."""
+    bad = plausible.implausible(values, ranges, limits, quat_norm)
+    drop = np.zeros(len(values), dtype=bool)
+    for b in bad.values():
+        drop |= b
+    return ~drop, {reason: int(b.sum()) for reason, b in bad.items()}
+
+
+def _pose_table(
+    msgs: list[Any], topic: str, where: str, limits: plausible.Limits
+) -> tuple[pa.Table, dict[str, int], dict[str, int]]:
     t_ns, p, q = decode.decode_pose_stamped(msgs, topic=topic, path=where)
     decode.check_finite(
         np.hstack([p, q]), ("x", "y", "z", "qw", "qx", "qy", "qz"), topic, where, t_ns=t_ns
     )
     order = decode.order_stamps(t_ns, np.hstack([p, q]), topic, where)
-    t_ns, p = t_ns[order.index], p[order.index]
-    q = continuous_quat_signs(q[order.index])
+    idx = order.index
+    o = [m.pose.orientation for m in msgs]
+    norm = np.linalg.norm(np.array([(a.x, a.y, a.z, a.w) for a in o]).reshape(-1, 4), axis=1)
+    t_ns, p, q, norm = t_ns[idx], p[idx], q[idx], norm[idx]
+    keep, dropped = _plausible(p, np.full(3, limits.position_range_m), limits, norm)
+    t_ns, p = t_ns[keep], p[keep]
+    q = continuous_quat_signs(q[keep])
     cols = {"t_ns": t_ns, "x": p[:, 0], "y": p[:, 1], "z": p[:, 2]}
     cols.update({a: q[:, j] for j, a in enumerate(("qw", "qx", "qy", "qz"))})
-    return pa.table(cols), order.as_dict()
+    return pa.table(cols), order.as_dict(), dropped
 
 
 def _joint_table(msgs: list[Any], topic: str, where: str) -> tuple[pa.Table, dict[str, int]]:
@@ -322,5 +375,6 @@ def _observations(
             "detected": int(np.sum(sel & (status == "ok"))),
             "no_marker": int(np.sum(sel & (status == "no_marker"))),
             "undecodable": int(np.sum(sel & (status == "undecodable"))),
+            "corrupt": int(np.sum(sel & (status == "corrupt"))),
         }
     return table, counts

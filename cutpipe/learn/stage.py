@@ -10,6 +10,8 @@ from typing import Any
 import numpy as np
 
 from cutpipe.core.artifacts import Artifact, ArtifactData
+from cutpipe.core.config import MAX_SAMPLES
+from cutpipe.core.errors import ConfigError
 from cutpipe.core.frames import quat_angle
 from cutpipe.learn.demos import demo_set_from_table
 from cutpipe.learn.dmp import PhaseDMP, phase
@@ -17,6 +19,9 @@ from cutpipe.learn.model import fit_latent_reference
 from cutpipe.learn.params import FitParams
 from cutpipe.learn.quality import QUALITY_SCALARS, latent_quality
 from cutpipe.learn.skill import skill_arrays
+from cutpipe.vic.errors import VicError
+from cutpipe.vic.fit import fit_vic
+from cutpipe.vic.params import VicParams
 
 __all__ = ["calibration_hash", "fit"]
 
@@ -29,7 +34,7 @@ def calibration_hash(aligned: Artifact) -> str | None:
     return None
 
 
-def fit(aligned: Artifact, params: FitParams) -> ArtifactData:
+def fit(aligned: Artifact, params: FitParams, vic: VicParams | None = None) -> ArtifactData:
     """Learn a skill from the aligned demos of one scenario.
 
     Parameters
@@ -37,6 +42,10 @@ def fit(aligned: Artifact, params: FitParams) -> ArtifactData:
     aligned : Artifact
         Of kind ``aligned_set`` (cutpipe's or another program's).
     params : FitParams
+    vic : VicParams, optional
+        When given and enabled, the variable-impedance skill is fitted too
+        (``vic.npz``, report ``vic``); demos that cannot give it leave it out
+        with a warning, or are refused when ``vic.required``.
 
     Returns
     -------
@@ -71,6 +80,12 @@ def fit(aligned: Artifact, params: FitParams) -> ArtifactData:
 
     tc = demos.t_common
     n = max(3, int(round((tc[-1] - tc[0]) / params.ref_dt_s)) + 1)
+    if n * params.n_basis > MAX_SAMPLES:
+        fine = (tc[-1] - tc[0]) * params.n_basis / MAX_SAMPLES
+        raise ConfigError(
+            f"{where}: [fit] ref_dt_s = {params.ref_dt_s:g} gives {n} reference samples x "
+            f"{params.n_basis} basis functions (more than {MAX_SAMPLES:.0e}); use >= {fine:.2g}"
+        )
     t_ref = np.linspace(tc[0], tc[-1], n)
     x_ref, q_ref, f_ref = model.reference(t_ref)
     dmp = PhaseDMP(params.n_basis, params.stiffness, params.damping, params.width_factor).fit(
@@ -114,4 +129,12 @@ def fit(aligned: Artifact, params: FitParams) -> ArtifactData:
         },
         "warnings": warnings,
     }
-    return ArtifactData("skill", {}, {"skill": arrays}, report)
+    npz = {"skill": arrays}
+    if vic is not None and vic.enabled:
+        try:
+            npz["vic"], report["vic"] = fit_vic(aligned, vic)
+        except VicError as err:
+            if vic.required:
+                raise
+            warnings.append(f"no variable-impedance skill: {err}")
+    return ArtifactData("skill", {}, npz, report)

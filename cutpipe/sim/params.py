@@ -22,7 +22,7 @@ from typing import Any
 
 import numpy as np
 
-from cutpipe.core.config import Config
+from cutpipe.core.config import Config, check_params, unknown_key
 from cutpipe.core.errors import ConfigError
 from cutpipe.robots import ROBOTS
 from cutpipe.sim.edge import curve_problem
@@ -202,6 +202,14 @@ def _lists(obj: Any) -> Any:
     return obj
 
 
+#: Ranges a type cannot say (see :func:`cutpipe.core.config.check_params`).
+BOUNDS = {
+    "kerf_bin_m": (1e-6, 0.01, "a memory bound: kerf bins along the block"),
+    "tissue_size_m": (None, 10.0, "m"),
+    "mu": (None, 100.0, "a friction coefficient"),
+    "plate_mu": (None, 100.0, "a friction coefficient"),
+}
+
 _KEYS = tuple(
     f.name for f in fields(SimParams) if f.name not in ("controllers", "plate_offsets_m", "pps")
 )
@@ -324,7 +332,7 @@ def sim_params(
         if key == "pps":
             continue
         if key not in _KEYS:
-            raise _fail(where, key, f"unknown key; known keys: {', '.join((*_KEYS, 'pps'))}")
+            raise _fail(where, key, unknown_key(key, (*_KEYS, "pps")))
         values[key] = _value(where, key, v)
     pps_raw = raw.get("pps", {})
     if not isinstance(pps_raw, Mapping):
@@ -332,13 +340,14 @@ def sim_params(
     pps: dict[str, Any] = {}
     for key, v in pps_raw.items():
         if key not in _PPS_KEYS:
-            raise _fail(where, f"pps.{key}", f"unknown key; known keys: {', '.join(_PPS_KEYS)}")
+            raise _fail(where, f"pps.{key}", unknown_key(key, _PPS_KEYS))
         pps[key] = _num(where, f"pps.{key}", v, None if key == "slice_ratio" else 0.0)
         if key == "slice_ratio" and pps[key] < 0.0:
             raise _fail(where, "pps.slice_ratio", f"expected a number >= 0, got {v!r}")
     if "material" in values and "mu" not in values:
         values["mu"] = MATERIALS[values["material"]]
     params = SimParams(**values, pps=PressPushSlice(**pps))
+    check_params(params, "simulate", where, BOUNDS)
     _check_geometry(params, where)
     if robot is not None:
         if robot not in ROBOTS:
