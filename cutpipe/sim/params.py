@@ -26,7 +26,8 @@ from cutpipe.core.config import Config, check_params, unknown_key
 from cutpipe.core.errors import ConfigError
 from cutpipe.robots import ROBOTS
 from cutpipe.sim.edge import curve_problem
-from cutpipe.sim.registry import names
+from cutpipe.sim.presets import MATERIALS, PressPushSlice
+from cutpipe.sim.registry import parse_controllers
 from cutpipe.sim.tissue import contour_problem
 
 __all__ = [
@@ -52,39 +53,6 @@ UPDATES = ("implicit", "explicit")
 
 Vec3 = tuple[float, float, float]
 Profile = tuple[tuple[float, float], ...]
-
-#: Knife-tissue friction presets (Mu, Xue & Jia measured onion and potato).
-MATERIALS = {"foam": 0.5, "onion": 0.477, "potato": 0.7}
-
-
-@dataclass(frozen=True)
-class PressPushSlice:
-    """Gains of the press / push / slice controller (:mod:`cutpipe.sim.pps`), ``[simulate.pps]``.
-
-    Attributes
-    ----------
-    force_n : float
-        f_d: the normal force held in the push and slice phases, N.
-    press_speed_m_s, slice_speed_m_s : float
-        The press's descent and the slice's constant speed along the board, m/s.
-    force_damping_n_s_m : float
-        The force loop's damping D_f: speed = (f_d − f) / D_f, N·s/m.
-    contact_n : float
-        Force that ends the press (the edge on the object), N.
-    board_n : float
-        Board force that ends the push (the edge on the board), N.
-    slice_ratio : float
-        ξ of the slice phase's motion: descent speed = slice speed / ξ
-        until the board (used by the slice/push sweep; 0: push straight down).
-    """
-
-    force_n: float = 15.0
-    press_speed_m_s: float = 0.02
-    slice_speed_m_s: float = 0.02
-    force_damping_n_s_m: float = 1000.0
-    contact_n: float = 0.5
-    board_n: float = 2.0
-    slice_ratio: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -341,9 +309,7 @@ def sim_params(
     for key, v in pps_raw.items():
         if key not in _PPS_KEYS:
             raise _fail(where, f"pps.{key}", unknown_key(key, _PPS_KEYS))
-        pps[key] = _num(where, f"pps.{key}", v, None if key == "slice_ratio" else 0.0)
-        if key == "slice_ratio" and pps[key] < 0.0:
-            raise _fail(where, "pps.slice_ratio", f"expected a number >= 0, got {v!r}")
+        pps[key] = _num(where, f"pps.{key}", v, 0.0)
     if "material" in values and "mu" not in values:
         values["mu"] = MATERIALS[values["material"]]
     params = SimParams(**values, pps=PressPushSlice(**pps))
@@ -358,26 +324,3 @@ def sim_params(
     if controller is not None:
         params = replace(params, controllers=parse_controllers(controller))
     return params
-
-
-def parse_controllers(text: str) -> tuple[str, ...]:
-    """``--controller``: a registered name, a comma-separated list, ``both`` or ``all``.
-
-    Raises
-    ------
-    ConfigError
-        On an unknown name, listing the registered ones.
-    """
-    known = names()
-    if text == "both":
-        return ("ivac", "position")
-    if text == "all":
-        return known
-    chosen = tuple(c.strip() for c in text.split(",") if c.strip())
-    bad = [c for c in chosen if c not in known]
-    if bad or not chosen:
-        raise ConfigError(
-            f"--controller: unknown controller {', '.join(bad) or repr(text)}; expected one of "
-            f"{', '.join(known)}, a comma-separated list, both (ivac,position) or all"
-        )
-    return chosen

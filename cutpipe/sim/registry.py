@@ -19,6 +19,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
+from cutpipe.core.errors import ConfigError
+
 if TYPE_CHECKING:
     from cutpipe.sim.contact import ContactModel
     from cutpipe.sim.controller import Admittance
@@ -27,7 +29,7 @@ if TYPE_CHECKING:
     from cutpipe.sim.setup import Reference
     from cutpipe.sim.trace import RunTrace
 
-__all__ = ["RUNNERS", "RunContext", "names", "register", "runner"]
+__all__ = ["RUNNERS", "RunContext", "names", "parse_controllers", "register", "runner"]
 
 #: name → "module:function" of its runner.
 RUNNERS: dict[str, str] = {
@@ -65,3 +67,26 @@ def runner(name: str) -> Callable[[RunContext], RunTrace]:
     module, func = RUNNERS[name].split(":")
     out: Any = getattr(importlib.import_module(module), func)
     return out  # type: ignore[no-any-return]
+
+
+def parse_controllers(text: str) -> tuple[str, ...]:
+    """``--controller``: a registered name, a comma-separated list, ``both`` or ``all``.
+
+    Raises
+    ------
+    ConfigError
+        On an unknown name, listing the registered ones.
+    """
+    known = names()
+    if text == "both":
+        return ("ivac", "position")
+    if text == "all":
+        return known
+    chosen = tuple(c.strip() for c in text.split(",") if c.strip())
+    bad = [c for c in chosen if c not in known]
+    if bad or not chosen:
+        raise ConfigError(
+            f"--controller: unknown controller {', '.join(bad) or repr(text)}; expected one of "
+            f"{', '.join(known)}, a comma-separated list, both (ivac,position) or all"
+        )
+    return chosen
