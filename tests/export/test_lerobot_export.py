@@ -238,3 +238,66 @@ def test_files_roll_over_and_episodes_point_into_them(
                 assert sum(1 for _ in c.decode(video=0)) == r["length"]
     report = run_checks(load_dataset(str(out)))
     assert report.overall_severity != Severity.FAIL
+
+
+def _lerobot_decode(path: Path, timestamps: list[float], tolerance_s: float = 1e-4) -> np.ndarray:
+    """LeRobot's ``decode_video_frames_pyav``: seek to the keyframe before the first
+    timestamp, decode forward, take the frame nearest each timestamp within tolerance."""
+    with av.open(str(path)) as c:
+        s = c.streams.video[0]
+        c.seek(round(min(timestamps) / s.time_base) - 1, backward=True, any_frame=False, stream=s)
+        frames, ts = [], []
+        for fr in c.decode(s):
+            ts.append(float(fr.pts * s.time_base))
+            frames.append(fr.to_ndarray(format="rgb24"))
+            if ts[-1] >= max(timestamps):
+                break
+    dist = np.abs(np.array(timestamps)[:, None] - np.array(ts)[None, :])
+    assert (dist.min(axis=1) < tolerance_s).all()
+    return np.stack([frames[i] for i in dist.argmin(axis=1)])
+
+
+def test_lerobot_loading_reads_rows_and_frames(exported: Path, tmp_path: Path) -> None:
+    """As ``LeRobotDataset`` loads and indexes a v3.0 dataset: the data through Hugging
+    Face ``datasets`` with the features of ``info.json``, a frame's video by its episode's
+    file index and ``from_timestamp + timestamp``."""
+    from datasets import Dataset, Features, List, Value
+
+    info = json.loads((exported / "meta/info.json").read_text())
+    feats = Features(
+        {
+            k: Value(f["dtype"])
+            if f["shape"] == [1]
+            else List(Value(f["dtype"]), length=f["shape"][0])
+            for k, f in info["features"].items()
+            if f["dtype"] != "video"
+        }
+    )
+    data = Dataset.from_parquet(
+        [str(p) for p in sorted((exported / "data").glob("*/*.parquet"))],
+        features=feats,
+        cache_dir=str(tmp_path),
+    )
+    episodes = Dataset.from_parquet(
+        [str(p) for p in sorted((exported / "meta/episodes").glob("*/*.parquet"))],
+        cache_dir=str(tmp_path),
+    )
+    assert len(data) == info["total_frames"] and len(episodes) == info["total_episodes"]
+    for idx in (0, 57, len(data) - 1):
+        item = data[idx]
+        ep = episodes[item["episode_index"]]
+        assert ep["dataset_from_index"] <= idx < ep["dataset_to_index"]
+        assert len(item["observation.state"]) == 13
+        for key in CAMS:
+            path = exported / info["video_path"].format(
+                video_key=key,
+                chunk_index=ep[f"videos/{key}/chunk_index"],
+                file_index=ep[f"videos/{key}/file_index"],
+            )
+            query = ep[f"videos/{key}/from_timestamp"] + item["timestamp"]
+            frame = _lerobot_decode(path, [query])[0]
+            assert frame.shape == tuple(info["features"][key]["shape"])
+            with av.open(str(path)) as c:  # the same frame as decoding the file in order
+                k = round(query * info["fps"])
+                in_order = next(f for i, f in enumerate(c.decode(video=0)) if i == k)
+                np.testing.assert_array_equal(frame, in_order.to_ndarray(format="rgb24"))
