@@ -78,6 +78,7 @@ def test_sample_times_are_rounded_nanoseconds_up_to_the_last_sample() -> None:
     t = sample_times(0, 10**9, 30)
     assert len(t) == 31 and t[1] == 33_333_333 and t[2] == 66_666_667 and t[-1] == 10**9
     assert len(sample_times(5, 5 + 10**9 - 1, 30)) == 30
+    assert len(sample_times(0, 33_333_333, 30)) == 2  # 33 333 333.3 ns rounds into the span
 
 
 def test_a_demo_shorter_than_two_frames_is_refused() -> None:
@@ -161,3 +162,12 @@ def test_videos_encode_with_pts_at_frame_over_fps(tmp_path: Path, codec: str) ->
     assert [t for t, _ in frames] == [k / 20 for k in range(12)]
     means = [m for _, m in frames]
     np.testing.assert_allclose(means, [20 * k for k in range(12)], atol=3)
+
+
+@settings(max_examples=80, deadline=None)
+@given(st.integers(0, 10**12), st.integers(0, 60 * 10**9), st.integers(1, 1000))
+def test_sample_times_count_and_spacing(t0: int, span: int, fps: int) -> None:
+    t = sample_times(t0, t0 + span, fps)
+    assert t[0] == t0 and t[-1] <= t0 + span
+    assert round(len(t) * 10**9 / fps) > span  # the next frame would be past the end
+    np.testing.assert_allclose(np.diff(t), 1e9 / fps, atol=1.0)
