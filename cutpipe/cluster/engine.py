@@ -15,6 +15,7 @@ import logging
 import os
 import time
 import uuid
+import warnings
 from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -69,14 +70,17 @@ def connect(scheduler: str) -> Iterator[Any]:
         n = scheduler.removeprefix("local:")
         if not n.isdigit() or int(n) < 1:
             raise ConfigError(f"--scheduler {scheduler!r}: local:N needs N >= 1 worker processes")
-        cluster = LocalCluster(  # type: ignore[no-untyped-call]
-            n_workers=int(n),
-            threads_per_worker=1,
-            processes=True,
-            host="127.0.0.1",
-            dashboard_address=None,
-            silence_logs=logging.ERROR,
-        )
+        with warnings.catch_warnings():
+            # Its health/metrics HTTP server (loopback here) moves off a taken port: no news.
+            warnings.filterwarnings("ignore", "Port .* is already in use", UserWarning)
+            cluster = LocalCluster(  # type: ignore[no-untyped-call]
+                n_workers=int(n),
+                threads_per_worker=1,
+                processes=True,
+                host="127.0.0.1",
+                dashboard_address=None,
+                silence_logs=logging.ERROR,
+            )
         with cluster, Client(cluster) as client:  # type: ignore[no-untyped-call]
             yield client
         return
