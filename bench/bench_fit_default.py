@@ -8,8 +8,8 @@ exactly aligned; three speed profiles per seed). Columns per setting: K, the mea
 distance of the decoded GMR reference to the demos' pointwise mean (mm; target
 <= 1 mm) and the time of the latent fit (PCA + GMM search + GMR), s. Settings:
 
-- ``default``: ``components = "auto"``, ``gmm = "slices"`` (equal time slices);
-- ``slices10``: K = 10 on equal time slices (does a better initialisation suffice?);
+- ``default``: ``components = "auto"``, ``gmm = "slices_em"`` (EM from equal time slices);
+- ``slices10``: K = 10, EM from equal time slices (does a better initialisation suffice?);
 - ``paper``: K = 10, k-means + EM (the former default);
 - ``auto_em``: ``components = "auto"`` with k-means + EM (the former ``--components auto``;
   minutes on a 30-demo set, so only on the sample and the first generated set unless
