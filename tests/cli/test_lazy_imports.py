@@ -8,8 +8,6 @@ import subprocess
 import sys
 from pathlib import Path
 
-import pytest
-
 ROOT = Path(__file__).resolve().parents[2]
 HEAVY = ("sklearn", "matplotlib", "pinocchio", "scipy", "cv2", "rerun", "pyarrow", "rosbags")
 
@@ -28,11 +26,11 @@ def test_importing_the_cli_loads_no_stage_dependency() -> None:
     assert loaded.isdisjoint(HEAVY), sorted(loaded & set(HEAVY))
 
 
-@pytest.mark.parametrize("argv", [["--help"], ["fit", "--help"], ["synth", "demos", "--help"]])
-def test_help_loads_no_stage_dependency(argv: list[str]) -> None:
+def test_help_loads_no_stage_dependency() -> None:
     code = (
-        "import sys\nfrom cutpipe.cli.main import app\n"
-        f"try:\n    app({argv!r}, standalone_mode=False)\nexcept SystemExit:\n    pass"
+        "from cutpipe.cli.main import app\n"
+        "for argv in (['--help'], ['fit', '--help'], ['synth', 'demos', '--help']):\n"
+        "    try:\n        app(argv, standalone_mode=False)\n    except SystemExit:\n        pass"
     )
     loaded = _loaded(code)
     assert loaded.isdisjoint(HEAVY), sorted(loaded & set(HEAVY))
@@ -47,9 +45,7 @@ def test_inspect_of_a_recording_loads_no_model_dependency() -> None:
     assert loaded.isdisjoint({"sklearn", "matplotlib", "pinocchio", "rerun", "cv2"})
 
 
-@pytest.mark.parametrize(
-    "module", ["cutpipe.learn.summary", "cutpipe.sim.summary", "cutpipe.calibrate.summary"]
-)
-def test_inspect_summaries_load_no_model_dependency(module: str) -> None:
-    loaded = _loaded(f"import {module}")
+def test_inspect_summaries_load_no_model_dependency() -> None:
+    loaded = _loaded("import cutpipe.learn.summary, cutpipe.sim.summary, cutpipe.calibrate.summary")
     assert loaded.isdisjoint({"sklearn", "scipy", "matplotlib", "pinocchio", "rerun", "cv2"})
+    assert "pandas" not in loaded

@@ -3,7 +3,7 @@
 The block is taken from README.md as it is and run with bash in a folder laid
 out like the repository after ``make run``: ``.venv/bin/cutpipe`` and
 ``sample_data/`` — here the small generated recordings under the sample names,
-so that the run takes seconds.
+and two plate offsets instead of seven, so that the run takes seconds.
 """
 
 from __future__ import annotations
@@ -61,7 +61,8 @@ def test_the_readme_snippet_runs_as_pasted(small_pipeline: Path, tmp_path: Path)
     for path in re.findall(r"sample_data/\S+", snippet):  # the real sample data exists
         assert list(ROOT.glob(path)), path
     folder = _layout(tmp_path, small_pipeline)
-    r = _paste(folder, snippet)
+    assert "--plate-offset -0.03:0.03:0.01" in snippet
+    r = _paste(folder, snippet.replace("-0.03:0.03:0.01", "0:0.01:0.01"))
     assert r.returncode == 0, r.stderr[-2000:]
     assert "Traceback" not in r.stderr
     last = r.stdout.strip().splitlines()[-1]
