@@ -3,7 +3,7 @@
 For the sample demo and the sample calibration session, the whole ingest
 (``ingest_recording``) is timed three ways: inline (``workers = 1``), the
 default choice (``workers = 0``: the first batch inline measures the cost per
-image, a pool starts only if it finishes sooner) and a forced pool of every
+image, a pool of the idle cores starts only if it finishes sooner) and a forced pool of every
 usable core. Also: what starting the pool costs (spawn + importing the
 detector), against ``detect_pool.WORKER_START_S`` that the choice assumes.
 
@@ -15,6 +15,7 @@ Usage: .venv/bin/python bench/bench_pool.py [--repeat N]
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import time
 from dataclasses import replace
@@ -58,7 +59,10 @@ def main() -> int:
     ap.add_argument("--repeat", type=int, default=1, help="best of N runs each")
     args = ap.parse_args()
     cores = detect_pool.usable_cores()
-    print(f"usable cores: {cores}")
+    print(
+        f"usable cores: {cores}, idle now: {detect_pool.idle_cores()} "
+        f"(load average {os.getloadavg()[0]:.1f})"
+    )
     start = pool_start(cores)
     print(
         f"pool start ({cores} workers, spawn + detector imports): {start:.2f} s "

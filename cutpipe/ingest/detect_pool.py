@@ -37,7 +37,14 @@ from cutpipe.core.camera import CameraModel, ImageJob, MarkerSpec
 from cutpipe.core.errors import IngestError
 from cutpipe.ingest.worker import DetectionRow, detect_one, init_worker, ping, run_batch
 
-__all__ = ["DetectionRow", "choose_workers", "detect_jobs", "detect_one", "start_pool"]
+__all__ = [
+    "DetectionRow",
+    "choose_workers",
+    "detect_jobs",
+    "detect_one",
+    "idle_cores",
+    "start_pool",
+]
 
 #: Images per batch sent to a worker.
 BATCH_SIZE = 32
@@ -74,6 +81,17 @@ def choose_workers(cost_s: float, remaining: int | None, cores: int) -> int:
         if t < best_t:
             best, best_t = w, t
     return best
+
+
+def idle_cores() -> int:
+    """The usable cores not already busy: usable cores minus the 1-minute load average beyond
+    this process (a pool on a machine loaded by other jobs only adds overhead), at least 1."""
+    cores = usable_cores()
+    try:
+        others = max(os.getloadavg()[0] - 1.0, 0.0)
+    except (AttributeError, OSError):  # no load average on this platform
+        return cores
+    return max(1, min(cores, int(round(cores - others))))
 
 
 def _camera_of(job: ImageJob, cameras: Mapping[str, CameraModel]) -> CameraModel:
@@ -167,7 +185,8 @@ def detect_jobs(
     cameras : mapping of camera name to CameraModel
     spec : MarkerSpec
     workers : int, optional
-        Worker processes; default chosen as above; 1 runs inline without a pool.
+        Worker processes; default chosen as above, among the idle cores
+        (:func:`idle_cores`); 1 runs inline without a pool.
     n_jobs : int, optional
         How many jobs there are (for the choice of workers); unknown: a long recording.
     on_done : callable, optional
@@ -194,7 +213,7 @@ def detect_jobs(
         if on_done is not None:
             on_done(len(batch))
 
-    n_workers = workers if workers is not None else usable_cores()
+    n_workers = workers if workers is not None else idle_cores()
     if workers is None and n_workers > 1:
         first = next(batches, None)
         if first is None:

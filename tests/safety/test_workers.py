@@ -84,3 +84,13 @@ def test_sigkill_of_the_parent_leaves_no_live_child() -> None:
     finally:
         for pid in _group(proc.pid):
             os.kill(pid, signal.SIGKILL)
+
+
+def test_idle_cores_leave_out_what_other_jobs_keep_busy(monkeypatch) -> None:
+    monkeypatch.setattr(detect_pool, "usable_cores", lambda: 8)
+    monkeypatch.setattr(os, "getloadavg", lambda: (1.0, 1.0, 1.0))  # this process alone
+    assert detect_pool.idle_cores() == 8
+    monkeypatch.setattr(os, "getloadavg", lambda: (4.2, 1.0, 1.0))
+    assert detect_pool.idle_cores() == 5
+    monkeypatch.setattr(os, "getloadavg", lambda: (20.0, 1.0, 1.0))  # a loaded box: inline
+    assert detect_pool.idle_cores() == 1
