@@ -8,7 +8,10 @@ what to record; otherwise it returns its result and the windows it used.
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
+import pyarrow as pa
 
 from cutpipe.calibrate.gravity import GravityResult, identify_gravity
 from cutpipe.calibrate.handeye import HandEyeResult, calibrate_hand_eye, rotation_spread_deg
@@ -18,8 +21,9 @@ from cutpipe.calibrate.static import MIN_WRENCH_SAMPLES, StaticSearch, StaticWin
 from cutpipe.core.camera import CAMERAS
 from cutpipe.core.config import Config
 from cutpipe.core.errors import CalibrationError
+from cutpipe.core.frames import pq_from_transform
 
-__all__ = ["census", "never_still", "run_gravity", "run_hand_eye"]
+__all__ = ["census", "never_still", "run_gravity", "run_hand_eye", "windows_table"]
 
 
 def never_still(search: StaticSearch, t_ns: np.ndarray) -> str:
@@ -167,3 +171,69 @@ def run_gravity(
             "record more static poses in well-spread orientations"
         )
     return res, used
+
+
+def windows_table(
+    windows: list[StaticWindow],
+    he: set[int],
+    g: set[int],
+    run_he: bool,
+    run_g: bool,
+    params: CalibrateParams,
+) -> pa.Table:
+    """The ``static_windows`` table: every window, whether a part used it, and why not."""
+    rows: dict[str, list[Any]] = {
+        k: []
+        for k in (
+            "t_start_ns",
+            "t_end_ns",
+            "x",
+            "y",
+            "z",
+            "qw",
+            "qx",
+            "qy",
+            "qz",
+            "n_cam1",
+            "n_cam2",
+            "n_wrench",
+            "used_hand_eye",
+            "used_gravity",
+            "used",
+            "reason",
+        )
+    }
+    for i, w in enumerate(windows):
+        p, q = pq_from_transform(w.T_world_flange)
+        reasons = []
+        if w.reject:
+            reasons.append(w.reject)
+        else:
+            if run_he and i not in he:
+                per = ", ".join(f"{c} {w.n_detections(c)}" for c in w.detections)
+                reasons.append(f"no marker detection in a calibrated camera ({per})")
+            if run_g and i not in g:
+                reasons.append(f"too few wrench samples ({w.n_wrench} < {MIN_WRENCH_SAMPLES})")
+        vals = [
+            w.t_start_ns,
+            w.t_end_ns,
+            *p,
+            *q,
+            w.n_detections("cam1"),
+            w.n_detections("cam2"),
+            w.n_wrench,
+            i in he,
+            i in g,
+            i in he or i in g,
+            "; ".join(reasons) or "ok",
+        ]
+        for k, v in zip(rows, vals, strict=True):
+            rows[k].append(v)
+    types = {
+        "t_start_ns": pa.int64(),
+        "t_end_ns": pa.int64(),
+        "n_cam1": pa.int32(),
+        "n_cam2": pa.int32(),
+        "n_wrench": pa.int32(),
+    }
+    return pa.table({k: pa.array(v, type=types.get(k)) for k, v in rows.items()})

@@ -24,23 +24,21 @@ from collections import Counter
 from typing import Any
 
 import numpy as np
-import pyarrow as pa
 
 from cutpipe.calibrate.inputs import SessionData, read_session, source_name
 from cutpipe.calibrate.params import CalibrateParams
-from cutpipe.calibrate.parts import never_still, run_gravity, run_hand_eye
-from cutpipe.calibrate.static import (
-    MIN_WRENCH_SAMPLES,
-    Observations,
-    StaticWindow,
-    find_static_windows,
+from cutpipe.calibrate.parts import never_still, run_gravity, run_hand_eye, windows_table
+from cutpipe.calibrate.static import find_static_windows
+from cutpipe.calibrate.timeoffset import (
+    TimeOffset,
+    shifted_observations,
+    time_offsets,
+    with_observations,
 )
-from cutpipe.calibrate.timeoffset import TimeOffset, estimate_time_offset
 from cutpipe.core.artifacts import Artifact, ArtifactData
 from cutpipe.core.camera import CAMERAS
 from cutpipe.core.config import Config
 from cutpipe.core.errors import CalibrationError
-from cutpipe.core.frames import pq_from_transform
 
 __all__ = ["ONLY", "calibrate"]
 
@@ -95,113 +93,6 @@ def _check_inputs(
 
 def _finite(x: float) -> float | None:
     return float(x) if np.isfinite(x) else None
-
-
-def _windows_table(
-    windows: list[StaticWindow],
-    he: set[int],
-    g: set[int],
-    run_he: bool,
-    run_g: bool,
-    params: CalibrateParams,
-) -> pa.Table:
-    rows: dict[str, list[Any]] = {
-        k: []
-        for k in (
-            "t_start_ns",
-            "t_end_ns",
-            "x",
-            "y",
-            "z",
-            "qw",
-            "qx",
-            "qy",
-            "qz",
-            "n_cam1",
-            "n_cam2",
-            "n_wrench",
-            "used_hand_eye",
-            "used_gravity",
-            "used",
-            "reason",
-        )
-    }
-    for i, w in enumerate(windows):
-        p, q = pq_from_transform(w.T_world_flange)
-        reasons = []
-        if w.reject:
-            reasons.append(w.reject)
-        else:
-            if run_he and i not in he:
-                per = ", ".join(f"{c} {w.n_detections(c)}" for c in w.detections)
-                reasons.append(f"no marker detection in a calibrated camera ({per})")
-            if run_g and i not in g:
-                reasons.append(f"too few wrench samples ({w.n_wrench} < {MIN_WRENCH_SAMPLES})")
-        vals = [
-            w.t_start_ns,
-            w.t_end_ns,
-            *p,
-            *q,
-            w.n_detections("cam1"),
-            w.n_detections("cam2"),
-            w.n_wrench,
-            i in he,
-            i in g,
-            i in he or i in g,
-            "; ".join(reasons) or "ok",
-        ]
-        for k, v in zip(rows, vals, strict=True):
-            rows[k].append(v)
-    types = {
-        "t_start_ns": pa.int64(),
-        "t_end_ns": pa.int64(),
-        "n_cam1": pa.int32(),
-        "n_cam2": pa.int32(),
-        "n_wrench": pa.int32(),
-    }
-    return pa.table({k: pa.array(v, type=types.get(k)) for k, v in rows.items()})
-
-
-def _shifted(
-    observations: dict[str, Observations], offsets: dict[str, TimeOffset]
-) -> dict[str, Observations]:
-    """Observations with their stamps moved onto the robot clock (``t − δ``)."""
-    out = {}
-    for cam, o in observations.items():
-        d = int(round(offsets[cam].offset_s * 1e9)) if cam in offsets else 0
-        out[cam] = Observations(o.t_ns - d, o.corners_px, o.T_cam_marker)
-    return out
-
-
-def _with_observations(data: SessionData, obs: dict[str, Observations]) -> SessionData:
-    return SessionData(
-        data.flange_t_ns, data.T_world_flange, data.cameras, obs,
-        data.wrench_t_ns, data.wrench_sensor, data.wrench_frames,
-    )  # fmt: skip
-
-
-def _time_offsets(
-    data: SessionData,
-    T_world_cam: dict[str, np.ndarray],
-    T_marker_flange: np.ndarray,
-    config: Config,
-    params: CalibrateParams,
-) -> dict[str, TimeOffset]:
-    assert data.flange_t_ns is not None and data.T_world_flange is not None
-    return {
-        cam: estimate_time_offset(
-            data.observations[cam],
-            data.cameras[cam],
-            data.flange_t_ns,
-            data.T_world_flange,
-            T,
-            T_marker_flange,
-            config.marker.size_m,
-            params.max_time_offset_s,
-            params.robust_scale_px,
-        )  # fmt: skip
-        for cam, T in T_world_cam.items()
-    }
 
 
 def calibrate(
@@ -264,19 +155,19 @@ def calibrate(
     if run_he:
         he, he_used = run_hand_eye(windows, data, config, params, where, warnings)
         if params.max_time_offset_s > 0:
-            offsets = _time_offsets(data, he.T_world_cam, he.T_marker_flange, config, params)
+            offsets = time_offsets(data, he.T_world_cam, he.T_marker_flange, config, params)
             if any(o.offset_s for o in offsets.values()):
                 # Again with the detections on the robot clock.
                 search = find_static_windows(
                     data.flange_t_ns,
                     data.T_world_flange,
                     params,
-                    _shifted(data.observations, offsets),
+                    shifted_observations(data.observations, offsets),
                     data.wrench_t_ns if run_g else None,
                     data.wrench_sensor if run_g else None,
                 )
                 windows = search.windows
-                shifted = _with_observations(data, _shifted(data.observations, offsets))
+                shifted = with_observations(data, shifted_observations(data.observations, offsets))
                 he, he_used = run_hand_eye(windows, shifted, config, params, where, warnings)
         for cam, o in offsets.items():
             arrays[f"time_offset_s_{cam}"] = np.array(o.offset_s)
@@ -333,7 +224,7 @@ def calibrate(
     for name, v in residuals.items():
         if v is not None:
             arrays[name] = np.array(v, dtype=np.float64)
-    table = _windows_table(windows, set(he_used), set(g_used), run_he, run_g, params)
+    table = windows_table(windows, set(he_used), set(g_used), run_he, run_g, params)
     reasons = Counter(r for r in table.column("reason").to_pylist() if r != "ok")
     used = sum(table.column("used").to_pylist())
     report["parts"] = {"hand_eye": bool(run_he), "gravity": bool(run_g)}

@@ -23,12 +23,23 @@ from numpy.typing import NDArray
 from scipy.optimize import minimize_scalar
 from scipy.spatial.transform import Rotation, Slerp
 
+from cutpipe.calibrate.inputs import SessionData
+from cutpipe.calibrate.params import CalibrateParams
 from cutpipe.calibrate.refine import project_corners
 from cutpipe.calibrate.static import Observations
 from cutpipe.core.camera import CameraModel
+from cutpipe.core.config import Config
 from cutpipe.core.frames import invert_transform
 
-__all__ = ["SCAN_STEP_S", "TimeOffset", "estimate_time_offset", "flange_at"]
+__all__ = [
+    "SCAN_STEP_S",
+    "TimeOffset",
+    "estimate_time_offset",
+    "flange_at",
+    "shifted_observations",
+    "time_offsets",
+    "with_observations",
+]
 
 Array = NDArray[np.float64]
 IntArray = NDArray[np.int64]
@@ -149,3 +160,47 @@ def estimate_time_offset(
     sol = minimize_scalar(cost, bounds=(lo, hi), method="bounded", options={"xatol": 1e-5})
     delta = float(sol.x)
     return TimeOffset(delta, True, n_moving, rms0, float(np.sqrt(np.mean(residual(delta) ** 2))))
+
+
+def shifted_observations(
+    observations: dict[str, Observations], offsets: dict[str, TimeOffset]
+) -> dict[str, Observations]:
+    """Observations with their stamps moved onto the robot clock (``t − δ``)."""
+    out = {}
+    for cam, o in observations.items():
+        d = int(round(offsets[cam].offset_s * 1e9)) if cam in offsets else 0
+        out[cam] = Observations(o.t_ns - d, o.corners_px, o.T_cam_marker)
+    return out
+
+
+def with_observations(data: SessionData, obs: dict[str, Observations]) -> SessionData:
+    """``data`` with other observations."""
+    return SessionData(
+        data.flange_t_ns, data.T_world_flange, data.cameras, obs,
+        data.wrench_t_ns, data.wrench_sensor, data.wrench_frames,
+    )  # fmt: skip
+
+
+def time_offsets(
+    data: SessionData,
+    T_world_cam: dict[str, np.ndarray],
+    T_marker_flange: np.ndarray,
+    config: Config,
+    params: CalibrateParams,
+) -> dict[str, TimeOffset]:
+    """The offset of every calibrated camera."""
+    assert data.flange_t_ns is not None and data.T_world_flange is not None
+    return {
+        cam: estimate_time_offset(
+            data.observations[cam],
+            data.cameras[cam],
+            data.flange_t_ns,
+            data.T_world_flange,
+            T,
+            T_marker_flange,
+            config.marker.size_m,
+            params.max_time_offset_s,
+            params.robust_scale_px,
+        )  # fmt: skip
+        for cam, T in T_world_cam.items()
+    }
