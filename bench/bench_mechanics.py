@@ -4,12 +4,12 @@
 
 1. Steps per second of each controller with the edge model on the skill (offset 0), as a
    multiple of real time at 50 Hz (target >= 20x).
-2. The board's stiffness against the explicit update's bound (cutpipe.sim.stability, eq. 1):
-   a 1 s press held on the board, explicit (unguarded) and implicit, the 25 Hz swing of the
-   board force over the last 0.4 s (ringing) against the prediction.
-3. The paper's Table 2 on the rigid board: peak |F| per plate offset -30..+30 mm for IVAC
+2. The paper's Table 2 on the rigid board: peak |F| per plate offset -30..+30 mm for IVAC
    and the position baseline, and the ratio +30 / -30 (targets: IVAC <= 1.3, position >= 2);
    also IVAC with the z stiffness scaled by Gamma_z = 0.2 (K_z = 100 N/m).
+3. The board's stiffness against the explicit update's bound (cutpipe.sim.stability, eq. 1):
+   a 1 s press held on the board, explicit (unguarded) and implicit, the 25 Hz swing of the
+   board force over the last 0.4 s (ringing) against the prediction.
 4. Slice/push sweep on a straight edge (kinematic, 0.10 m of edge in the tissue): the peak and
    steady normal force per ratio xi against the closed form G l / (1 + xi^2).
 """
@@ -52,7 +52,16 @@ def speed(art_dir: Path) -> None:
     robot, q0 = place_robot(ref, p, str(art_dir))
     a = art.arrays("skill")
     adm = Admittance.from_skill(a["admittance_M"], a["admittance_K"], a["admittance_Gamma"])
+    x = np.random.default_rng(0).random(1000)
+    t0 = time.perf_counter()
+    for _ in range(20000):
+        np.sqrt(x)
+    ref_us = (time.perf_counter() - t0) / 20000 * 1e6
     print("1. steps per second with the edge model (offset 0; real time = 50 steps/s)")
+    print(
+        f"   machine: np.sqrt of 1000 floats takes {ref_us:.1f} us here (about 1.5 us idle);"
+        f" load average {os.getloadavg()[0]:.1f}"
+    )
     for ctrl in ("ivac", "position", "press-push-slice"):
         steps, wall = 0, 0.0
         for _ in range(2):
@@ -130,7 +139,7 @@ def table2(art, ref, box0, robot, q0, adm, p) -> None:  # type: ignore[no-untype
     g = np.array(a["admittance_Gamma"], dtype=np.float64)
     g[2] *= 0.2
     adm_soft = Admittance.from_skill(a["admittance_M"], a["admittance_K"], g)
-    print("\n3. Table 2 on the rigid board (1e5 N/m): peak |F| per plate offset, N")
+    print("\n2. Table 2 on the rigid board (1e5 N/m): peak |F| per plate offset, N")
     print("   offset mm        " + "".join(f"{o * 1e3:+8.0f}" for o in offs) + "   +30/-30")
     rows = (("ivac", adm), ("position", None), ("ivac G_z=0.2", adm_soft))
     for name, ad in rows:

@@ -105,7 +105,7 @@ def run_pps(ctx: RunContext) -> RunTrace:
     poses, q_rec, X_rec, c_rec, hit_rec, ph = [], [], [], [], [], []
     stop = ""
     for k in range(int(_MAX_S / dt)):
-        X = robot.fk(q)
+        X, J_w, _ = robot.kinematics(q)
         R, p = X.rotation, X.translation
         c = cm.step(R, p, dt)
         if k == 0:
@@ -139,7 +139,6 @@ def run_pps(ctx: RunContext) -> RunTrace:
             step += g.slice_speed_m_s * dt * u_hat
         X_cmd = pin.SE3(R0, p + step)
         poses.append(X_cmd)
-        _, J_w, _ = robot.kinematics(q)
         err = np.concatenate([step, pin.log3(R0 @ R.T)])
         dq = np.linalg.solve(J_w, err) / dt
         v = np.clip(dq, lo_v, hi_v)
