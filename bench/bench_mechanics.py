@@ -120,7 +120,7 @@ def stability() -> None:
     k_max = board_bound(ADM.K, ADM.D, X, tip, 0.0, DT, implicit=False)
     k_imp = board_bound(ADM.K, ADM.D, X, tip, 0.0, DT, implicit=True)
     print(
-        f"\n2. board stiffness: explicit bound (eq. 1) {k_max:.0f} N/m, implicit (eq. 2) "
+        f"\n3. board stiffness: explicit bound (eq. 1) {k_max:.0f} N/m, implicit (eq. 2) "
         f"{k_imp:.3g} N/m; K = 500 N/m, M_c = 2 kg, press 20 mm into the board, hold 1 s"
     )
     print("   k N/m      predicted(explicit)  explicit swing N   implicit swing N  implicit F N")
