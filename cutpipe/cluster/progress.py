@@ -32,12 +32,14 @@ class ProgressView:
     def __enter__(self) -> ProgressView:
         if self.quiet:
             return self
+        from rich.console import Console
         from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn
 
-        from cutpipe.cli.common import stderr
-
         self._bar = Progress(
-            TextColumn("{task.description:24}"), BarColumn(), MofNCompleteColumn(), console=stderr
+            TextColumn("{task.description:24}"),
+            BarColumn(),
+            MofNCompleteColumn(),
+            console=Console(stderr=True),
         )
         self._bar.__enter__()
         self._frames = self._bar.add_task("detect (frames)", total=None)

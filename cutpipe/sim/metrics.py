@@ -40,6 +40,7 @@ import pinocchio as pin
 from numpy.typing import NDArray
 
 from cutpipe.sim.contact import ContactModel
+from cutpipe.sim.names import AXES
 from cutpipe.sim.trace import RunTrace
 
 __all__ = ["AXES", "CHATTER_EPS_N", "SETTLE_S", "chatter_rate", "knife_work", "run_figures"]
@@ -47,7 +48,6 @@ __all__ = ["AXES", "CHATTER_EPS_N", "SETTLE_S", "chatter_rate", "knife_work", "r
 #: Time after the slice phase starts before its force is judged, s.
 SETTLE_S = 0.5
 
-AXES = ("fx", "fy", "fz", "tx", "ty", "tz")
 
 #: Increments of fz up to this (N) do not count as a change of direction.
 CHATTER_EPS_N = 0.02
