@@ -123,7 +123,8 @@ def test_the_simulation_page_has_table_2_as_an_html_table(
     for t in cells:  # rounded: never more decimals than 3, but for a figure below the
         if re.fullmatch(r"-?\d+\.\d+", t):  # resolution, which keeps two significant digits
             decimals = t.split(".")[1]
-            assert len(decimals) <= 3 or (abs(float(t)) < 0.05 and len(decimals.lstrip("0")) <= 2), t
+            small = abs(float(t)) < 0.05 and len(decimals.lstrip("0")) <= 2
+            assert len(decimals) <= 3 or small, t
     for r in s["runs"]:  # the cut relative to the block is a share of it
         v = r["cut_length_block_pct"]
         assert v is not None and 0.0 <= v <= 100.0
