@@ -91,7 +91,7 @@ def test_simulate_refuses_a_skill_of_another_schema_version(
     copy = tmp_path / "skill"
     shutil.copytree(sim_skill.path, copy)
     m = json.loads((copy / "manifest.json").read_text())
-    m["schema_version"] = 2
+    m["schema_version"] = 3
     (copy / "manifest.json").write_text(json.dumps(m))
     with pytest.raises(SchemaVersionError, match="newer than this cutpipe reads"):
         run_simulate(Store(tmp_path / "store"), copy, Config(), offsets="0")
