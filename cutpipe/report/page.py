@@ -106,8 +106,11 @@ def fmt_value(v: Any, unit: str = "") -> str:
     if not np.isfinite(v):
         return str(v)
     d = DECIMALS.get(unit, 3)
-    if v != 0 and abs(v) < 0.5 * 10.0**-d:  # below the unit's resolution: two significant digits
-        return f"{v:.2g}"
+    if v != 0 and abs(v) < 0.5 * 10.0**-d:  # below the unit's resolution: two significant
+        small = f"{v:.2g}"  # digits, but 3 decimals once they show it (0.0062 N: "0.006")
+        if abs(v) >= 0.0005 and "e" not in small and len(small.split(".")[-1]) > 3:
+            return f"{v:.3f}"
+        return small
     text = f"{v:.{d}f}"
     return text[1:] if text.startswith("-") and float(text) == 0 else text
 
