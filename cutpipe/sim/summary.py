@@ -64,8 +64,10 @@ def block_cut_pct(art: Artifact) -> dict[tuple[str, float], float]:
     p = art.manifest.get("params", {}).get("simulate", {})
     if not art.has_table("kerf") or not {"tissue_size_m", "tissue_yield_m"} <= set(p):
         return {}
-    through = float(p["tissue_size_m"][2]) - float(p["tissue_yield_m"]) - float(
-        p.get("through_tol_m", 0.0)
+    through = (
+        float(p["tissue_size_m"][2])
+        - float(p["tissue_yield_m"])
+        - float(p.get("through_tol_m", 0.0))
     )
     k = art.table("kerf").to_pydict()
     ctrl, off = np.asarray(k["controller"]), np.asarray(k["offset_m"], dtype=np.float64)
