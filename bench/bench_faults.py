@@ -184,8 +184,12 @@ def compare(clean: Any, got: Any) -> tuple[str, float]:
         )
     counted += int("recovered" in rep)
     worst, silent = 0.0, False
+    lost = set(clean.tables) - set(got.tables)
+    named = all(any(t in w for w in rep.get("warnings", [])) for t in lost)
+    if lost and named:  # a stream gone, and the warnings say which (a damaged topic record)
+        counted += 1
     if set(got.tables) != set(clean.tables):
-        return ("counted" if counted else "silent"), float("inf")
+        return ("counted" if counted and named else "silent"), float("inf")
     equal = True
     for name, t in clean.tables.items():
         ct, gt = t.to_pandas(), got.tables[name].to_pandas()

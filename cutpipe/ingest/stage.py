@@ -25,7 +25,7 @@ from cutpipe.core.artifacts import ArtifactData
 from cutpipe.core.camera import CAMERAS, CameraModel, ImageJob
 from cutpipe.core.config import Config
 from cutpipe.core.errors import IngestError
-from cutpipe.ingest import decode, plausible
+from cutpipe.ingest import checks, decode, plausible
 from cutpipe.ingest.containers import Recording, open_recording
 from cutpipe.ingest.detect_pool import detect_jobs
 
@@ -77,6 +77,23 @@ def _present_roles(rec: Recording, config: Config, where: str) -> dict[str, str]
         have = ", ".join(sorted(rec.topics)) or "none"
         raise IngestError(f"{where}: topic {names} not in the recording; it has: {have}")
     return roles
+
+
+def _lookalikes(rec: Recording, config: Config, roles: dict[str, str]) -> list[str]:
+    """Warnings for roles absent although a topic of their type is there (renamed, damaged?)."""
+    used = set(roles.values())
+    out = []
+    for role, topic in _role_topics(config).items():
+        if role in roles:
+            continue
+        types = checks.expected_types[f"{role}_image" if role in CAMERAS else role]
+        alike = sorted(t for t, i in rec.topics.items() if i.msgtype in types and t not in used)
+        if alike:
+            out.append(
+                f"{role}: configured topic {topic} is not in the recording, but "
+                f"{', '.join(alike)} of its type is (renamed, or a damaged recording?)"
+            )
+    return out
 
 
 def _camera_models(
@@ -177,7 +194,7 @@ def ingest_recording(path: Path, config: Config, progress: Progress | None = Non
             "source": str(path),
             "topics": {t: {"type": i.msgtype, "count": i.count} for t, i in rec.topics.items()},
             "roles_present": sorted(roles),
-            "warnings": list(rec.warnings),
+            "warnings": [*rec.warnings, *_lookalikes(rec, config, roles)],
         }
         if rec.recovery is not None:
             report["recovered"] = rec.recovery

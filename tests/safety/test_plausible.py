@@ -122,3 +122,17 @@ def test_a_mutated_bag_never_differs_without_a_count(tmp_path: Path, case: str) 
         data = data[: len(data) * 2 // 3]
     path.write_bytes(bytes(data))
     assert _classify(path, clean) in ("refused", "equal", "counted")
+
+
+def test_a_stream_whose_topic_name_was_damaged_is_named_in_the_warnings(tmp_path: Path) -> None:
+    from tests.ingest.foreign_writers import pose
+
+    msgs = [wrench(i * 1_000_000, topic="/ft_sensor/wrencj") for i in range(20)]
+    msgs += [pose(i * 10_000_000) for i in range(3)]
+    data = ingest_recording(write_foreign(tmp_path / "d.bag", "bag1", msgs), Config())
+    assert "wrench" not in data.tables
+    assert any(
+        w.startswith("wrench: configured topic /ft_sensor/wrench is not in the recording")
+        and "/ft_sensor/wrencj" in w
+        for w in data.report["warnings"]
+    ), data.report["warnings"]
