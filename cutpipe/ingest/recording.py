@@ -98,6 +98,11 @@ class Recording:
     def close(self) -> None:
         """Release the file handles."""
 
+    @property
+    def refused(self) -> dict[str, str]:
+        """Topics that are in the recording but cannot be read, and why."""
+        return dict(self._refused)
+
     def _check_topics(self, topics: Collection[str]) -> None:
         for topic in topics:
             if topic in self._refused:

@@ -80,11 +80,17 @@ def _present_roles(rec: Recording, config: Config, where: str) -> dict[str, str]
 
 
 def _lookalikes(rec: Recording, config: Config, roles: dict[str, str]) -> list[str]:
-    """Warnings for roles absent although a topic of their type is there (renamed, damaged?)."""
+    """Warnings for absent roles whose topic is there but unreadable, or that have a topic of
+    their type under another name (renamed, or a damaged topic record)."""
     used = set(roles.values())
     out = []
     for role, topic in _role_topics(config).items():
         if role in roles:
+            continue
+        if topic in rec.refused:
+            out.append(
+                f"{role}: topic {topic} is in the recording but unreadable: {rec.refused[topic]}"
+            )
             continue
         types = checks.expected_types[f"{role}_image" if role in CAMERAS else role]
         alike = sorted(t for t, i in rec.topics.items() if i.msgtype in types and t not in used)
