@@ -190,9 +190,17 @@ def compare(clean: Any, got: Any) -> tuple[str, float]:
         counted += 1
     if set(got.tables) != set(clean.tables):
         return ("counted" if counted and named else "silent"), float("inf")
+    # A camera whose topic the warnings name as gone: its rows are a counted loss.
+    gone = [c for c in ("cam1", "cam2") if any(w.startswith(f"{c}: ") for w in rep["warnings"])]
+    counted += len(gone)
     equal = True
     for name, t in clean.tables.items():
         ct, gt = t.to_pandas(), got.tables[name].to_pandas()
+        if gone and "camera" in ct.columns:
+            ct = ct[~ct["camera"].isin(gone)].reset_index(drop=True)
+            if ct.equals(gt):
+                equal = False
+                continue
         with contextlib.suppress(ValueError, TypeError):
             if ct.equals(gt):  # NaN in the same places counts as equal
                 continue
