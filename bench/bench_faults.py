@@ -184,11 +184,23 @@ def compare(clean: Any, got: Any) -> tuple[str, float]:
         )
     counted += int("recovered" in rep)
     worst, silent = 0.0, False
+    lost = set(clean.tables) - set(got.tables)
+    named = all(any(t in w for w in rep.get("warnings", [])) for t in lost)
+    if lost and named:  # a stream gone, and the warnings say which (a damaged topic record)
+        counted += 1
     if set(got.tables) != set(clean.tables):
-        return ("counted" if counted else "silent"), float("inf")
+        return ("counted" if counted and named else "silent"), float("inf")
+    # A camera whose topic the warnings name as gone: its rows are a counted loss.
+    gone = [c for c in ("cam1", "cam2") if any(w.startswith(f"{c}: ") for w in rep["warnings"])]
+    counted += len(gone)
     equal = True
     for name, t in clean.tables.items():
         ct, gt = t.to_pandas(), got.tables[name].to_pandas()
+        if gone and "camera" in ct.columns:
+            ct = ct[~ct["camera"].isin(gone)].reset_index(drop=True)
+            if ct.equals(gt):
+                equal = False
+                continue
         with contextlib.suppress(ValueError, TypeError):
             if ct.equals(gt):  # NaN in the same places counts as equal
                 continue
