@@ -44,6 +44,8 @@ __all__ = ["ONLY", "calibrate"]
 
 #: Values of ``--only``.
 ONLY = ("hand-eye", "gravity")
+#: Camera offsets above this redo the windows and hand-eye on the robot clock, s.
+REDO_OFFSET_S = 5e-4
 
 
 def _check_inputs(
@@ -156,7 +158,7 @@ def calibrate(
         he, he_used = run_hand_eye(windows, data, config, params, where, warnings)
         if params.max_time_offset_s > 0:
             offsets = time_offsets(data, he.T_world_cam, he.T_marker_flange, config, params)
-            if any(o.offset_s for o in offsets.values()):
+            if any(abs(o.offset_s) > REDO_OFFSET_S for o in offsets.values()):
                 # Again with the detections on the robot clock.
                 search = find_static_windows(
                     data.flange_t_ns,
