@@ -33,8 +33,8 @@ def never_still(search: StaticSearch, t_ns: np.ndarray) -> str:
         f"no static pose in {dur:.1f} s of flange poses: the flange is never still for "
         f"{search.min_static_s:.2f} s ([calibrate] min_static_s) below "
         f"{search.max_speed_m_s * 1e3:.2f} mm/s and {search.max_angular_speed_deg_s:.2f} deg/s "
-        "([calibrate] max_speed_m_s, max_angular_speed_deg_s; estimated from its speed "
-        f"noise {search.speed_noise_m_s * 1e3:.3f} mm/s)"
+        "([calibrate] max_speed_m_s, max_angular_speed_deg_s; its speed noise "
+        f"{search.speed_noise_m_s * 1e3:.3f} mm/s)"
     )
     if search.windows:
         head += f"; {census(search.windows, None, False)}"
