@@ -241,7 +241,9 @@ def ingest_recording(
                 joints, roles["joint_states"], where
             )
         if "arm_damping" in roles:
-            tables["arm_damping"] = damping_table(damping, roles["arm_damping"], where)
+            tables["arm_damping"], timing[roles["arm_damping"]] = damping_table(
+                damping, roles["arm_damping"], where
+            )
     if cameras:
         tables["camera_info"] = _camera_table(cameras)
         tables["marker_observations"], report["cameras"] = _observations(rows, roles, where)

@@ -71,3 +71,21 @@ def test_the_generator_publishes_the_damping_of_its_known_law(tmp_path: Path) ->
     np.testing.assert_allclose(got, truth["damping_n_s_m"])
     assert got.min() >= 30.0 and got[:, 2].max() > 40.0  # it rises in contact
     np.testing.assert_allclose(arm_damping(np.zeros((1, 3))), [[30.0, 30.0, 40.0]])
+
+
+def test_damping_stamps_out_of_order_are_sorted_and_duplicates_dropped() -> None:
+    from types import SimpleNamespace as NS
+
+    from cutpipe.ingest.damping import damping_table
+
+    def msg(t_s: int, v: float) -> NS:
+        return NS(
+            header=NS(stamp=NS(sec=t_s, nanosec=0), frame_id="world"),
+            vector=NS(x=v, y=2 * v, z=3 * v),
+        )
+
+    msgs = [msg(2, 20.0), msg(1, 10.0), msg(3, 30.0), msg(3, 30.0)]
+    table, timing = damping_table(msgs, "/human/arm_damping", "demo.mcap")
+    assert table.column("t_ns").to_pylist() == [1_000_000_000, 2_000_000_000, 3_000_000_000]
+    assert table.column("dx").to_pylist() == [10.0, 20.0, 30.0]
+    assert timing == {"out_of_order": 1, "duplicates": 1}
