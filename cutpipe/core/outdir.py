@@ -22,7 +22,6 @@ import stat
 from collections.abc import Callable
 from pathlib import Path
 
-from cutpipe import __version__
 from cutpipe.core.errors import OutputError
 
 __all__ = [
@@ -81,6 +80,8 @@ def check_replaceable_folder(path: Path, marker: str, what: str) -> None:
 
 def write_marker(folder: Path, marker: str, **info: str) -> None:
     """Write the marker file that makes ``folder`` replaceable by a later run."""
+    from cutpipe import __version__  # importlib.metadata: only when a marker is written
+
     doc = {"written_by": "cutpipe", "cutpipe_version": __version__, **info}
     (Path(folder) / marker).write_text(json.dumps(doc, sort_keys=True) + "\n")
 
