@@ -7,8 +7,9 @@ read out what is drawn, shared with the matplotlib report (:mod:`cutpipe.report`
 
 from __future__ import annotations
 
-import importlib
 from typing import Any
+
+from cutpipe.core.lazy import lazy_attribute
 
 #: Where each name lives; imported on first use (PEP 562), so that a light
 #: module of the package does not load the whole stage.
@@ -24,6 +25,4 @@ __all__ = sorted(_HOMES)
 
 
 def __getattr__(name: str) -> Any:
-    if name not in _HOMES:
-        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    return getattr(importlib.import_module(_HOMES[name]), name)
+    return lazy_attribute(__name__, _HOMES, name)
