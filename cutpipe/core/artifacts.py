@@ -34,15 +34,23 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 import cutpipe
-from cutpipe.core.errors import ArtifactError, SchemaVersionError, library_reason
+from cutpipe.core.conform import (
+    MANIFEST,
+    check_arrays,
+    check_manifest,
+    conform_table,
+    kind_spec,
+)
+from cutpipe.core.errors import ArtifactError, library_reason
 from cutpipe.core.fingerprint import code_fingerprint
 from cutpipe.core.npz import npz_bytes
 from cutpipe.core.outdir import check_store_root
-from cutpipe.core.schemas import KINDS, READABLE_VERSIONS, KindSpec
+from cutpipe.core.spec import KindSpec
 from cutpipe.core.sweep import OWNER, sweep_dead_writes, write_owner
 from cutpipe.core.verify import DATA_SUFFIXES, data_file_hashes, hash_path, verified_files
 
 __all__ = [
+    "MANIFEST",
     "Artifact",
     "ArtifactData",
     "InputRef",
@@ -54,7 +62,6 @@ __all__ = [
     "open_artifact",
 ]
 
-MANIFEST = "manifest.json"
 
 
 _WRITTEN = [0]
@@ -92,15 +99,8 @@ class ArtifactData:
     report: dict[str, Any] = field(default_factory=dict)
 
 
-def _spec(kind: str, where: str) -> KindSpec:
-    spec = KINDS.get(kind)
-    if spec is None:
-        raise ArtifactError(f"{where}: unknown artifact kind {kind!r}; known: {', '.join(KINDS)}")
-    return spec
-
-
 def _key(kind: str, params: Mapping[str, Any], inputs: Mapping[str, InputRef]) -> str:
-    spec = _spec(kind, "store")
+    spec = kind_spec(kind, "store")
     blob = canonical_json(
         {
             "kind": kind,
@@ -186,98 +186,6 @@ class Artifact:
         return arrays
 
 
-def check_arrays(arrays: Mapping[str, np.ndarray], spec: KindSpec, name: str, where: str) -> None:
-    """Refuse an npz whose arrays miss, or do not fit, the kind's published spec."""
-    try:
-        nspec = spec.npz_spec(name)
-    except KeyError:
-        raise ArtifactError(f"{where}: {spec.kind} artifacts have no npz {name!r}") from None
-    for a in nspec.arrays:
-        if a.name not in arrays:
-            if a.optional:
-                continue
-            raise ArtifactError(f"{where}: npz {name!r} has no array {a.name!r}")
-        if (reason := a.check(arrays[a.name], where)) is not None:
-            raise ArtifactError(reason)
-
-
-def conform_table(table: pa.Table, spec: KindSpec, name: str, where: str) -> pa.Table:
-    """Select and order the published columns of ``name``, casting where that is lossless.
-
-    Extra columns written by another program are dropped; a missing nullable
-    column (added by a later schema version) reads as nulls; any other missing
-    column, or one of an incompatible type, is refused, naming it.
-    """
-    tspec = spec.table(name)
-    cols = []
-    for f in tspec.fields:
-        if f.name not in table.column_names:
-            if f.nullable:  # added in a later schema version: null in an older artifact
-                cols.append(pa.nulls(table.num_rows, f.type))
-                continue
-            raise ArtifactError(f"{where}: table {name!r} has no column {f.name!r}")
-        col = table.column(f.name)
-        if col.type != f.type:
-            try:
-                col = col.cast(f.type, safe=True)
-            except (pa.ArrowInvalid, pa.ArrowNotImplementedError) as err:
-                raise ArtifactError(
-                    f"{where}: column {f.name!r} of table {name!r} is {col.type}, expected {f.type}"
-                ) from err
-        if not f.nullable and col.null_count:
-            raise ArtifactError(
-                f"{where}: column {f.name!r} of table {name!r} has {col.null_count} null values"
-            )
-        cols.append(col)
-    return pa.Table.from_arrays(cols, schema=tspec.arrow_schema())
-
-
-#: The manifest's optional entries and the JSON type each must have when present.
-_MANIFEST_TYPES: dict[str, tuple[type, str]] = {
-    "files": (dict, "an object of file name -> sha256"),
-    "tables": (dict, "an object of table name -> {rows, fields}"),
-    "npz": (dict, "an object of npz name -> arrays"),
-    "inputs": (dict, "an object of input name -> {path, content_hash}"),
-    "params": (dict, "an object"),
-    "report": (dict, "an object"),
-    "key": (str, "a string"),
-    "content_hash": (str, "a string"),
-    "created": (str, "a string"),
-    "cutpipe_version": (str, "a string"),
-}
-
-
-def _check_manifest(path: Path, manifest: Any) -> KindSpec:
-    where = str(path / MANIFEST)
-    if not isinstance(manifest, dict) or "kind" not in manifest:
-        raise ArtifactError(f"{where}: not a cutpipe manifest (no 'kind')")
-    for key, (typ, what) in _MANIFEST_TYPES.items():
-        if key in manifest and not isinstance(manifest[key], typ):
-            got = type(manifest[key]).__name__
-            raise ArtifactError(f"{where}: '{key}' must be {what}, got a JSON {got}")
-    for key in ("files", "tables", "inputs", "npz"):
-        for name, entry in manifest.get(key, {}).items():
-            want = str if key == "files" else (list if key == "npz" else dict)
-            if not isinstance(entry, want):
-                raise ArtifactError(
-                    f"{where}: '{key}' entry {name!r} must be a JSON {want.__name__}, "
-                    f"got {type(entry).__name__}"
-                )
-    spec = _spec(str(manifest["kind"]), where)
-    version = manifest.get("schema_version")
-    if not isinstance(version, int):
-        raise ArtifactError(f"{where}: schema_version missing or not an integer")
-    if version not in READABLE_VERSIONS[spec.kind]:
-        newer = version > spec.version
-        raise SchemaVersionError(
-            f"{where}: {spec.kind} schema version {version} is "
-            + ("newer than this cutpipe reads" if newer else "unknown to this cutpipe")
-            + f" (reads {', '.join(map(str, READABLE_VERSIONS[spec.kind]))})"
-            + ("; upgrade cutpipe" if newer else "")
-        )
-    return spec
-
-
 def open_artifact(path: Path, kind: str | Collection[str] | None = None) -> Artifact:
     """Open an artifact folder, check its manifest, schema version and file hashes.
 
@@ -296,7 +204,7 @@ def open_artifact(path: Path, kind: str | Collection[str] | None = None) -> Arti
         manifest = json.loads(mfile.read_text())
     except (OSError, ValueError) as err:
         raise ArtifactError(f"{mfile}: unreadable manifest ({library_reason(err)})") from err
-    spec = _check_manifest(path, manifest)
+    spec = check_manifest(path, manifest)
     if kind is not None:
         kinds = {kind} if isinstance(kind, str) else set(kind)
         if spec.kind not in kinds:
@@ -408,7 +316,7 @@ class Store:
         inputs: Mapping[str, InputRef],
     ) -> Artifact:
         """Write ``data`` atomically; an existing artifact of the same key is kept."""
-        spec = _spec(data.kind, str(self.root))
+        spec = kind_spec(data.kind, str(self.root))
         final = self.path_for(data.kind, key)
         self.root.mkdir(parents=True, exist_ok=True)
         tmp = self.root / f".tmp-{data.kind}-{os.getpid()}-{uuid.uuid4().hex[:8]}"

@@ -184,7 +184,7 @@ def segment_phases(
 
 
 def phases_table(name: str, t: Array, phases: Phases) -> pa.Table:
-    """The rows of a ``phases`` table (see :mod:`cutpipe.core.schemas`) for one demo."""
+    """The rows of a ``phases`` table (see :mod:`cutpipe.core.kinds`) for one demo."""
     rows = phases.bounds()
     return pa.table(
         {

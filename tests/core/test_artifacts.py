@@ -14,7 +14,7 @@ from hypothesis import strategies as st
 
 from cutpipe.core.artifacts import ArtifactData, InputRef, Store, open_artifact
 from cutpipe.core.errors import ArtifactError, SchemaVersionError
-from cutpipe.core.schemas import KINDS
+from cutpipe.core.kinds import KINDS
 
 
 def wrench_table(n: int = 5, seed: int = 0) -> pa.Table:
@@ -132,25 +132,26 @@ def test_table_of_another_program_is_conformed_or_refused(tmp_path):
 
 @pytest.fixture
 def npz_kind(monkeypatch):
-    from cutpipe.core import schemas
+    from cutpipe.core import kinds
+    from cutpipe.core import spec as specs
 
-    spec = schemas.KindSpec(
+    spec = specs.KindSpec(
         "testkind",
         1,
         (),
         npz=(
-            schemas.NpzSpec(
+            specs.NpzSpec(
                 "model",
                 (
-                    schemas.ArraySpec("a", "float64", (-1,), "m"),
-                    schemas.ArraySpec("T", "float64", (4, 4)),
-                    schemas.ArraySpec("o", "int64", (2,), optional=True),
+                    specs.ArraySpec("a", "float64", (-1,), "m"),
+                    specs.ArraySpec("T", "float64", (4, 4)),
+                    specs.ArraySpec("o", "int64", (2,), optional=True),
                 ),
             ),
         ),
     )
-    monkeypatch.setitem(schemas.KINDS, "testkind", spec)
-    monkeypatch.setitem(schemas.READABLE_VERSIONS, "testkind", (1,))
+    monkeypatch.setitem(kinds.KINDS, "testkind", spec)
+    monkeypatch.setitem(kinds.READABLE_VERSIONS, "testkind", (1,))
     return spec
 
 

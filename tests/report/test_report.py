@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from cutpipe.core.artifacts import Artifact
-from cutpipe.core.schemas import KINDS
+from cutpipe.core.kinds import KINDS
 from cutpipe.report import PAGES, write_report
 from cutpipe.report.figures_stages import Page
 from cutpipe.report.page import fmt_value

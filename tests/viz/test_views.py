@@ -11,7 +11,7 @@ import rerun as rr
 from rerun.chunk import RrdReader
 
 from cutpipe.core.artifacts import Artifact, ArtifactData, Store
-from cutpipe.core.schemas import KINDS
+from cutpipe.core.kinds import KINDS
 from cutpipe.viz import VIEWS, entity_root, write_rrd
 
 #: Entities every view of a kind must have, below its root.
