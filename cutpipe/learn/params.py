@@ -55,8 +55,8 @@ class FitParams:
         ``"paper"``: the paper's K = 10 with k-means + EM, whatever ``gmm`` says.
     gmm : "slices", "slices_em" or "kmeans_em"
         How the GMM is built (see :mod:`cutpipe.learn.gmr`): the moments of K
-        equal time slices (the default), those refined by EM, or k-means + EM
-        (the paper's).
+        equal time slices, those refined by EM (``"slices_em"``, the default),
+        or k-means + EM (the paper's).
     bic_min, bic_max : int
         Range of K searched by ``"bic"`` and ``"auto"``.
     gmr_tol_m : float, m
