@@ -6,7 +6,10 @@
    multiple of real time at 50 Hz (target >= 20x).
 2. The paper's Table 2 on the rigid board: peak |F| per plate offset -30..+30 mm for IVAC
    and the position baseline, and the ratio +30 / -30 (targets: IVAC <= 1.3, position >= 2);
-   also IVAC with the z stiffness scaled by Gamma_z = 0.2 (K_z = 100 N/m).
+   also IVAC with the z stiffness scaled by Gamma_z = 0.2 (K_z = 100 N/m), IVAC with the
+   translational stiffness from the demos' spreads (cutpipe.sim.demo_stiffness, eq. S), and the
+   same rows on a second, generated demo set (synthetic demos of seed 11 cutting 30 mm deep,
+   their mean as the reference), each with the prediction F(+30) = max|F_ff| + K_z 0.03 m.
 3. The board's stiffness against the explicit update's bound (cutpipe.sim.stability, eq. 1):
    a 1 s press held on the board, explicit (unguarded) and implicit, the 25 Hz swing of the
    board force over the last 0.4 s (ringing) against the prediction.
@@ -29,6 +32,7 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 from cutpipe.core.artifacts import open_artifact  # noqa: E402
 from cutpipe.sim.contact import ContactModel, TissueBox, atkins_forces  # noqa: E402
 from cutpipe.sim.controller import Admittance, run_controller  # noqa: E402
+from cutpipe.sim.demo_stiffness import demo_stiffness  # noqa: E402
 from cutpipe.sim.params import SimParams  # noqa: E402
 from cutpipe.sim.registry import RunContext, runner  # noqa: E402
 from cutpipe.sim.robot import Robot  # noqa: E402
@@ -133,26 +137,119 @@ def stability() -> None:
         print(f"   {k:9.0f}  {pred:>19s}  {swing_ex:16.3f}  {swing_im:16.3g}  {im[-1]:10.2f}")
 
 
-def table2(art, ref, box0, robot, q0, adm, p) -> None:  # type: ignore[no-untyped-def]
-    offs = (-0.03, -0.02, -0.01, 0.0, 0.01, 0.02, 0.03)
-    a = art.arrays("skill")
-    g = np.array(a["admittance_Gamma"], dtype=np.float64)
-    g[2] *= 0.2
-    adm_soft = Admittance.from_skill(a["admittance_M"], a["admittance_K"], g)
-    print("\n2. Table 2 on the rigid board (1e5 N/m): peak |F| per plate offset, N")
-    print("   offset mm        " + "".join(f"{o * 1e3:+8.0f}" for o in offs) + "   +30/-30")
-    rows = (("ivac", adm), ("position", None), ("ivac G_z=0.2", adm_soft))
+OFFS = (-0.03, -0.02, -0.01, 0.0, 0.01, 0.02, 0.03)
+
+
+def _rows(ref, box0, robot, q0, p, rows) -> None:  # type: ignore[no-untyped-def]
+    f_ff = float(np.abs(ref.wrench_ff[:, 2]).max())
     for name, ad in rows:
         peaks = []
-        for off in offs:
+        for off in OFFS:
             cm = _contact(p, box0, off)
             tr = run_controller(
                 robot, ref, q0, cm, ad, p.drift_gain, p.force_limit_n, p.max_deviation_m, name
             )
             peaks.append(float(np.linalg.norm(tr.force_world, axis=1).max()))
         ratio = peaks[-1] / peaks[0]
-        print(f"   {name:17s}" + "".join(f"{v:8.1f}" for v in peaks) + f"   x{ratio:.2f}")
+        k = "" if ad is None else f"  K_z {ad.K[2]:4.0f}  pred +30 {f_ff + ad.K[2] * 0.03:5.1f}"
+        print(f"   {name:19s}" + "".join(f"{v:7.1f}" for v in peaks) + f"  x{ratio:5.2f}{k}")
+
+
+def _with_k(a, k_xyz) -> Admittance:  # type: ignore[no-untyped-def]
+    K = np.array(a["admittance_K"], dtype=np.float64)
+    K[:3] = k_xyz
+    return Admittance.from_skill(a["admittance_M"], K, a["admittance_Gamma"])
+
+
+def table2(art, ref, box0, robot, q0, adm, p) -> None:  # type: ignore[no-untyped-def]
+    from cutpipe.learn.demos import demo_set_from_table
+
+    a = art.arrays("skill")
+    g = np.array(a["admittance_Gamma"], dtype=np.float64)
+    g[2] *= 0.2
+    adm_soft = Admittance.from_skill(a["admittance_M"], a["admittance_K"], g)
+    aligned = open_artifact(Path(art.manifest["inputs"]["aligned_set"]["path"]), "aligned_set")
+    d = demo_set_from_table(aligned.table("aligned"), "aligned")
+    k_demo = demo_stiffness(d.x_world, d.quat_wxyz, d.wrench_flange)
+    print("\n2. Table 2 on the rigid board (1e5 N/m): peak |F| per plate offset, N")
+    print("   offset mm          " + "".join(f"{o * 1e3:+7.0f}" for o in OFFS) + "  +30/-30")
+    print(f"   sample skill: max|F_ff,z| {np.abs(ref.wrench_ff[:, 2]).max():.1f} N")
+    rows = (
+        ("ivac (skill K)", adm),
+        ("position", None),
+        ("ivac G_z=0.2", adm_soft),
+        ("ivac K from demos", _with_k(a, k_demo)),
+    )
+    _rows(ref, box0, robot, q0, p, rows)
+    x, q, w, dur = generated_set(11, depth_m=0.03)
+    ref2 = reference_from_demos(x, q, w, dur)
+    box2 = nominal_box(ref2, p)
+    robot2, q02 = place_robot(ref2, p, "generated demos")
+    k2 = demo_stiffness(x, q, w)
+    print(
+        f"   generated set (seed 11, 6 demos, 30 mm deep): max|F_ff,z| "
+        f"{np.abs(ref2.wrench_ff[:, 2]).max():.1f} N, K from demos {np.round(k2).tolist()} N/m"
+    )
+    rows2 = (("ivac (skill K)", adm), ("position", None), ("ivac K from demos", _with_k(a, k2)))
+    _rows(ref2, box2, robot2, q02, p, rows2)
     print("   (paper, IVAC F_y: 29.1 N at -30 mm, 34.4 N at +30 mm: x1.18)")
+
+
+def generated_set(seed: int, n_demos: int = 6, n: int = 400, **kw):  # type: ignore[no-untyped-def]
+    """Aligned arrays of synthetic demos (cutpipe.synth.demos' true poses and forces).
+
+    Each demo is sampled where its template phase takes the same values (a perfect alignment).
+    Returns x (L, M, 3), quat (L, M, 4), wrench in E (L, M, 6) and the mean duration, s.
+    """
+    from cutpipe.core.frames import quat_from_matrix
+    from cutpipe.synth.demos import DemoParams, demo_motion
+    from cutpipe.synth.scene import make_scene
+
+    scene, dp = make_scene(seed), DemoParams(**kw)
+    xs, qs, ws, durs = [], [], [], []
+    for i in range(n_demos):
+        m = demo_motion(scene, dp, seed, i)
+        dense = np.linspace(0.0, m.duration_s, 20 * n)
+        ph = m.phase(dense)
+        keep = np.concatenate([[True], np.diff(ph) > 0])
+        t = np.interp(np.linspace(0.0, 1.0, n), ph[keep], dense[keep])
+        p, R = m.pose(t)
+        f_w = m.contact_force_world(t)
+        f_e = np.einsum("nji,nj->ni", R, f_w)
+        tau = np.cross(scene.p_blade_flange, f_e)
+        xs.append(p)
+        qs.append(quat_from_matrix(R))
+        ws.append(np.hstack([f_e, tau]))
+        durs.append(m.duration_s)
+    q = np.array(qs)
+    q *= np.sign(np.einsum("lmk,mk->lm", q, q[0]))[..., None]
+    return np.array(xs), q, np.array(ws), float(np.mean(durs))
+
+
+def reference_from_demos(x, q, w, duration: float) -> Reference:  # type: ignore[no-untyped-def]
+    """The demos' mean as a 50 Hz reference (what a fitted skill reproduces to ~1 mm)."""
+    from cutpipe.core.frames import (
+        matrix_from_quat,
+        quat_conj,
+        quat_mean,
+        quat_mul,
+        rotvec_from_quat,
+    )
+
+    n = int(round(duration / DT)) + 1
+    u = np.linspace(0.0, 1.0, x.shape[1])
+    uu = np.linspace(0.0, 1.0, n)
+    xm = np.column_stack([np.interp(uu, u, x.mean(0)[:, i]) for i in range(3)])
+    wm = np.column_stack([np.interp(uu, u, w.mean(0)[:, i]) for i in range(6)])
+    qm = quat_mean(q, axis=0)
+    qm = np.column_stack([np.interp(uu, u, qm[:, i]) for i in range(4)])
+    qm /= np.linalg.norm(qm, axis=1, keepdims=True)
+    tw = np.zeros((n, 6))
+    tw[:-1, :3] = np.diff(xm, axis=0) / DT
+    tw[:-1, 3:] = rotvec_from_quat(quat_mul(qm[1:], quat_conj(qm[:-1]))) / DT
+    return Reference(
+        np.arange(n) * DT, np.linspace(0.99, 0.01, n), xm, matrix_from_quat(qm), tw, wm
+    )
 
 
 def sweep() -> None:

@@ -247,6 +247,16 @@ def _implicit(
     free = (adm.D / dt + adm.K) * (dt * (Je @ dqr)) + f - c.plate_fn * a_b - adm.K * dev
     p0 = plate.z - float(tip[2])
     x, _ = implicit_step(adm.K, adm.D, free, S, (a_b, plate.k, plate.c, p0), dt)
+    # the board acts on the edge's lowest sample: when the step tilts another sample lower
+    # (an edge lying flat on the board), solve again against that one
+    X_end = X * pin.exp6(pin.Motion(x))
+    tip_end = contact.board_point(X_end.rotation, X_end.translation)
+    moved = tip_end - (X_end.rotation @ X.rotation.T @ (tip - X.translation) + X_end.translation)
+    if float(moved @ moved) > 1e-18:
+        tip2 = X.rotation @ X_end.rotation.T @ (tip_end - X_end.translation) + X.translation
+        a2 = lever_rows(X, tip2, np.array([0.0, 0.0, 1.0]))[0]
+        free2 = free + c.plate_fn * (a_b - a2)
+        x, _ = implicit_step(adm.K, adm.D, free2, S, (a2, plate.k, plate.c, plate.z - tip2[2]), dt)
     out: Array = np.asarray(np.linalg.solve(Je, x), dtype=np.float64) / dt
     return out
 

@@ -117,3 +117,34 @@ def test_the_explicit_bound_predicts_where_the_old_update_diverges(robot: Robot)
     assert hold.min() == 0.0 and hold.max() > 1.5 * below[-1]  # rings at 25 Hz off the board
     with pytest.raises(SimulationError, match=r"press: diverged at step \d+ .*stability index"):
         _press(robot, ADM, k=1e5, update="explicit")  # the guard names the index
+
+
+def test_an_edge_rocking_flat_on_the_board_does_not_dig_in(robot: Robot) -> None:
+    # the reference holds the edge 10 mm below a 1e5 N/m board and rocks it 1 deg about
+    # the axis across the edge: the board's lowest sample switches ends; each step is
+    # solved against the sample that ends lowest, so the force stays near K x + the
+    # rotational spring's share, far from k times a tilt (1e5 x 2 mm = 200 N)
+    from scipy.spatial.transform import Rotation
+
+    n = 120
+    p = np.column_stack([np.full(n, 0.55), np.full(n, -0.05), np.full(n, 0.28)])
+    ang = np.deg2rad(1.0) * np.sin(2 * np.pi * np.arange(n) * DT / 0.8)
+    R = Rotation.from_rotvec(np.outer(ang, [1.0, 0.0, 0.0])).as_matrix() @ R_DOWN
+    tw = np.zeros((n, 6))
+    tw[:-1, 3] = np.diff(ang) / DT
+    ref = Reference(np.arange(n) * DT, np.linspace(0.99, 0.01, n), p, R, tw, np.zeros((n, 6)))
+    q0 = _start(robot, ref)
+    z_edge = 0.28 - 0.10
+    cm = ContactModel(
+        EDGE,
+        TissueBox(np.array([5.0, 5.0]), np.array([1.0, 0.0]), (0.1, 0.05, 0.04), z_edge + 0.01),
+        100.0,
+        0.5,
+        1e5,
+        0.0,
+        0.0,
+    )
+    tr = run_controller(robot, ref, q0, cm, ADM, 10.0, 1e4, 0.1, "rock")
+    assert len(tr.q_m) == n
+    assert tr.plate_fn[20:].max() < 20.0
+    assert tr.plate_fn[20:].min() > 2.0
