@@ -15,6 +15,9 @@
    board force over the last 0.4 s (ringing) against the prediction.
 4. Slice/push sweep on a straight edge (kinematic, 0.10 m of edge in the tissue): the peak and
    steady normal force per ratio xi against the closed form G l / (1 + xi^2).
+5. The energy balance of every controller and plate offset (the simulate stage's runs table):
+   the residual (knife work - fracture - friction - board - stored) / knife work, % (target
+   within 2 %).
 """
 
 from __future__ import annotations
@@ -278,10 +281,24 @@ def sweep() -> None:
         )
 
 
+def energy(art_dir: Path) -> None:
+    from cutpipe.sim.stage import simulate
+
+    data = simulate(open_artifact(art_dir, "skill"), SimParams(plate_offsets_m=OFFS))
+    runs = data.tables["runs"].to_pylist()
+    print("\n5. energy residual, % of the knife's work (target within 2 %)")
+    print("   offset mm          " + "".join(f"{o * 1e3:+7.0f}" for o in OFFS) + "   max |.|")
+    for ctrl in dict.fromkeys(r["controller"] for r in runs):
+        res = [r["energy_residual_pct"] for r in runs if r["controller"] == ctrl]
+        worst = max(abs(v) for v in res)
+        print(f"   {ctrl:19s}" + "".join(f"{v:7.2f}" for v in res) + f"   {worst:6.2f}")
+
+
 def main(skill_dir: Path) -> None:
     speed(skill_dir)
     stability()
     sweep()
+    energy(skill_dir)
 
 
 if __name__ == "__main__":

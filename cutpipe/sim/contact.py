@@ -19,8 +19,12 @@ element (B) of :mod:`cutpipe.sim.slicing`, with the tissue's elastic layer.
 Along the chord (unit t̂_c), a pre-slip spring of travel δ_y in series with a
 slider of strength ``Y = μ F_n + Σ G Δs |ξ| / (1 + ξ²) + G d_front``
 (friction, the tangential part of (A) over the cutting elements, and the
-crack front ahead of the edge's leading end, d_front its depth below that
-end less δ_y, averaged over the bins within δ_y ahead); the force ``−Y s /
+crack front ahead of the edge's leading end: per metre of advance a bin of
+gap A between the front and that end takes the fracture down to δ_y above the
+edge and the elastic energy of the δ_y layer it is left with, so ``d_front =
+A − δ_y/2``, or ``A²/(2 δ_y)`` below δ_y, averaged over the bins within δ_y
+ahead; with ``A − δ_y`` alone, the bins entering under the end were credited
+the layer's energy that no work paid for); the force ``−Y s /
 δ_y t̂_c``, ``s ∈ [−δ_y, δ_y]`` accumulating the edge's displacement along
 t̂_c, and d_t = the slider's travel. The friction share of it (``μ F_n / Y``)
 is the friction force, the rest fracture (the decomposition of the paper's
@@ -166,15 +170,21 @@ class ContactModel:
         return out
 
     def _front(self, loc: Array, ahead: int) -> float:
-        """Depth of the crack front ahead of the edge's leading end (less δ_y), m."""
+        """The energy (over G) per metre of advance into the crack front ahead of the edge's
+        leading end, m: averaged over the bins within δ_y ahead, ``A − δ_y/2`` for a gap A
+        between the front and the end (``A²/(2 δ_y)`` below δ_y)."""
         q = loc[-1] if ahead > 0 else loc[0]
         if abs(q[1]) > self.box.size[1] / 2:
             return 0.0
         j = int(np.floor((q[0] - self.u_centres[0]) / self.du + 0.5)) + ahead
         idx = j + ahead * np.arange(self.n_window)
         idx = idx[(idx >= 0) & (idx < self.n_bins)]
-        floor = np.maximum(float(q[2]), self.z_bot[idx]) + self.dy
-        return float(np.maximum(self.z_cut[idx] - floor, 0.0).sum()) / self.n_window
+        gap = np.maximum(self.z_cut[idx] - np.maximum(float(q[2]), self.z_bot[idx]), 0.0)
+        # what a bin of that gap takes on entering under the edge: the fracture down to δ_y
+        # above the edge and the elastic energy of the δ_y layer left, (A − δ_y) + δ_y/2;
+        # below yield only the elastic energy A²/(2 δ_y) (per unit G and length along u)
+        e = np.where(gap > self.dy, gap - 0.5 * self.dy, 0.5 * gap * gap / self.dy)
+        return float(e.sum()) / self.n_window
 
     def step(self, R: Array, p: Array, dt: float) -> ContactStep:
         """Move the knife to flange pose (R, p) (rotation in W, m) and return the contact."""

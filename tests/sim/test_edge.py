@@ -134,3 +134,25 @@ def test_friction_presets_follow_the_paper() -> None:
         assert p.mu == mu
     p = sim_params(config_from_dict({"simulate": {"material": "onion", "mu": 0.3}}, "m.toml"))
     assert p.mu == 0.3  # an explicit mu wins
+
+
+@pytest.mark.parametrize("depth", [0.006, 0.012, 0.03])
+def test_an_edge_slicing_in_from_the_side_balances_its_energy(depth: float) -> None:
+    # a 40 mm edge moves along itself at a constant height through the block's side: its
+    # leading end meets the crack front, and the work against the front pays the fracture
+    # and the elastic layer the entering bins are left with, (A - dy) + dy/2 per unit G
+    edge = np.array([[-0.04, 0.0, 0.0], [0.0, 0.0, 0.0]])
+    cm = ContactModel(edge, _block(), G, MU, 1e5, 0.0, 0.3, 1e-4, DY, 200.0)
+    p = np.array([-0.06, 0.0, 0.04 - depth])
+    cm.step(EYE, p, 0.02)
+    work, f_prev = 0.0, np.zeros(3)
+    dp = np.array([2e-4, 0.0, 0.0])
+    for _ in range(500):  # 100 mm along u: in through one side, out through the other
+        p = p + dp
+        f = cm.step(EYE, p, 0.02).force_world
+        work -= 0.5 * (f + f_prev) @ dp
+        f_prev = f
+    e = cm.energy
+    assert e.fracture > G * 0.06 * (depth - DY)  # it cut
+    parts = e.fracture + e.friction + e.board_friction + e.board_damping + e.stored
+    assert parts == pytest.approx(work, rel=0.02)
