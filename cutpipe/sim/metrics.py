@@ -20,6 +20,12 @@
   rate (25 Hz) gives up to 49 per second. With it, the largest stability
   index of the admittance against the contact (:func:`contact_rho`; < 1: no
   step-to-step ringing, < 2: stable; 0 for the position baseline).
+  Sign changes also come from a force that is merely rough (the kerf's bins
+  engage one by one); :func:`ringing_fraction` tells the two apart by the
+  spectrum: the share of the contact force's power (linear trend removed,
+  Welch) above half the Nyquist rate (12.5 Hz at 50 Hz). A loop ringing at
+  25 Hz puts most of it there (about 1), white roughness half, a cutting
+  force that follows the motion almost none.
 - Energy balance: the knife's work on the environment ``W = −Σ ½ (w_k +
   w_{k+1}) · log6(X_k⁻¹ X_{k+1})`` (the sensor's wrench and the flange's body
   twist over each step, trapezoidal) against the fracture energy ``G A`` of
@@ -43,7 +49,15 @@ from cutpipe.sim.contact import ContactModel
 from cutpipe.sim.names import AXES
 from cutpipe.sim.trace import RunTrace
 
-__all__ = ["AXES", "CHATTER_EPS_N", "SETTLE_S", "chatter_rate", "knife_work", "run_figures"]
+__all__ = [
+    "AXES",
+    "CHATTER_EPS_N",
+    "SETTLE_S",
+    "chatter_rate",
+    "knife_work",
+    "ringing_fraction",
+    "run_figures",
+]
 
 #: Time after the slice phase starts before its force is judged, s.
 SETTLE_S = 0.5
@@ -67,6 +81,27 @@ def chatter_rate(f: NDArray[np.float64], on: NDArray[np.bool_], dt: float) -> fl
             last = sign
     seconds = float(on.sum()) * dt
     return changes / seconds if seconds > 0.0 else 0.0
+
+
+def ringing_fraction(f: NDArray[np.float64], on: NDArray[np.bool_], dt: float) -> float:
+    """Share of the power of ``f`` above a quarter of the sample rate, over the contact, in [0, 1].
+
+    ``f`` (n,) is sampled every ``dt`` s; the span from the first to the last step where
+    ``on`` is taken, its linear trend removed, and its Welch spectrum (segments of up to
+    64 samples) summed above ``1 / (4 dt)`` over the sum above 0 Hz. 0 for fewer than 8
+    samples or a constant force.
+    """
+    from scipy.signal import welch
+
+    idx = np.flatnonzero(on)
+    if len(idx) < 8:
+        return 0.0
+    x = np.asarray(f[idx[0] : idx[-1] + 1], dtype=np.float64)
+    k = np.arange(len(x), dtype=np.float64)
+    x = x - np.polyval(np.polyfit(k, x, 1), k)
+    freq, power = welch(x, fs=1.0 / dt, nperseg=min(64, len(x)))
+    total = float(power[freq > 0.0].sum())
+    return float(power[freq > 0.25 / dt].sum()) / total if total > 1e-24 else 0.0
 
 
 def knife_work(trace: RunTrace) -> float:

@@ -8,6 +8,7 @@ import pytest
 from cutpipe.sim.contact import ContactModel, TissueBox
 from cutpipe.sim.controller import Admittance, run_controller
 from cutpipe.sim.errors import SimulationError
+from cutpipe.sim.metrics import ringing_fraction
 from cutpipe.sim.robot import Robot
 from cutpipe.sim.setup import Reference
 from cutpipe.sim.stability import board_bound
@@ -103,6 +104,18 @@ def test_the_implicit_admittance_holds_a_stiff_board(robot: Robot, k: float) -> 
     assert np.ptp(hold) < 0.01  # settled, no ringing
 
 
+def test_the_ringing_fraction_of_closed_forms() -> None:
+    t = np.arange(200) * DT
+    on = np.ones(200, bool)
+    trend = 10.0 + 3.0 * t + 0.3 * np.sin(2 * np.pi * 0.5 * t)  # power 0.045 N^2 about the line
+    assert ringing_fraction(trend, on, DT) < 0.01  # follows the motion
+    nyq = trend + 0.5 * (-1.0) ** np.arange(200)  # rings at 25 Hz: 0.25 N^2
+    assert ringing_fraction(nyq, on, DT) > 0.8
+    rough = trend + np.random.default_rng(0).normal(0.0, 1.0, 200)  # white roughness, 1 N^2
+    assert 0.35 < ringing_fraction(rough, on, DT) < 0.6
+    assert ringing_fraction(np.full(200, 5.0), on, DT) == 0.0
+
+
 def test_the_explicit_bound_predicts_where_the_old_update_diverges(robot: Robot) -> None:
     """Eq. (1) of cutpipe.sim.stability at the pressing pose; the run unguarded on both sides."""
     ref_pose = robot.fk(_start(robot, _reference(np.array([[0.55, -0.05, 0.27]] * 2))))
@@ -115,6 +128,9 @@ def test_the_explicit_bound_predicts_where_the_old_update_diverges(robot: Robot)
     _, _, above = _press(robot, ADM, k=1.1 * k_max, update="explicit", guard=False, c=0.0)
     hold = above[-20:]
     assert hold.min() == 0.0 and hold.max() > 1.5 * below[-1]  # rings at 25 Hz off the board
+    # and the spectrum says so: most of the contact force's power above 12.5 Hz
+    assert ringing_fraction(above, np.ones(len(above), bool), DT) > 0.5
+    assert ringing_fraction(below, np.ones(len(below), bool), DT) < 0.05
     with pytest.raises(SimulationError, match=r"press: diverged at step \d+ .*stability index"):
         _press(robot, ADM, k=1e5, update="explicit")  # the guard names the index
 

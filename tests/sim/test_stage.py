@@ -13,6 +13,7 @@ from cutpipe.core.artifacts import Artifact, Store, open_artifact
 from cutpipe.core.config import Config, config_from_dict
 from cutpipe.core.errors import ConfigError, SchemaVersionError
 from cutpipe.sim.errors import SimulationError
+from cutpipe.sim.metrics import ringing_fraction
 from cutpipe.sim.params import parse_offsets, sim_params
 from cutpipe.sim.run import run_simulate
 from cutpipe.sim.summary import summarize
@@ -65,13 +66,27 @@ def test_ivac_bounds_the_peak_force_where_the_position_baseline_grows(sim: Artif
 
 
 def test_ivac_does_not_chatter_on_the_default_tissue_and_plate(sim: Artifact) -> None:
-    """Sign changes of delta-fz per second of contact: up to 49 for a loop ringing at 25 Hz."""
+    """Sign changes of delta-fz per second of contact: up to 49 for a loop ringing at 25 Hz.
+
+    On the 1e5 N/m board they reach 3.2 per second at -10 mm (the kerf's bins engaging one
+    by one make the cutting force rough, not ringing: the spectrum below). The spectrum
+    decides: a loop ringing at 25 Hz puts over half the contact force's power above 12.5 Hz
+    (test_controller: the explicit update above its bound), white roughness half.
+    """
     ivac = [r for r in summarize(sim)["runs"] if r["controller"] == "ivac"]
     assert any(r["plate_chatter_per_s"] > 0.0 for r in ivac)  # the plate is met
     for r in ivac:
-        assert r["chatter_per_s"] < 8.0, r  # a loop ringing at 25 Hz: up to 49
-        assert r["plate_chatter_per_s"] < 8.0, r
+        assert r["chatter_per_s"] < 4.0, r  # a loop ringing at 25 Hz: up to 49
+        assert r["plate_chatter_per_s"] < 3.0, r
         assert r["stability_index_max"] < 1.5, r
+    traces = sim.table("traces").to_pydict()
+    ctrl = np.array(traces["controller"])
+    off = np.array(traces["offset_m"])
+    fz = np.array(traces["contact_fz"])
+    for o in np.unique(off):
+        sel = (ctrl == "ivac") & (off == o)
+        f = fz[sel]
+        assert ringing_fraction(f, np.abs(f) > 0.0, 0.02) < 0.05, o
 
 
 def test_rerun_reuses_the_simulation(sim: Artifact, sim_skill: Artifact) -> None:
