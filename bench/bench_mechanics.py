@@ -9,7 +9,8 @@
    also IVAC with the z stiffness scaled by Gamma_z = 0.2 (K_z = 100 N/m), IVAC with the
    translational stiffness from the demos' spreads (cutpipe.sim.demo_stiffness, eq. S), and the
    same rows on a second, generated demo set (synthetic demos of seed 11 cutting 30 mm deep,
-   their mean as the reference), each with the prediction F(+30) = max|F_ff| + K_z 0.03 m.
+   their mean as the reference; its feed-forward is the paper's ~30 N), there also with the
+   K_z = 90 N/m the paper's x1.18 implies; each with the prediction F(+30) = max|F_ff| + K_z 0.03.
 3. The board's stiffness against the explicit update's bound (cutpipe.sim.stability, eq. 1):
    a 1 s press held on the board, explicit (unguarded) and implicit, the 25 Hz swing of the
    board force over the last 0.4 s (ringing) against the prediction.
@@ -193,7 +194,14 @@ def table2(art, ref, box0, robot, q0, adm, p) -> None:  # type: ignore[no-untype
         f"   generated set (seed 11, 6 demos, 30 mm deep): max|F_ff,z| "
         f"{np.abs(ref2.wrench_ff[:, 2]).max():.1f} N, K from demos {np.round(k2).tolist()} N/m"
     )
-    rows2 = (("ivac (skill K)", adm), ("position", None), ("ivac K from demos", _with_k(a, k2)))
+    k90 = np.array(a["admittance_K"][:3], dtype=np.float64)
+    k90[2] = 90.0  # what the paper's x1.18 on 29 N implies (the paper gives no K)
+    rows2 = (
+        ("ivac (skill K)", adm),
+        ("position", None),
+        ("ivac K from demos", _with_k(a, k2)),
+        ("ivac K_z=90 (paper)", _with_k(a, k90)),
+    )
     _rows(ref2, box2, robot2, q02, p, rows2)
     print("   (paper, IVAC F_y: 29.1 N at -30 mm, 34.4 N at +30 mm: x1.18)")
 
