@@ -17,7 +17,9 @@ starts from:
    ``θ_m ← θ_m + θ̇_m Δt``: explicit, the force F_fb at the step's start
    (``update="explicit"``), or implicit (the default): backward Euler, the
    force at the step's end, the board's unilateral spring solved exactly
-   (:mod:`cutpipe.sim.stability`, which derives both schemes' bounds).
+   (:mod:`cutpipe.sim.stability`, which derives both schemes' bounds) at the
+   edge's lowest sample, and solved again at the sample that ends lowest when
+   the step tilts another one below it (an edge lying flat on the board).
    Position control: ``θ_m = θ_r``.
 5. The arm is rigid and follows θ_m exactly: the knife moves to FK(θ_m) and the
    contact model gives the next F_fb.

@@ -36,7 +36,8 @@ new surface ``G ΔA``: the energy balance holds step by step (up to the
 trapezoidal rule of the knife's work). Sliding an edge pressed into the kerf
 floor cuts deeper; moving back unloads elastically. The normal advance is
 measured along the vertical (exact for a horizontal element; a sloped one
-takes its layer and ξ along the vertical, a few % off in energy).
+takes its layer and ξ along the vertical, of order α²/2 off in energy for a
+slope α: 0.7 % at 7°).
 """
 
 from __future__ import annotations
