@@ -127,6 +127,9 @@ class ContactModel:
         self.edge_flange = np.asarray(edge_flange, dtype=np.float64)
         self.blade = blade if blade is not None else Blade.fit(self.edge_flange)
         self._tan = self.blade.tangents()
+        self._steps: Array = np.diff(self.blade.points, axis=0)
+        self._centre = (float(box.centre_xy[0]), float(box.centre_xy[1]))
+        self._u = (float(box.u_axis[0]), float(box.u_axis[1]))
         self.box = box
         self.G, self.mu, self.dy = toughness, mu, yield_m
         self.kb = toughness / yield_m  # N/m per metre of edge
@@ -176,26 +179,47 @@ class ContactModel:
         floor = np.maximum(float(q[2]), self.z_bot[idx]) + self.dy
         return float(np.maximum(self.z_cut[idx] - floor, 0.0).sum()) / self.n_window
 
+    def _clear(self, pts: Array, R: Array, j0: int, j1: int) -> bool:
+        """Whether no element of the edge (samples ``pts`` (N, 3), W) can be in the kerf's
+        material over bins j0..j1: a shortcut of :meth:`step`.
+
+        The elements' heights interpolate between neighbouring samples when the samples'
+        u is monotonic (each step along the blade moves > 1 nm along u), so none is below
+        the lowest sample; above every ``z_cut`` there (by 1e-12 m against rounding), none
+        is in the tissue.
+        """
+        if float(pts[:, 2].min()) < float(self.z_cut[j0 : j1 + 1].max()) + 1e-12:
+            return False
+        du = self._steps @ (R[0] * self._u[0] + R[1] * self._u[1])  # the samples' steps along u
+        return bool((du > 1e-9).all() or (du < -1e-9).all())
+
     def step(self, R: Array, p: Array, dt: float) -> ContactStep:
         """Move the knife to flange pose (R, p) (rotation in W, m) and return the contact."""
         pts = self.edge_world(R, p)
         prev = pts if self.prev is None else self.prev
         self.prev = pts
-        loc = self.box.local(pts)
-        disp_all = pts - prev
-        tan_all = self._tan @ R.T
-        up = R @ self.blade.up
-        pts_u = pts
-        if loc[-1, 0] < loc[0, 0]:  # keep u increasing along the samples
-            loc, disp_all, tan_all, pts_u = loc[::-1], disp_all[::-1], tan_all[::-1], pts[::-1]
-        j0 = max(0, int(np.ceil((loc[0, 0] - self.u_centres[0]) / self.du)))
-        j1 = min(self.n_bins - 1, int(np.floor((loc[-1, 0] - self.u_centres[0]) / self.du)))
+        (cx, cy), (ux, uy) = self._centre, self._u
+        u_a = (float(pts[0, 0]) - cx) * ux + (float(pts[0, 1]) - cy) * uy  # box.local's u
+        u_b = (float(pts[-1, 0]) - cx) * ux + (float(pts[-1, 1]) - cy) * uy
+        flip = u_b < u_a  # keep u increasing along the samples
+        u_lo, u_hi = (u_b, u_a) if flip else (u_a, u_b)
+        j0 = max(0, int(np.ceil((u_lo - self.u_centres[0]) / self.du)))
+        j1 = min(self.n_bins - 1, int(np.floor((u_hi - self.u_centres[0]) / self.du)))
         f_frac, f_fric, springs = [], [], []
         pts_f: list[Array] = []
         length = area = fn = xi_mean = 0.0
         e_stored = 0.0
         jj = np.zeros(0, dtype=np.int64)
-        if j1 >= j0:
+        if j1 >= j0 and not self._clear(pts, R, j0, j1):
+            loc = self.box.local(pts)
+            if flip:
+                loc = loc[::-1]
+            disp_all = pts - prev
+            tan_all = self._tan @ R.T
+            up = R @ self.blade.up
+            pts_u = pts
+            if flip:
+                disp_all, tan_all, pts_u = disp_all[::-1], tan_all[::-1], pts[::-1]
             lu = loc[:, 0]
             uc = self.u_centres[j0 : j1 + 1]
             i1 = np.clip(np.searchsorted(lu, uc), 1, len(lu) - 1)
@@ -281,6 +305,12 @@ class ContactModel:
         self.energy.board_friction = self.plate.e_friction
         self.energy.board_damping = self.plate.e_damping
         self.energy.stored = e_stored + self.plate.stored()
+        if not f_frac and not f_fric and plate_fn <= 0.0:  # nothing touches the knife
+            z = np.zeros((4, 3))
+            return ContactStep(
+                np.zeros(6), z[0], plate_fn, fn, length, area, np.zeros((0, 8)), -1, z[1], z[2],
+                z[3], xi_mean,
+            )  # fmt: skip
         ff = np.concatenate(f_frac) if f_frac else np.zeros((0, 3))
         fr = np.concatenate(f_fric) if f_fric else np.zeros((0, 3))
         forces = np.concatenate([ff, fr, f_board[None]])
