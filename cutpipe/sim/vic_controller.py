@@ -19,6 +19,10 @@ Per step, at the flange position ``x``, velocity ``ẋ`` and the measured force
 4. force: the energy tank's eq. (21) (:class:`cutpipe.sim.energy_tank.EnergyTank`),
    ``λ1 = λ1C + λ1V``.
 
+Steps 1–3 are :meth:`VicController.plan` (the torque loop runs it at the
+controller's rate), step 4 :meth:`VicController.apply` (at every torque step,
+with the step's own ``ẋ``); :meth:`VicController.force` is both at once.
+
 Where the knife stalls (speed below 5 mm/s for 0.3 s) the phase ends: in the
 approach once it has touched the tissue (the tissue holds it before DS2's
 attractor: the cut starts there), in the cut within 10 mm of DS1's attractor,
@@ -39,7 +43,7 @@ from cutpipe.vic.coupled import CoupledDS, CoupledParams
 from cutpipe.vic.gmr_nd import gmr_condition
 from cutpipe.vic.seds import seds_velocity
 
-__all__ = ["VIC_CONTROLLERS", "VicController"]
+__all__ = ["VIC_CONTROLLERS", "Plan", "VicController"]
 
 Array = NDArray[np.float64]
 
@@ -53,6 +57,21 @@ VIC_CONTROLLERS = ("fixed-impedance", "position-vi", "ffbvi", "ffbvi+dsmod", "ff
 def _ds(vic: dict[str, Array], name: str):  # type: ignore[no-untyped-def]
     pri, mu, cov = vic[f"{name}_priors"], vic[f"{name}_means"], vic[f"{name}_covariances"]
     return lambda x, att: seds_velocity(pri, mu, cov, x - att)
+
+
+@dataclass(frozen=True, eq=False)
+class Plan:
+    """What :meth:`VicController.plan` gives the tank: the motion ``f`` and modulation ``f_n``
+    (3,) m/s, ``D`` and ``D_c`` (3, 3) N·s/m, ``λ1V``, ``e1`` (3,), and ``λ1``, ``λ2``."""
+
+    f: Array
+    f_n: Array
+    D: Array
+    D_c: Array
+    lambda_1v: float
+    e1: Array
+    lambda1: float
+    lambda2: float
 
 
 @dataclass
@@ -131,7 +150,14 @@ class VicController:
             self.stall_s = 0.0
 
     def force(self, x: Array, xdot: Array, f_r: Array, dt: float) -> Array:
-        """The control force ``F_c`` (3,) N in W for this step."""
+        """The control force ``F_c`` (3,) N in W for this step: :meth:`plan`, then :meth:`apply`."""
+        return self.apply(self.plan(x, xdot, f_r, dt), xdot, dt)
+
+    def plan(self, x: Array, xdot: Array, f_r: Array, dt: float) -> Plan:
+        """Steps 1–3 (motion, modulation, damping) at ``x``; advances the DS and stall by ``dt``.
+
+        The torque loop calls this at the controller's rate and :meth:`apply` at its own.
+        """
         ds, variant = self.ds, self.variant
         self._stall(x, xdot, dt)
         f = ds.step(x, dt)
@@ -173,9 +199,14 @@ class VicController:
         D = Q @ np.diag(lam) @ Q.T
         D_c = Q @ np.diag([min(self.lam1c, lam[0]), lam[1], lam[2]]) @ Q.T
         lam_v = float(lam[0] - min(self.lam1c, lam[0]))
-        st = self.tank.step(xdot, D, D_c, f, f_n, lam_v, e1, dt)
+        return Plan(f, f_n, D, D_c, lam_v, e1, float(lam[0]), float(lam[1]))
+
+    def apply(self, plan: Plan, xdot: Array, dt: float) -> Array:
+        """Step 4: the tank's ``F_c`` (3,) N in W at velocity ``xdot`` for ``plan``; advances it."""
+        p = plan
+        st = self.tank.step(xdot, p.D, p.D_c, p.f, p.f_n, p.lambda_1v, p.e1, dt)
         self.last = {
-            "lambda1": float(lam[0]), "lambda2": float(lam[1]), "tank_j": st.s,
-            "power_w": st.power_in, "fn_mps": float(np.linalg.norm(f_n)),
+            "lambda1": p.lambda1, "lambda2": p.lambda2, "tank_j": st.s,
+            "power_w": st.power_in, "fn_mps": float(np.linalg.norm(p.f_n)),
         }  # fmt: skip
         return st.force
