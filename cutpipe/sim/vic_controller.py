@@ -39,9 +39,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from cutpipe.sim.energy_tank import EnergyTank
+from cutpipe.sim.vic_models import GmrField, SedsField
 from cutpipe.vic.coupled import CoupledDS, CoupledParams
-from cutpipe.vic.gmr_nd import gmr_condition
-from cutpipe.vic.seds import seds_velocity
 
 __all__ = ["VIC_CONTROLLERS", "Plan", "VicController"]
 
@@ -55,8 +54,15 @@ VIC_CONTROLLERS = ("fixed-impedance", "position-vi", "ffbvi", "ffbvi+dsmod", "ff
 
 
 def _ds(vic: dict[str, Array], name: str):  # type: ignore[no-untyped-def]
-    pri, mu, cov = vic[f"{name}_priors"], vic[f"{name}_means"], vic[f"{name}_covariances"]
-    return lambda x, att: seds_velocity(pri, mu, cov, x - att)
+    f = SedsField(vic[f"{name}_priors"], vic[f"{name}_means"], vic[f"{name}_covariances"])
+    return lambda x, att: f(x - att)
+
+
+def _cross(a: Array, b: Array) -> Array:
+    """``np.cross`` of two 3-vectors (the same products and differences), without its overhead."""
+    a0, a1, a2 = float(a[0]), float(a[1]), float(a[2])
+    b0, b1, b2 = float(b[0]), float(b[1]), float(b[2])
+    return np.array([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0])
 
 
 @dataclass(frozen=True, eq=False)
@@ -106,6 +112,8 @@ class VicController:
         self.a = float(v["gain_a"])
         self.lo, self.hi = float(v["damping_min_n_s_m"]), float(v["damping_max_n_s_m"])
         self.lam1c = float(v["lambda_1c_n_s_m"])
+        self._normal = np.cross(v["cut_dir"], np.array([0.0, 0.0, 1.0]))
+        self._gmrs: dict[str, GmrField] = {}
 
     def _damping(self, force: Array) -> Array:
         """The GPR mean at one force (its training solve done once, at the first call)."""
@@ -126,10 +134,12 @@ class VicController:
         return out
 
     def _gmr(self, name: str, u: Array) -> Array:
-        v = self.vic
-        out: Array = gmr_condition(
-            v[f"{name}_priors"], v[f"{name}_means"], v[f"{name}_covariances"], u[None]
-        )[0]
+        g = self._gmrs.get(name)
+        if g is None:
+            v = self.vic
+            g = GmrField(v[f"{name}_priors"], v[f"{name}_means"], v[f"{name}_covariances"], len(u))
+            self._gmrs[name] = g
+        out: Array = g(u[None])[0]
         return out
 
     def _stall(self, x: Array, xdot: Array, dt: float) -> None:
@@ -178,10 +188,9 @@ class VicController:
         self.contacted = self.contacted or touching
         nf = float(np.linalg.norm(f))
         e1 = f / nf if nf > 1e-6 else np.asarray(self.vic["cut_dir"], dtype=np.float64)
-        normal = np.cross(self.vic["cut_dir"], np.array([0.0, 0.0, 1.0]))
-        e2 = np.cross(normal, e1)
-        e2 = e2 / (float(np.linalg.norm(e2)) or 1.0)
-        e3 = np.cross(e1, e2)
+        e2 = _cross(self._normal, e1)
+        e2 = e2 / (float(np.sqrt(e2 @ e2)) or 1.0)
+        e3 = _cross(e1, e2)
         f_n = np.zeros(3)
         F_d = self._gmr("force_gmr", x - ds.e_target)
         d_pos = self._damping(F_d)
