@@ -204,9 +204,9 @@ class VicController:
             l1 = self.a * float(np.linalg.norm(d_1 * e1))
             l2 = self.a * float(np.linalg.norm(d_pos * e2))
             lam = np.clip(np.array([l1, l2, l2]), self.lo, self.hi)
-        Q = np.column_stack([e1, e2, e3])
-        D = Q @ np.diag(lam) @ Q.T
-        D_c = Q @ np.diag([min(self.lam1c, lam[0]), lam[1], lam[2]]) @ Q.T
+        Q = np.array([e1, e2, e3]).T
+        D = (Q * lam) @ Q.T  # Q diag(λ) Qᵀ
+        D_c = (Q * np.array([min(self.lam1c, lam[0]), lam[1], lam[2]])) @ Q.T
         lam_v = float(lam[0] - min(self.lam1c, lam[0]))
         return Plan(f, f_n, D, D_c, lam_v, e1, float(lam[0]), float(lam[1]))
 
