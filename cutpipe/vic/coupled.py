@@ -41,6 +41,13 @@ Array = NDArray[np.float64]
 VelocityField = Callable[[Array, Array], Array]
 
 
+def _cross(a: Array, b: Array) -> Array:
+    """``np.cross`` of two 3-vectors (the same products and differences), without its overhead."""
+    a0, a1, a2 = float(a[0]), float(a[1]), float(a[2])
+    b0, b1, b2 = float(b[0]), float(b[1]), float(b[2])
+    return np.array([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0])
+
+
 @dataclass(frozen=True)
 class CoupledParams:
     """Switch parameters of the coupled DS.
@@ -105,11 +112,11 @@ class CoupledDS:
         f = self.ds1(x[None], self.cut_end + self.e_target)[0]
         nf = float(np.linalg.norm(f))
         e1 = f / nf if nf > 1e-9 else self.cut_dir
-        normal = np.cross(self.cut_dir, np.array([0.0, 0.0, 1.0]))
-        e2 = np.cross(normal, e1)
+        normal = _cross(self.cut_dir, np.array([0.0, 0.0, 1.0]))
+        e2 = _cross(normal, e1)
         n2 = float(np.linalg.norm(e2))
         e2 = e2 / n2 if n2 > 1e-9 else np.array([0.0, 0.0, 1.0])
-        return e1, e2, np.cross(e1, e2)
+        return e1, e2, _cross(e1, e2)
 
     def step(self, x: Array, dt: float) -> Array:
         """Desired velocity (3,) m/s at ``x (3,)`` m; advances the switch state by ``dt`` s."""
