@@ -1,24 +1,53 @@
-"""A torque-level Cartesian impedance loop on the simulated arm (pinocchio forward dynamics).
+"""A torque-level Cartesian impedance loop on the simulated arm (pinocchio dynamics).
 
-At ``rate_hz`` (1 kHz): forward kinematics and the W-aligned Jacobian ``J``;
-the contact model (:class:`cutpipe.sim.contact.ContactModel`, used through its
-public ``step``) gives the wrench the tissue and the plate exert on the knife;
-the controller gives the translational force ``F_c``
-(:class:`cutpipe.sim.vic_controller.VicController`); the orientation is held
-by a rotational spring-damper ``K_r log(R_t Rᵀ) − D_r ω`` whose target ``R_t``
-turns from the start orientation to the cut's ``R_d`` with the time constant
-``rot_tau_s``; then
+Two rates. At ``control_hz`` the controller's slow part,
+:meth:`cutpipe.sim.vic_controller.VicController.plan` (the coupled DS, the
+GMRs, the GPR, the damping ``D``), sampled at the step's pose and force and
+held; at ``rate_hz``, every step: forward kinematics and the W-aligned
+Jacobian ``J`` (one ``computeAllTerms``: also ``M`` and the non-linear effects
+``h = C q̇ + g``); the contact model (:class:`cutpipe.sim.contact.ContactModel`,
+through its public ``step``) gives the wrench ``w`` (W, at the flange) of the
+tissue and the board on the knife; the tank
+(:meth:`~cutpipe.sim.vic_controller.VicController.apply`) gives the
+translational force ``F_c`` at the step's own velocity (so ``−Dẋ`` and the
+tank's power are never held); the orientation is held by a rotational
+spring ``K_r log(R_t Rᵀ)`` whose target ``R_t`` turns from the start
+orientation to the cut's ``R_d`` with the time constant ``rot_tau_s``; then
 
-    τ = Jᵀ [F_c + F_push; K_r log(R_t Rᵀ)] + g(q),   q̈ = ABA(q, q̇, τ + J_Eᵀ w_E)
+    τ = Jᵀ [F_c + F_push; K_r log(R_t Rᵀ)] + g(q),   M q̈ = τ + Jᵀ w − h
 
-(``g`` pinocchio's generalised gravity, so the arm is gravity-compensated;
-``w_E`` the contact wrench at the flange in E, ``J_E`` the E-frame Jacobian),
-integrated semi-implicitly (q̇ then q), the loop's own damping (``D_r`` on ω
-and ``d_q`` on q̇, ``B = D_r J_ωᵀJ_ω + d_q I``) implicitly,
-``(M + Δt B) Δq̇ = Δt (M q̈ − B q̇)``: the wrist's inertia (2.6e-4 kg·m² on
-the UR5e's last joint) would make an explicit damping unstable at 1 kHz.
-``F_push`` is a human's push (the
-disturbance of the paper's Fig. 12).
+(the arm gravity-compensated), integrated semi-implicitly (q̇ then q) with
+the loop's own damping (``D_r`` on ω, ``d_q`` on q̇: ``B = D_r J_ωᵀJ_ω + d_q I``)
+implicit and a share θ of the contact's engaged springs (stiffness ``k_i``,
+damping ``c_i``, on the joint-space rows ``a_i = [n_i; r_i × n_i]ᵀ J``)
+linearly implicit::
+
+    (M + Δt B + θ Σ (Δt c_i + Δt² k_i) a_iᵀa_i) Δq̇ = Δt (τ + Jᵀw − h − B q̇ − θ Δt Σ k_i a_iᵀa_i q̇)
+
+(one LAPACK ``dposv``). ``F_push`` is a human's push (the disturbance of
+the paper's Fig. 12).
+
+Rates. The paper gives no control rate (its KUKA LWR runs through FRI; its
+demos are recorded at 100 Hz): the controller runs at 125 Hz, every second
+torque step. The torque rate is bounded by stability and chosen by
+accuracy. Stability, from the linearised step (:mod:`cutpipe.sim.torque_stability`,
+its spectral radius at the poses of a ``ffbvi+dsmod+va`` trial on the sample
+skill, G = 200 N/m, the Cartesian damping at its 160 N·s/m limit):
+
+* free motion: Δt < 30 ms (the explicit ``D`` on the flange's mass, with ``B``
+  implicit; with ``D_r`` explicit the wrist's 2.6e-4 kg·m² would need < 8.5 ms);
+* in contact, the springs explicit (θ = 0, the reference loop): Δt < 5.1 ms (the
+  board's 1e5 N/m at the edge's lowest point, light through the wrist);
+  θ = 0.3: stable at 8 ms, not at 10 ms; θ ≥ 0.5: < 30 ms.
+
+Accuracy: the stiffest event is the knife landing on the board, a ~35 Hz mode
+(the flange's ~2 kg on 1e5 N/m, rising in ~7 ms). Its peak force, 27.0 N with
+the reference at 2 kHz, is 27.9 N at 500 Hz, 31.2 N at 250 Hz explicit, 25.4 N
+at 250 Hz with θ = 0.3 and 24.0 N at 200 Hz. So the default is 250 Hz (4 ms,
+a stability margin of 2 with θ = 0.3) and θ = 0.3 (each θ damps the landing:
+θ = 1 gives 21 N); the mean cut force changes by < 1 %. The tolerances against
+the reference are tested (``tests/vic/test_torque_loop.py``) and stated in
+docs/torque-loop.md.
 """
 
 from __future__ import annotations
@@ -30,25 +59,42 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
+from scipy.linalg import lapack
 
 from cutpipe.sim.contact import ContactModel
 from cutpipe.sim.robot import Robot
-from cutpipe.sim.vic_controller import STUCK_S, VicController
+from cutpipe.sim.torque_stability import spring_rows
+from cutpipe.sim.vic_controller import STUCK_S, Plan, VicController
 
-__all__ = ["LoopParams", "Push", "TorqueRun", "run_torque_loop"]
+__all__ = ["MODES", "LoopParams", "Push", "TorqueRun", "run_torque_loop"]
 
 Array = NDArray[np.float64]
 
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
-_LOCAL = pin.ReferenceFrame.LOCAL
 MODES = ("approach", "cut", "return", "leave")
 
 
 @dataclass(frozen=True)
 class LoopParams:
-    """Gains of the loop: rotational stiffness (N·m/rad) and damping, joint damping, rate."""
+    """Gains of the loop and its rates.
 
-    rate_hz: float = 1000.0
+    Attributes
+    ----------
+    rate_hz : float, Hz
+        The torque loop (the arm, the contact, the tank).
+    control_hz : float, Hz
+        The controller's slow part; held over ``round(rate_hz / control_hz)`` steps.
+    k_rot, d_rot : float
+        Rotational stiffness (N·m/rad) and damping (N·m·s/rad).
+    d_joint : float, N·m·s/rad
+        Joint damping.
+    contact_theta : float
+        θ, the share of the contact's springs taken implicitly (0: explicit, as the
+        reference loop; 1: linearly implicit Euler).
+    """
+
+    rate_hz: float = 250.0
+    control_hz: float = 125.0
     k_rot: float = 40.0
     d_rot: float = 3.0
     d_joint: float = 0.5
@@ -56,6 +102,7 @@ class LoopParams:
     force_limit_n: float = 80.0
     trace_every: int = 10
     rot_tau_s: float = 1.0
+    contact_theta: float = 0.3
 
 
 @dataclass(frozen=True)
@@ -82,6 +129,20 @@ class TorqueRun:
     figures: dict[str, Any] = field(default_factory=dict)
 
 
+class _Rotation:
+    """The target ``R_t``: ``R_t ← exp(a log(R_d R_tᵀ)) R_t`` per step, as the angle along the
+    fixed axis of ``R_d R_0ᵀ`` (the same rotation; one ``exp3`` per step)."""
+
+    def __init__(self, R0: Array, R_d: Array, a: float) -> None:
+        self.R0, self.w = R0, pin.log3(R_d @ R0.T)
+        self.theta, self.a = 0.0, a
+
+    def step(self) -> Array:
+        self.theta += self.a * (1.0 - self.theta)
+        out: Array = pin.exp3(self.theta * self.w) @ self.R0
+        return out
+
+
 def run_torque_loop(
     robot: Robot,
     q0: Array,
@@ -93,51 +154,65 @@ def run_torque_loop(
 ) -> TorqueRun:
     """Run one trial until the coupled DS is done, the time is up or the force limit is hit."""
     model, data, fid = robot.model, robot.data, robot.fid
-    base = robot.T_world_base
+    p_base = robot.T_world_base.translation  # the base's axes are W's (Robot)
     dt = 1.0 / params.rate_hz
+    hold = max(1, int(round(params.rate_hz / params.control_hz)))
     q, dq = q0.copy(), np.zeros(robot.nq)
     n_max = int(params.t_max_s * params.rate_hz)
     tr: dict[str, list[Any]] = {k: [] for k in ("t", "x", "f", "s", "l1", "m")}
     injected, inj_max, s_min, s_max = 0.0, 0.0, np.inf, -np.inf
     peak_approach, cut_fz, stop = 0.0, [], ""
     push_from: float | None = None
-    R_t = robot.fk(q0).rotation.copy()  # the target turns to R_d with rot_tau_s
+    rot = _Rotation(robot.fk(q0).rotation.copy(), R_d, min(1.0, dt / params.rot_tau_s))
+    il = np.tril_indices(robot.nq, -1)
+    B_joint = params.d_joint * np.eye(robot.nq)
+    plan: Plan | None = None
+    th = params.contact_theta
     t0 = time.perf_counter()
     k = 0
     for k in range(n_max):
         t = k * dt
-        pin.forwardKinematics(model, data, q, dq)
-        pin.computeJointJacobians(model, data, q)
+        pin.computeAllTerms(model, data, q, dq)
         pin.updateFramePlacement(model, data, fid)
-        X = base * data.oMf[fid]
+        oMf = data.oMf[fid]
+        R = oMf.rotation
+        x = oMf.translation + p_base
         J = pin.getFrameJacobian(model, data, fid, _LWA)
-        J_e = pin.getFrameJacobian(model, data, fid, _LOCAL)
-        twist = J @ dq
-        x, v = X.translation, twist[:3]
-        c = contact.step(X.rotation, x, dt)
+        v = J[:3] @ dq
+        c = contact.step(R, x, dt)
         f_r = c.force_world
-        F_c = ctrl.force(x, v, f_r, dt)
+        if k % hold == 0 or plan is None:
+            plan = ctrl.plan(x, v, f_r, hold * dt)
+        F_c = ctrl.apply(plan, v, dt)
         injected += dt * float(v @ F_c)
         inj_max = max(inj_max, injected)
         s = ctrl.tank.s
         s_min, s_max = min(s_min, s), max(s_max, s)
-        F = F_c.copy()
+        F = F_c
         if push is not None:
             if push_from is None and t >= push.t_s and ctrl.ds.mode == push.mode:
                 push_from = t
             if push_from is not None and t - push_from < push.duration_s:
                 F = F + push.force_world
-        R_t = pin.exp3(min(1.0, dt / params.rot_tau_s) * pin.log3(R_d @ R_t.T)) @ R_t
-        tau_rot = params.k_rot * pin.log3(R_t @ X.rotation.T)
-        tau = J.T @ np.concatenate([F, tau_rot])
-        tau += pin.computeGeneralizedGravity(model, data, q)
-        ddq = pin.aba(model, data, q, dq, tau + J_e.T @ c.wrench_flange)
-        # the loop's own damping (rotational, joints) implicitly: (M + dt B) Δq̇ = dt (M q̈ − B q̇)
+        tau_rot = params.k_rot * pin.log3(rot.step() @ R.T)
+        w_world = (c.wrench_flange.reshape(2, 3) @ R.T).ravel()  # [f; m] at the flange, W
+        w_world[:3] += F
+        w_world[3:] += tau_rot
+        M = data.M
+        M[il] = M.T[il]
         J_w = J[3:]
-        B = params.d_rot * J_w.T @ J_w + params.d_joint * np.eye(robot.nq)
-        M = pin.crba(model, data, q)
-        M = np.triu(M) + np.triu(M, 1).T
-        dq = dq + np.linalg.solve(M + dt * B, dt * (M @ ddq - B @ dq))
+        B = params.d_rot * (J_w.T @ J_w) + B_joint
+        rhs = J.T @ w_world - data.nle + data.g - B @ dq  # τ + Jᵀw − h − B q̇ (τ's g and g)
+        A = M + dt * B
+        if th > 0.0 and len(c.springs):
+            sp = c.springs
+            a = spring_rows(sp, x, J)
+            A += a.T @ ((th * (dt * sp[:, 1] + dt * dt * sp[:, 0]))[:, None] * a)
+            rhs -= a.T @ (th * dt * sp[:, 0] * (a @ dq))
+        _, ddq, info = lapack.dposv(A, rhs)
+        if info != 0:  # not positive definite: cannot happen with M ≻ 0 and k, c ≥ 0
+            ddq = np.linalg.solve(A, rhs)
+        dq = dq + dt * ddq
         q = pin.integrate(model, q, dt * dq)
         mode = ctrl.ds.mode
         if mode == "approach":
@@ -151,8 +226,9 @@ def run_torque_loop(
             tr["s"].append(s)
             tr["l1"].append(ctrl.last.get("lambda1", 0.0))
             tr["m"].append(MODES.index(mode))
-        if float(np.linalg.norm(f_r)) > params.force_limit_n:
-            stop = f"protective stop: |F| = {np.linalg.norm(f_r):.1f} N at t = {t:.2f} s"
+        fn = float(np.sqrt(f_r @ f_r))
+        if fn > params.force_limit_n:
+            stop = f"protective stop: |F| = {fn:.1f} N at t = {t:.2f} s"
             break
         if ctrl.ds.done:
             break
@@ -163,8 +239,27 @@ def run_torque_loop(
     steps = k + 1
     if not stop and not ctrl.ds.done:
         stop = f"not done after {params.t_max_s:g} s (mode {ctrl.ds.mode})"
+    return TorqueRun(
+        np.array(tr["t"]), np.array(tr["x"]), np.array(tr["f"]), np.array(tr["s"]),
+        np.array(tr["l1"]), np.array(tr["m"], dtype=np.int8),
+        run_figures(ctrl, steps, dt, wall, stop, peak_approach, cut_fz, (s_min, s_max), inj_max),
+    )  # fmt: skip
+
+
+def run_figures(
+    ctrl: VicController,
+    steps: int,
+    dt: float,
+    wall: float,
+    stop: str,
+    peak_approach: float,
+    cut_fz: list[float],
+    tank_range: tuple[float, float],
+    inj_max: float,
+) -> dict[str, Any]:
+    """The run's figures (see :class:`TorqueRun`)."""
     cf = np.array(cut_fz) if cut_fz else np.zeros(1)
-    figures = {
+    return {
         "steps": steps,
         "sim_time_s": steps * dt,
         "wall_s": wall,
@@ -174,8 +269,8 @@ def run_torque_loop(
         "cut_force_mean_n": float(cf.mean()),
         "cut_force_std_n": float(cf.std()),
         "cut_force_peak_n": float(cf.max()),
-        "tank_min_j": float(s_min),
-        "tank_max_j": float(s_max),
+        "tank_min_j": float(tank_range[0]),
+        "tank_max_j": float(tank_range[1]),
         "tank_s0_j": float(ctrl.tank.s0),
         "tank_limit_j": float(ctrl.tank.s_max),
         "energy_injected_max_j": inj_max,
@@ -183,7 +278,3 @@ def run_torque_loop(
         "disturbances": len(ctrl.ds.disturbances),
         "return_error_mm": [1e3 * e for e in ctrl.ds.return_errors],
     }
-    return TorqueRun(
-        np.array(tr["t"]), np.array(tr["x"]), np.array(tr["f"]), np.array(tr["s"]),
-        np.array(tr["l1"]), np.array(tr["m"], dtype=np.int8), figures,
-    )  # fmt: skip

@@ -1,10 +1,11 @@
 """The fast torque loop against closed forms and the reference loop it replaced.
 
 * the controller's cached models are the same bits as the library functions;
-* a point-mass-like settle: the loop's semi-implicit step against the exact
-  solution of a mass-spring-damper;
-* a short VIC trial of the fast loop against the reference loop
-  (:mod:`cutpipe.sim.torque_loop_ref`) within stated tolerances.
+* the linearised step's stability against the Jury condition of one mass;
+* the fast loop at the reference's settings (one rate, 500 Hz, explicit
+  contact) against the reference loop (:mod:`cutpipe.sim.torque_loop_ref`):
+  the same trial to rounding; at its defaults (250 Hz, the controller at
+  125 Hz, θ = 0.3) within the tolerances docs/torque-loop.md states.
 """
 
 from __future__ import annotations
@@ -12,9 +13,19 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from cutpipe.core.artifacts import Store
+from cutpipe.core.config import Config
+from cutpipe.learn.run import run_fit
+from cutpipe.sim.params import SimParams
+from cutpipe.sim.torque_loop import LoopParams, Push, run_torque_loop
+from cutpipe.sim.torque_loop_ref import run_torque_loop_reference
+from cutpipe.sim.torque_stability import spectral_radius, step_matrix
+from cutpipe.sim.vic_controller import VicController
 from cutpipe.sim.vic_models import GmrField, SedsField
+from cutpipe.sim.vic_setup import _contact, vic_sim
 from cutpipe.vic.gmr_nd import gmr_condition
 from cutpipe.vic.seds import seds_velocity
+from tests.learn.synthetic import aligned_arrays, write_aligned
 
 
 def _gmm(rng: np.random.Generator, k: int, dim: int) -> tuple[np.ndarray, ...]:
@@ -33,3 +44,81 @@ def test_the_cached_models_give_the_same_bits_as_the_library(seed: int) -> None:
     assert np.array_equal(SedsField(pri, mu, cov)(xi), seds_velocity(pri, mu, cov, xi))
     u = rng.normal(size=(5, 3)) * 0.05
     assert np.array_equal(GmrField(pri, mu, cov, 3)(u), gmr_condition(pri, mu, cov, u))
+
+
+def _jury_stable(h: float, m: float, k: float, d: float) -> bool:
+    return h * h * k / m + 2.0 * h * d / m < 4.0
+
+
+@pytest.mark.parametrize(("m", "k", "d"), [(2.0, 1e4, 5.0), (0.5, 2e3, 40.0), (1.0, 0.0, 160.0)])
+def test_the_step_matrix_of_one_mass_is_stable_exactly_where_jury_says(m, k, d) -> None:
+    # one joint moving the flange along x: M = m, J_v = e_x, no rotation; all explicit
+    M, J = np.array([[m]]), np.zeros((6, 1))
+    J[0, 0] = 1.0
+    D = np.diag([d, 0.0, 0.0])
+    rows, kk = np.array([[1.0]]), np.array([k])
+    # the critical step: h² k/m + 2 h d/m = 4
+    h_c = (-2 * d + np.sqrt(4 * d * d + 16 * k * m)) / (2 * k) if k > 0 else 2 * m / d
+    for h in (0.9 * h_c, 1.1 * h_c):
+        S = step_matrix(M, J, h, D, 0.0, np.zeros((1, 1)), rows, kk, None, theta=0.0)
+        assert (spectral_radius(S) <= 1.0 + 1e-9) == _jury_stable(h, m, k, d)
+    # the spring implicit (θ = 1): stable beyond the explicit bound
+    S = step_matrix(M, J, 1.1 * h_c, D * 0, 0.0, np.zeros((1, 1)), rows, kk, None, theta=1.0)
+    assert k == 0 or spectral_radius(S) <= 1.0 + 1e-9
+
+
+@pytest.fixture(scope="module")
+def sim(tmp_path_factory):
+    root = tmp_path_factory.mktemp("torque_loop")
+    aligned = write_aligned(root, aligned_arrays(7, 3, 300))
+    skill, _ = run_fit(Store(root), aligned.path, Config())
+    return vic_sim(skill, SimParams())
+
+
+def _run(sim, fn, loop: LoopParams, ctrl: str = "ffbvi+dsmod+va", push: Push | None = None):
+    p = sim.params
+    cm = _contact(p, sim.box0, 0.0, 100.0)
+    c = VicController(sim.vic, ctrl)
+    run = fn(sim.robot, sim.q0, sim.R_d, cm, c, loop, push)
+    return run, cm
+
+
+def test_the_fast_loop_at_the_references_settings_is_the_reference(sim) -> None:
+    loop = LoopParams(rate_hz=500.0, control_hz=500.0, contact_theta=0.0, t_max_s=3.0)
+    push = Push("approach", 0.5, 0.2, np.array([0.0, 0.0, 10.0]))
+    ref, cm_ref = _run(sim, run_torque_loop_reference, loop, push=push)
+    fast, cm_fast = _run(sim, run_torque_loop, loop, push=push)
+    assert fast.figures["steps"] == ref.figures["steps"]
+    np.testing.assert_allclose(fast.x, ref.x, atol=1e-9)
+    np.testing.assert_allclose(fast.force_world, ref.force_world, atol=1e-6)
+    np.testing.assert_allclose(fast.tank_j, ref.tank_j, atol=1e-9)
+    assert np.array_equal(fast.mode, ref.mode)
+    np.testing.assert_allclose(cm_fast.z_cut, cm_ref.z_cut, atol=1e-9)
+
+
+def _path_error(a: np.ndarray, b: np.ndarray) -> float:
+    """Largest distance of a point of path ``a`` (n, 3) to the polyline ``b`` (m, 3)."""
+    p, q = b[:-1], b[1:]
+    d = q - p
+    t = np.clip(
+        np.einsum("nmk,mk->nm", a[:, None] - p[None], d) / np.maximum((d * d).sum(1), 1e-18), 0, 1
+    )
+    near = p[None] + t[..., None] * d[None]
+    return float(np.sqrt(((a[:, None] - near) ** 2).sum(-1)).min(axis=1).max())
+
+
+def test_the_fast_loop_at_its_defaults_keeps_the_references_physics(sim) -> None:
+    ref, cm_ref = _run(sim, run_torque_loop_reference, LoopParams(rate_hz=500.0, t_max_s=20.0))
+    fast, cm_fast = _run(sim, run_torque_loop, LoopParams(t_max_s=20.0))
+    fr, ff = ref.figures, fast.figures
+    assert ff["stop_reason"] == fr["stop_reason"]
+    assert set(fast.mode.tolist()) == set(ref.mode.tolist())
+    assert abs(ff["sim_time_s"] - fr["sim_time_s"]) < 0.05 * fr["sim_time_s"]
+    assert _path_error(fast.x, ref.x) < 1e-3 and _path_error(ref.x, fast.x) < 1e-3
+    assert ff["cut_force_mean_n"] == pytest.approx(fr["cut_force_mean_n"], rel=0.03)
+    assert ff["cut_force_peak_n"] == pytest.approx(fr["cut_force_peak_n"], rel=0.15)
+    assert ff["tank_min_j"] == pytest.approx(fr["tank_min_j"], abs=0.05)
+    assert ff["passive"] and fr["passive"]
+    # the kerf: the same bins cut through
+    tol = sim.params.through_tol_m
+    assert np.mean(cm_fast.through_cut(tol) != cm_ref.through_cut(tol)) < 0.01
