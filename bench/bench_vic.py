@@ -1,9 +1,10 @@
 """Benchmark of the variable-impedance skill (Wu & Billard): fit, Tables I-III, Fig. 12, loop rate.
 
-    .venv/bin/python bench/bench_vic.py [SKILL_DIR] [--trials N] [--rate HZ] [--only PARTS]
+    .venv/bin/python bench/bench_vic.py [SKILL_DIR] [--trials N] [--rate HZ] [--control HZ]
+        [--only PARTS]
 
 SKILL_DIR: a skill with a vic.npz (default: the newest in out/store). PARTS: a
-comma list of fit, table1, table3, fig12 (default all). Prints
+comma list of fit, table1, table3, fig12, rate (default all). Prints
 
 * fit: the SEDS fit time and accuracy per phase (position / velocity RMSE,
   DTW, convergence) against the DMP fit on the same aligned set (time, PE_avg);
@@ -14,8 +15,12 @@ comma list of fit, table1, table3, fig12 (default all). Prints
 * table3: the surface 25 mm above, at and 25 mm below the expected height, with
   (ffbvi+dsmod+va) and without VA (ffbvi+dsmod): peak approach force, success;
 * fig12: a push mid-approach and mid-cut: return error (mm), success;
-* the loop rate of the torque-level simulation as a real-time factor (target
-  >= 20x), against the bare pinocchio dynamics step measured in the same run.
+* rate: the loop rate of the torque-level simulation as a real-time factor
+  (target >= 20x), the fast loop (--rate, --control: the torque and the
+  controller's rate, default LoopParams') against the reference loop
+  (torque_loop_ref, 500 Hz, one rate) and the bare pinocchio dynamics step,
+  all measured in the same run, with both loops' cut forces; then the share of
+  the fast loop's time in the contact, the controller's plan and the tank.
 """
 
 from __future__ import annotations
@@ -137,34 +142,85 @@ def bench_fig12(sim: VicSim, loop: LoopParams) -> None:
         )
 
 
+def _timed(cls, name: str, acc: dict[str, float]):  # type: ignore[no-untyped-def]
+    fn = getattr(cls, name)
+
+    def wrapped(*a, **k):  # type: ignore[no-untyped-def]
+        t0 = time.perf_counter()
+        out = fn(*a, **k)
+        acc[name] = acc.get(name, 0.0) + time.perf_counter() - t0
+        return out
+
+    return fn, wrapped
+
+
 def bench_rate(sim: VicSim, loop: LoopParams) -> None:
-    f = run_trial(sim, Trial("ffbvi+dsmod+va", HARDNESS[0]), loop).figures
+    """The fast loop against the reference loop (500 Hz, one rate) and bare pinocchio, same run."""
+    import cutpipe.sim.vic_setup as vs
+    from cutpipe.sim.contact import ContactModel
+    from cutpipe.sim.torque_loop import run_torque_loop
+    from cutpipe.sim.torque_loop_ref import run_torque_loop_reference
+    from cutpipe.sim.vic_controller import VicController
+
     m, d = sim.robot.model, sim.robot.data
     q, dq, tau = sim.q0.copy(), np.zeros(sim.robot.nq), np.zeros(sim.robot.nq)
     t0 = time.perf_counter()
-    for _ in range(2000):
+    for _ in range(5000):
         pin.computeJointJacobians(m, d, q)
         pin.aba(m, d, q, dq, tau)
-    bare = 2000 / (time.perf_counter() - t0)
-    rate = f["steps"] / f["wall_s"]
-    print(
-        f"loop: {rate:.0f} steps/s = {f['real_time_factor']:.2f}x real time at "
-        f"{loop.rate_hz:g} Hz (target >= 20x); bare pinocchio step {bare:.0f}/s "
-        f"(ratio loop/bare {rate / bare:.3f})"
-    )
+    bare = 5000 / (time.perf_counter() - t0)
+    ref_loop = LoopParams(rate_hz=500.0, t_max_s=loop.t_max_s)
+    print(f"loop rate (bare pinocchio computeJointJacobians + aba: {bare:.0f} steps/s)")
+    print("  G N/m  loop       Hz   steps/s  x real time  vs ref  steps/bare  mean F  peak F  ok")
+    for g in HARDNESS:
+        figs = {}
+        for name, fn, lp in (("reference", run_torque_loop_reference, ref_loop),
+                             ("fast", run_torque_loop, loop)):  # fmt: skip
+            vs.run_torque_loop = fn
+            try:
+                f = run_trial(sim, Trial("ffbvi+dsmod+va", g), lp).figures
+            finally:
+                vs.run_torque_loop = run_torque_loop
+            figs[name] = f
+            rate = f["steps"] / f["wall_s"]
+            speed = f["real_time_factor"] / figs["reference"]["real_time_factor"]
+            print(
+                f"  {g:5.0f}  {name:9s}  {lp.rate_hz:4.0f}  {rate:8.0f}  {f['real_time_factor']:11.2f}"
+                f"  {speed:6.2f}  {rate / bare:10.3f}  {f['cut_force_mean_n']:6.2f}"
+                f"  {f['cut_force_peak_n']:6.2f}  {f['success']}"
+            )
+        rtf = figs["fast"]["real_time_factor"]
+        print(f"         target >= 20x real time: {'met' if rtf >= 20 else 'missed'} ({rtf:.1f}x)")
+    # where the fast loop's time goes (the timers add their own overhead)
+    acc: dict[str, float] = {}
+    saved = [(ContactModel, *_timed(ContactModel, "step", acc)),
+             (VicController, *_timed(VicController, "plan", acc)),
+             (VicController, *_timed(VicController, "apply", acc))]  # fmt: skip
+    for cls, _fn, w in saved:
+        setattr(cls, _fn.__name__, w)
+    try:
+        f = run_trial(sim, Trial("ffbvi+dsmod+va", HARDNESS[0]), loop).figures
+    finally:
+        for cls, fn, _w in saved:
+            setattr(cls, fn.__name__, fn)
+    wall = f["wall_s"]
+    shares = ", ".join(f"{k} {100 * v / wall:.0f} %" for k, v in acc.items())
+    rest = 100 * (1 - sum(acc.values()) / wall)
+    print(f"  fast loop's time: {shares}, the rest of the step (pinocchio, solve) {rest:.0f} %")
 
 
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("skill", nargs="?", type=Path)
     ap.add_argument("--trials", type=int, default=6)
-    ap.add_argument("--rate", type=float, default=500.0)
+    ap.add_argument("--rate", type=float, default=LoopParams().rate_hz)
+    ap.add_argument("--control", type=float, default=LoopParams().control_hz)
     ap.add_argument("--only", default="fit,table1,table3,fig12,rate")
     a = ap.parse_args()
     skill_dir = a.skill or max(Path("out/store").glob("skill-*"), key=lambda p: p.stat().st_mtime)
     skill = open_artifact(skill_dir, "skill")
     parts = set(a.only.split(","))
-    loop = LoopParams(rate_hz=a.rate, t_max_s=25.0)
+    loop = LoopParams(rate_hz=a.rate, control_hz=a.control, t_max_s=25.0)
     if "fit" in parts:
         bench_fit(skill)
     sim = vic_sim(skill, SimParams())
