@@ -184,8 +184,9 @@ def bench_rate(sim: VicSim, loop: LoopParams) -> None:
             figs[name] = f
             rate = f["steps"] / f["wall_s"]
             speed = f["real_time_factor"] / figs["reference"]["real_time_factor"]
+            rtf = f["real_time_factor"]
             print(
-                f"  {g:5.0f}  {name:9s}  {lp.rate_hz:4.0f}  {rate:8.0f}  {f['real_time_factor']:11.2f}"
+                f"  {g:5.0f}  {name:9s}  {lp.rate_hz:4.0f}  {rate:8.0f}  {rtf:11.2f}"
                 f"  {speed:6.2f}  {rate / bare:10.3f}  {f['cut_force_mean_n']:6.2f}"
                 f"  {f['cut_force_peak_n']:6.2f}  {f['success']}"
             )
