@@ -84,6 +84,16 @@ def clip_segment(a: Array, b: Array, lo: Array, hi: Array) -> tuple[float, float
     return t0, t1
 
 
+def _count_below(lu: Array, uc: Array) -> NDArray[np.intp]:
+    """``np.searchsorted(lu, uc)``: per centre, the samples below it; for sorted ``lu`` from
+    the samples' side (201 searches in the centres, not one per centre), the same integers."""
+    if not bool((lu[1:] >= lu[:-1]).all()):
+        out: NDArray[np.intp] = np.searchsorted(lu, uc)
+        return out
+    s = np.searchsorted(uc, lu, side="right")  # sample i is below centres s_i, s_i + 1, ...
+    return np.bincount(s, minlength=len(uc) + 1)[: len(uc)].cumsum()
+
+
 #: The pre-slip spring along the edge over the normal layer's stiffness G ℓ / δ_y.
 PRESLIP_RATIO = 3.0
 
@@ -220,18 +230,19 @@ class ContactModel:
             pts_u = pts
             if flip:
                 disp_all, tan_all, pts_u = disp_all[::-1], tan_all[::-1], pts[::-1]
-            lu = loc[:, 0]
+            lu, lw, lz = (np.ascontiguousarray(loc[:, i]) for i in range(3))
             uc = self.u_centres[j0 : j1 + 1]
-            i1 = np.clip(np.searchsorted(lu, uc), 1, len(lu) - 1)
-            f = ((uc - lu[i1 - 1]) / np.maximum(lu[i1] - lu[i1 - 1], 1e-15))[:, None]
-            zw = loc[i1 - 1, 1:] * (1.0 - f) + loc[i1, 1:] * f
-            jj = np.arange(j0, j1 + 1)
+            i1 = np.clip(_count_below(lu, uc), 1, len(lu) - 1)
+            f = (uc - lu[i1 - 1]) / np.maximum(lu[i1] - lu[i1 - 1], 1e-15)
+            zw_w = lw[i1 - 1] * (1.0 - f) + lw[i1] * f
+            zw_z = lz[i1 - 1] * (1.0 - f) + lz[i1] * f
             on = (
-                self.has[jj]
-                & (np.abs(zw[:, 0]) <= self.box.size[1] / 2)
-                & (zw[:, 1] < self.z_cut[jj])
+                self.has[j0 : j1 + 1]
+                & (np.abs(zw_w) <= self.box.size[1] / 2)
+                & (zw_z < self.z_cut[j0 : j1 + 1])
             )
-            jj, i1, f, z_e = jj[on], i1[on], f[on], zw[on, 1]
+            jj = np.flatnonzero(on) + j0
+            i1, f, z_e = i1[on], f[on][:, None], zw_z[on]
         if j1 < j0 or not len(jj):
             self._release()
         else:
