@@ -33,6 +33,7 @@ there; the distance is the return error). A stall elsewhere for
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -55,7 +56,21 @@ VIC_CONTROLLERS = ("fixed-impedance", "position-vi", "ffbvi", "ffbvi+dsmod", "ff
 
 def _ds(vic: dict[str, Array], name: str):  # type: ignore[no-untyped-def]
     f = SedsField(vic[f"{name}_priors"], vic[f"{name}_means"], vic[f"{name}_covariances"])
-    return lambda x, att: f(x - att)
+    last: dict[bytes, Array] = {}
+
+    def field(x: Array, att: Array) -> Array:
+        key = x.tobytes() + att.tobytes()  # the cut's frame and velocity ask at the same point
+        if key not in last:
+            last.clear()
+            last[key] = f(x - att)
+        return last[key].copy()
+
+    return field
+
+
+def _norm(a: Array) -> float:
+    """``np.linalg.norm`` of a vector (it is ``sqrt(a.dot(a))``), without its overhead."""
+    return math.sqrt(float(a.dot(a)))
 
 
 def _cross(a: Array, b: Array) -> Array:
@@ -145,17 +160,17 @@ class VicController:
     def _stall(self, x: Array, xdot: Array, dt: float) -> None:
         """Where the knife stalls in contact, the phase ends (see the module)."""
         ds = self.ds
-        self.stall_s = self.stall_s + dt if float(np.linalg.norm(xdot)) < STALL_M_S else 0.0
+        self.stall_s = self.stall_s + dt if float(_norm(xdot)) < STALL_M_S else 0.0
         if self.stall_s < STALL_S:
             return
         if ds.mode == "approach" and self.contacted:
             ds.mode, ds.xi_m = "cut", x.copy()
             self.stall_s = 0.0
-        elif ds.mode == "cut" and np.linalg.norm(x - ds.cut_end - ds.e_target) < END_M:
+        elif ds.mode == "cut" and _norm(x - ds.cut_end - ds.e_target) < END_M:
             ds.mode = "leave"
             self.stall_s = 0.0
-        elif ds.mode == "return" and np.linalg.norm(x - ds.xi_m) < 3 * ds.params.phi_m:
-            ds.return_errors.append(float(np.linalg.norm(x - ds.xi_m)))
+        elif ds.mode == "return" and _norm(x - ds.xi_m) < 3 * ds.params.phi_m:
+            ds.return_errors.append(float(_norm(x - ds.xi_m)))
             ds.mode = "cut"
             self.stall_s = 0.0
 
@@ -171,7 +186,7 @@ class VicController:
         ds, variant = self.ds, self.variant
         self._stall(x, xdot, dt)
         f = ds.step(x, dt)
-        touching = float(np.linalg.norm(f_r)) > self.contact_force_n
+        touching = float(_norm(f_r)) > self.contact_force_n
         if "va" in variant.split("+") and ds.mode == "approach":
             if touching and not self.contacted:
                 shift = float((x - self.vic["contact"]) @ self.n)
@@ -180,13 +195,13 @@ class VicController:
             v_d = min(max(v_d, 0.0), float(self.vic["v_max_m_s"]))
             goal = ds.cut_start + ds.e_target
             gamma = float(self.n @ (x - goal + float(self.vic["va_epsilon_m"]) * self.n))
-            nf = float(np.linalg.norm(f))
+            nf = float(_norm(f))
             if gamma > 0 and not self.contacted and not touching:
                 f = self.n * v_d
             elif nf > 1e-9:
                 f = f / nf * min(v_d, nf) if self.contacted or touching else f / nf * v_d
         self.contacted = self.contacted or touching
-        nf = float(np.linalg.norm(f))
+        nf = float(_norm(f))
         e1 = f / nf if nf > 1e-6 else np.asarray(self.vic["cut_dir"], dtype=np.float64)
         e2 = _cross(self._normal, e1)
         e2 = e2 / (float(np.sqrt(e2 @ e2)) or 1.0)
@@ -195,14 +210,14 @@ class VicController:
         F_d = self._gmr("force_gmr", x - ds.e_target)
         d_pos = self._damping(F_d)
         if "dsmod" in variant.split("+") and ds.mode == "cut":
-            d2 = max(float(np.linalg.norm(d_pos * e2)), self.lo)
+            d2 = max(float(_norm(d_pos * e2)), self.lo)
             f_n = -float(F_d @ e2) / d2 * e2
         if variant == "fixed-impedance":
             lam = np.full(3, self.lam1c)
         else:
             d_1 = self._damping(f_r) if variant.startswith("ffbvi") else d_pos
-            l1 = self.a * float(np.linalg.norm(d_1 * e1))
-            l2 = self.a * float(np.linalg.norm(d_pos * e2))
+            l1 = self.a * float(_norm(d_1 * e1))
+            l2 = self.a * float(_norm(d_pos * e2))
             lam = np.clip(np.array([l1, l2, l2]), self.lo, self.hi)
         Q = np.array([e1, e2, e3]).T
         D = (Q * lam) @ Q.T  # Q diag(λ) Qᵀ
@@ -216,6 +231,6 @@ class VicController:
         st = self.tank.step(xdot, p.D, p.D_c, p.f, p.f_n, p.lambda_1v, p.e1, dt)
         self.last = {
             "lambda1": p.lambda1, "lambda2": p.lambda2, "tank_j": st.s,
-            "power_w": st.power_in, "fn_mps": float(np.linalg.norm(p.f_n)),
+            "power_w": st.power_in, "fn_mps": float(_norm(p.f_n)),
         }  # fmt: skip
         return st.force
