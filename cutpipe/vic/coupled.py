@@ -29,6 +29,7 @@ position every loop, a push at 1 kHz would never exceed ``φ`` in one step.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
@@ -39,6 +40,11 @@ __all__ = ["CoupledDS", "CoupledParams", "VelocityField"]
 
 Array = NDArray[np.float64]
 VelocityField = Callable[[Array, Array], Array]
+
+
+def _norm(a: Array) -> float:
+    """``np.linalg.norm`` of a vector (it is ``sqrt(a.dot(a))``), without its overhead."""
+    return math.sqrt(float(a.dot(a)))
 
 
 def _cross(a: Array, b: Array) -> Array:
@@ -110,11 +116,11 @@ class CoupledDS:
     def frame(self, x: Array) -> tuple[Array, Array, Array]:
         """``e1, e2, e3`` at ``x`` (eq. (3)'s basis): e1 along DS1, e2 in the cutting plane."""
         f = self.ds1(x[None], self.cut_end + self.e_target)[0]
-        nf = float(np.linalg.norm(f))
+        nf = float(_norm(f))
         e1 = f / nf if nf > 1e-9 else self.cut_dir
         normal = _cross(self.cut_dir, np.array([0.0, 0.0, 1.0]))
         e2 = _cross(normal, e1)
-        n2 = float(np.linalg.norm(e2))
+        n2 = float(_norm(e2))
         e2 = e2 / n2 if n2 > 1e-9 else np.array([0.0, 0.0, 1.0])
         return e1, e2, _cross(e1, e2)
 
@@ -124,10 +130,10 @@ class CoupledDS:
         target1 = self.cut_end + self.e_target
         if self.mode == "approach":
             goal = self.cut_start + self.e_target
-            if np.linalg.norm(x - goal) < p.reach_m:
+            if _norm(x - goal) < p.reach_m:
                 self.mode, self.xi_m = "cut", x.copy()
-        if self.mode == "return" and np.linalg.norm(x - self.xi_m) < p.return_tol_m:
-            self.return_errors.append(float(np.linalg.norm(x - self.xi_m)))
+        if self.mode == "return" and _norm(x - self.xi_m) < p.return_tol_m:
+            self.return_errors.append(float(_norm(x - self.xi_m)))
             self.mode = "cut"
         if self.mode == "cut":
             e1, e2, e3 = self.frame(x)
@@ -139,9 +145,9 @@ class CoupledDS:
                 a = min(1.0, dt / p.follow_tau_s)
                 progress = max(float(d @ e1), 0.0)  # the cut's progress never runs back
                 self.xi_m = self.xi_m + progress * e1 + (d @ e3) * e3 + a * (d @ e2) * e2
-                if np.linalg.norm(x - target1) < p.reach_m:
+                if _norm(x - target1) < p.reach_m:
                     self.mode = "leave"
-        if self.mode == "leave" and np.linalg.norm(x - self.leave_end - self.e_target) < p.reach_m:
+        if self.mode == "leave" and _norm(x - self.leave_end - self.e_target) < p.reach_m:
             self.done = True
         if self.mode == "approach":
             v = self.ds2(x[None], self.cut_start + self.e_target)[0]
@@ -153,8 +159,8 @@ class CoupledDS:
             v = self.ds3(x[None], self.leave_end + self.e_target)[0]
         target = {"approach": self.cut_start + self.e_target, "return": self.xi_m,
                   "cut": target1}.get(self.mode, self.leave_end + self.e_target)  # fmt: skip
-        speed = float(np.linalg.norm(v))
-        if 1e-12 < speed < p.v_min and np.linalg.norm(x - target) > 2 * p.reach_m:
+        speed = float(_norm(v))
+        if 1e-12 < speed < p.v_min and _norm(x - target) > 2 * p.reach_m:
             v, speed = v * (p.v_min / speed), p.v_min
         out: Array = v * (p.v_max / speed) if speed > p.v_max else v
         return out
