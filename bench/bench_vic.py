@@ -171,27 +171,33 @@ def bench_rate(sim: VicSim, loop: LoopParams) -> None:
     bare = 5000 / (time.perf_counter() - t0)
     ref_loop = LoopParams(rate_hz=500.0, t_max_s=loop.t_max_s)
     print(f"loop rate (bare pinocchio computeJointJacobians + aba: {bare:.0f} steps/s)")
-    print("  G N/m  loop       Hz   steps/s  x real time  vs ref  steps/bare  mean F  peak F  ok")
+    print("  (x real time: sim time over wall time, in brackets over the process's CPU time)")
+    print("  G N/m  loop       Hz   steps/s   x real time  vs ref  steps/bare  mean F  peak F  ok")
     for g in HARDNESS:
         figs = {}
         for name, fn, lp in (("reference", run_torque_loop_reference, ref_loop),
                              ("fast", run_torque_loop, loop)):  # fmt: skip
             vs.run_torque_loop = fn
+            c0 = time.process_time()
             try:
                 f = run_trial(sim, Trial("ffbvi+dsmod+va", g), lp).figures
             finally:
                 vs.run_torque_loop = run_torque_loop
+            f["rtf_cpu"] = f["sim_time_s"] / (time.process_time() - c0)
             figs[name] = f
             rate = f["steps"] / f["wall_s"]
             speed = f["real_time_factor"] / figs["reference"]["real_time_factor"]
-            rtf = f["real_time_factor"]
+            rtf = f"{f['real_time_factor']:.2f} ({f['rtf_cpu']:.1f})"
             print(
-                f"  {g:5.0f}  {name:9s}  {lp.rate_hz:4.0f}  {rate:8.0f}  {rtf:11.2f}"
+                f"  {g:5.0f}  {name:9s}  {lp.rate_hz:4.0f}  {rate:8.0f}  {rtf:>14s}"
                 f"  {speed:6.2f}  {rate / bare:10.3f}  {f['cut_force_mean_n']:6.2f}"
                 f"  {f['cut_force_peak_n']:6.2f}  {f['success']}"
             )
-        rtf = figs["fast"]["real_time_factor"]
-        print(f"         target >= 20x real time: {'met' if rtf >= 20 else 'missed'} ({rtf:.1f}x)")
+        rtf, cpu = figs["fast"]["real_time_factor"], figs["fast"]["rtf_cpu"]
+        print(
+            f"         target >= 20x real time: {'met' if rtf >= 20 else 'missed'} ({rtf:.1f}x "
+            f"wall clock; {cpu:.1f}x of this process's CPU time)"
+        )
     # where the fast loop's time goes (the timers add their own overhead)
     acc: dict[str, float] = {}
     saved = [(ContactModel, *_timed(ContactModel, "step", acc)),

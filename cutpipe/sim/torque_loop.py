@@ -198,12 +198,10 @@ def run_torque_loop(
         w_world = (c.wrench_flange.reshape(2, 3) @ R.T).ravel()  # [f; m] at the flange, W
         w_world[:3] += F
         w_world[3:] += tau_rot
-        M = data.M
-        M[il] = M.T[il]
         J_w = J[3:]
         B = params.d_rot * (J_w.T @ J_w) + B_joint
         rhs = J.T @ w_world - data.nle + data.g - B @ dq  # τ + Jᵀw − h − B q̇ (τ's g and g)
-        A = M + dt * B
+        A = data.M + dt * B  # M's upper triangle (crba's), all dposv reads
         if th > 0.0 and len(c.springs):
             sp = c.springs
             a = spring_rows(sp, x, J)
@@ -211,6 +209,7 @@ def run_torque_loop(
             rhs -= a.T @ (th * dt * sp[:, 0] * (a @ dq))
         _, ddq, info = lapack.dposv(A, rhs)
         if info != 0:  # not positive definite: cannot happen with M ≻ 0 and k, c ≥ 0
+            A[il] = A.T[il]
             ddq = np.linalg.solve(A, rhs)
         dq = dq + dt * ddq
         q = pin.integrate(model, q, dt * dq)
