@@ -28,26 +28,28 @@ linearly implicit::
 the paper's Fig. 12).
 
 Rates. The paper gives no control rate (its KUKA LWR runs through FRI; its
-demos are recorded at 100 Hz): the controller runs at 125 Hz, every second
-torque step. The torque rate is bounded by stability and chosen by
-accuracy. Stability, from the linearised step (:mod:`cutpipe.sim.torque_stability`,
-its spectral radius at the poses of a ``ffbvi+dsmod+va`` trial on the sample
-skill, G = 200 N/m, the Cartesian damping at its 160 N·s/m limit):
+demos, which the models are learnt from, are recorded at 100 Hz): the
+controller runs at 100 Hz, every second torque step. The torque rate is
+bounded by stability and chosen by accuracy. Stability, from the linearised
+step (:mod:`cutpipe.sim.torque_stability`: its spectral radius at the poses
+of a ``ffbvi+dsmod+va`` trial on the sample skill, G = 200 N/m, with the
+Cartesian damping at its 160 N·s/m limit), the largest stable Δt:
 
-* free motion: Δt < 30 ms (the explicit ``D`` on the flange's mass, with ``B``
-  implicit; with ``D_r`` explicit the wrist's 2.6e-4 kg·m² would need < 8.5 ms);
-* in contact, the springs explicit (θ = 0, the reference loop): Δt < 5.1 ms (the
-  board's 1e5 N/m at the edge's lowest point, light through the wrist);
-  θ = 0.3: stable at 8 ms, not at 10 ms; θ ≥ 0.5: < 30 ms.
+* free motion: 30 ms (the explicit ``D`` on the flange's mass, ``B``
+  implicit; with ``D_r`` explicit, the wrist's 2.6e-4 kg·m² would need 8.5 ms);
+* in contact with the springs explicit (θ = 0, the reference loop): 5.1 ms
+  (the board's 1e5 N/m at the edge's lowest point, light through the wrist);
+  θ = 0.2: 7.1 ms; θ = 0.25: 7.9 ms; θ = 0.3: 9.1 ms; θ ≥ 0.5: 30 ms.
 
 Accuracy: the stiffest event is the knife landing on the board, a ~35 Hz mode
-(the flange's ~2 kg on 1e5 N/m, rising in ~7 ms). Its peak force, 27.0 N with
-the reference at 2 kHz, is 27.9 N at 500 Hz, 31.2 N at 250 Hz explicit, 25.4 N
-at 250 Hz with θ = 0.3 and 24.0 N at 200 Hz. So the default is 250 Hz (4 ms,
-a stability margin of 2 with θ = 0.3) and θ = 0.3 (each θ damps the landing:
-θ = 1 gives 21 N); the mean cut force changes by < 1 %. The tolerances against
-the reference are tested (``tests/vic/test_torque_loop.py``) and stated in
-docs/torque-loop.md.
+(the flange's ~2 kg on 1e5 N/m, rising in ~7 ms). Its peak force (G = 100 N/m)
+is 27.0 N with the reference loop at 2 kHz, 27.9 N at its 500 Hz; here 31.2 N
+at 250 Hz explicit, 25.4 N at 250 Hz with θ = 0.3, 24.0 N at 200 Hz with
+θ = 0.3, 26.5 N at 200 Hz with θ = 0.25 (θ damps the landing: θ = 1 at
+250 Hz gives 21 N). The default, 200 Hz with θ = 0.25, has a stability margin
+of 1.6 (7.9 ms over 5 ms); the mean cut force is within 1 % of the
+reference's, the peak within 7 %. These tolerances are tested
+(``tests/vic/test_torque_loop.py``) and listed in docs/torque-loop.md.
 """
 
 from __future__ import annotations
@@ -93,8 +95,8 @@ class LoopParams:
         reference loop; 1: linearly implicit Euler).
     """
 
-    rate_hz: float = 250.0
-    control_hz: float = 125.0
+    rate_hz: float = 200.0
+    control_hz: float = 100.0
     k_rot: float = 40.0
     d_rot: float = 3.0
     d_joint: float = 0.5
@@ -102,7 +104,7 @@ class LoopParams:
     force_limit_n: float = 80.0
     trace_every: int = 10
     rot_tau_s: float = 1.0
-    contact_theta: float = 0.3
+    contact_theta: float = 0.25
 
 
 @dataclass(frozen=True)

@@ -4,8 +4,9 @@
 * the linearised step's stability against the Jury condition of one mass;
 * the fast loop at the reference's settings (one rate, 500 Hz, explicit
   contact) against the reference loop (:mod:`cutpipe.sim.torque_loop_ref`):
-  the same trial to rounding; at its defaults (250 Hz, the controller at
-  125 Hz, θ = 0.3) within the tolerances docs/torque-loop.md states.
+  the same trial to rounding; at its defaults (200 Hz, the controller at
+  100 Hz, θ = 0.25) within the tolerances docs/torque-loop.md states (a
+  20 Hz controller or θ = 1 at 100 Hz fails them).
 """
 
 from __future__ import annotations
