@@ -178,9 +178,8 @@ class ContactModel:
         out: Array = e[int(np.argmin(e[:, 2]))]
         return out
 
-    def _front(self, loc: Array, ahead: int) -> float:
-        """Depth of the crack front ahead of the edge's leading end (less δ_y), m."""
-        q = loc[-1] if ahead > 0 else loc[0]
+    def _front(self, q: Array, ahead: int) -> float:
+        """Depth of the crack front ahead of the edge's leading end ``q`` (u, w, z), less δ_y, m."""
         if abs(q[1]) > self.box.size[1] / 2:
             return 0.0
         j = int(np.floor((q[0] - self.u_centres[0]) / self.du + 0.5)) + ahead
@@ -189,19 +188,33 @@ class ContactModel:
         floor = np.maximum(float(q[2]), self.z_bot[idx]) + self.dy
         return float(np.maximum(self.z_cut[idx] - floor, 0.0).sum()) / self.n_window
 
-    def _clear(self, pts: Array, R: Array, j0: int, j1: int) -> bool:
+    def _clear(self, pts: Array, R: Array, zc_max: float) -> bool:
         """Whether no element of the edge (samples ``pts`` (N, 3), W) can be in the kerf's
-        material over bins j0..j1: a shortcut of :meth:`step`.
+        material, ``zc_max`` the highest ``z_cut`` under the edge: a shortcut of :meth:`step`.
 
         The elements' heights interpolate between neighbouring samples when the samples'
         u is monotonic (each step along the blade moves > 1 nm along u), so none is below
         the lowest sample; above every ``z_cut`` there (by 1e-12 m against rounding), none
         is in the tissue.
         """
-        if float(pts[:, 2].min()) < float(self.z_cut[j0 : j1 + 1].max()) + 1e-12:
+        if float(pts[:, 2].min()) < zc_max + 1e-12:
             return False
         du = self._steps @ (R[0] * self._u[0] + R[1] * self._u[1])  # the samples' steps along u
         return bool((du > 1e-9).all() or (du < -1e-9).all())
+
+    def _span(self, lu: Array, lz: Array, zc_max: float, j0: int, j1: int) -> tuple[int, int]:
+        """The kerf bins j0..j1 narrowed to those whose neighbouring samples are not both above
+        ``zc_max`` (+1e-12 m): the others cannot be in the material (see :meth:`_clear`)."""
+        if not bool((lu[1:] >= lu[:-1]).all()):
+            return j0, j1
+        below = np.flatnonzero(lz < zc_max + 1e-12)
+        if not len(below):
+            return j0, -1
+        u_lo = lu[max(int(below[0]) - 1, 0)]
+        u_hi = lu[min(int(below[-1]) + 1, len(lu) - 1)]
+        ja = max(j0, int(np.floor((u_lo - self.u_centres[0]) / self.du)))
+        jb = min(j1, int(np.ceil((u_hi - self.u_centres[0]) / self.du)))
+        return ja, jb
 
     def step(self, R: Array, p: Array, dt: float) -> ContactStep:
         """Move the knife to flange pose (R, p) (rotation in W, m) and return the contact."""
@@ -220,28 +233,29 @@ class ContactModel:
         length = area = fn = xi_mean = 0.0
         e_stored = 0.0
         jj = np.zeros(0, dtype=np.int64)
-        if j1 >= j0 and not self._clear(pts, R, j0, j1):
-            loc = self.box.local(pts)
-            if flip:
-                loc = loc[::-1]
+        zc_max = float(self.z_cut[j0 : j1 + 1].max()) if j1 >= j0 else 0.0
+        if j1 >= j0 and not self._clear(pts, R, zc_max):
+            d0, d1 = pts[:, 0] - cx, pts[:, 1] - cy  # box.local's (u, w, z), by columns
+            lu, lw, lz = d0 * ux + d1 * uy, -d0 * uy + d1 * ux, pts[:, 2].copy()
             disp_all = pts - prev
             tan_all = self._tan @ R.T
             up = R @ self.blade.up
             pts_u = pts
             if flip:
                 disp_all, tan_all, pts_u = disp_all[::-1], tan_all[::-1], pts[::-1]
-            lu, lw, lz = (np.ascontiguousarray(loc[:, i]) for i in range(3))
-            uc = self.u_centres[j0 : j1 + 1]
+                lu, lw, lz = lu[::-1], lw[::-1], lz[::-1]
+            ja, jb = self._span(lu, lz, zc_max, j0, j1)
+            uc = self.u_centres[ja : jb + 1]
             i1 = np.clip(_count_below(lu, uc), 1, len(lu) - 1)
             f = (uc - lu[i1 - 1]) / np.maximum(lu[i1] - lu[i1 - 1], 1e-15)
             zw_w = lw[i1 - 1] * (1.0 - f) + lw[i1] * f
             zw_z = lz[i1 - 1] * (1.0 - f) + lz[i1] * f
             on = (
-                self.has[j0 : j1 + 1]
+                self.has[ja : jb + 1]
                 & (np.abs(zw_w) <= self.box.size[1] / 2)
-                & (zw_z < self.z_cut[j0 : j1 + 1])
+                & (zw_z < self.z_cut[ja : jb + 1])
             )
-            jj = np.flatnonzero(on) + j0
+            jj = np.flatnonzero(on) + ja
             i1, f, z_e = i1[on], f[on][:, None], zw_z[on]
         if j1 < j0 or not len(jj):
             self._release()
@@ -260,7 +274,8 @@ class ContactModel:
             x_mid = (ds[:, None] * x_b).sum(axis=0) / ds.sum()
             trial = self.slip + float((ds * (d @ t_c)).sum() / ds.sum())
             ahead = 1 if trial * float(t_c @ u_hat) > 0.0 else -1
-            y_front = self.G * self._front(loc, ahead)
+            k_end = -1 if ahead > 0 else 0
+            y_front = self.G * self._front(np.array([lu[k_end], lw[k_end], lz[k_end]]), ahead)
             z_f = np.maximum(z_e, self.z_bot[jj])  # the layer ends on the board
             old = self.z_cut[jj]
             d_rel = np.einsum("ij,ij->i", d, t)  # the element's slide along itself
