@@ -130,8 +130,9 @@ class VicController:
         self._normal = np.cross(v["cut_dir"], np.array([0.0, 0.0, 1.0]))
         self._gmrs: dict[str, GmrField] = {}
 
-    def _damping(self, force: Array) -> Array:
-        """The GPR mean at one force (its training solve done once, at the first call)."""
+    def _dampings(self, forces: Array) -> Array:
+        """The GPR mean (m, 3) at forces (m, 3) (its training solve done once, at the first
+        call); row by row the same operations as at one force."""
         v = self.vic
         if not hasattr(self, "_alpha"):
             # as cutpipe.vic.gpr.gpr_mean: mean(x) = C k(x, X) @ alpha * std + mean
@@ -143,9 +144,9 @@ class VicController:
             L = np.linalg.cholesky(K)
             yn = (y - v["gpr_y_mean"]) / v["gpr_y_std"]
             self._alpha = np.linalg.solve(L.T, np.linalg.solve(L, yn))
-        d = (force[None] - v["gpr_x_train"]) / v["gpr_length_scale"]
-        ks = float(v["gpr_constant"]) * np.exp(-0.5 * np.sum(d * d, axis=1))
-        out: Array = ks @ self._alpha * v["gpr_y_std"] + v["gpr_y_mean"]
+        d = (forces[:, None] - v["gpr_x_train"][None]) / v["gpr_length_scale"]
+        ks = float(v["gpr_constant"]) * np.exp(-0.5 * np.sum(d * d, axis=2))
+        out: Array = np.array([k @ self._alpha for k in ks]) * v["gpr_y_std"] + v["gpr_y_mean"]
         return out
 
     def _gmr(self, name: str, u: Array) -> Array:
@@ -208,14 +209,16 @@ class VicController:
         e3 = _cross(e1, e2)
         f_n = np.zeros(3)
         F_d = self._gmr("force_gmr", x - ds.e_target)
-        d_pos = self._damping(F_d)
+        if variant.startswith("ffbvi"):  # both GPR means in one evaluation
+            d_pos, d_1 = self._dampings(np.array([F_d, f_r]))
+        else:
+            d_pos = d_1 = self._dampings(F_d[None])[0]
         if "dsmod" in variant.split("+") and ds.mode == "cut":
             d2 = max(float(_norm(d_pos * e2)), self.lo)
             f_n = -float(F_d @ e2) / d2 * e2
         if variant == "fixed-impedance":
             lam = np.full(3, self.lam1c)
         else:
-            d_1 = self._damping(f_r) if variant.startswith("ffbvi") else d_pos
             l1 = self.a * float(_norm(d_1 * e1))
             l2 = self.a * float(_norm(d_pos * e2))
             lam = np.clip(np.array([l1, l2, l2]), self.lo, self.hi)
