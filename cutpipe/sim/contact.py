@@ -39,7 +39,8 @@ Every force acts at its point; the wrench is summed at the flange origin in E
 springs engaged (for the admittance's stability and its implicit update) and
 accumulates the dissipated energies.
 Not modelled: the blade's faces rubbing the kerf walls, the spine's contact,
-visco-elastic relaxation.
+visco-elastic relaxation. A step skips the kerf bins the edge cannot touch
+(:mod:`cutpipe.sim.contact_span`; the same bits as the full step).
 """
 
 from __future__ import annotations
@@ -47,6 +48,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
+from cutpipe.sim.contact_span import count_below, edge_clear, narrow_span
 from cutpipe.sim.contact_step import ContactStep, Energy, _wrench
 from cutpipe.sim.edge import Blade
 from cutpipe.sim.plate import PlateContact
@@ -82,16 +84,6 @@ def clip_segment(a: Array, b: Array, lo: Array, hi: Array) -> tuple[float, float
         if t0 >= t1:
             return None
     return t0, t1
-
-
-def _count_below(lu: Array, uc: Array) -> NDArray[np.intp]:
-    """``np.searchsorted(lu, uc)``: per centre, the samples below it; for sorted ``lu`` from
-    the samples' side (201 searches in the centres, not one per centre), the same integers."""
-    if not bool((lu[1:] >= lu[:-1]).all()):
-        out: NDArray[np.intp] = np.searchsorted(lu, uc)
-        return out
-    s = np.searchsorted(uc, lu, side="right")  # sample i is below centres s_i, s_i + 1, ...
-    return np.bincount(s, minlength=len(uc) + 1)[: len(uc)].cumsum()
 
 
 #: The pre-slip spring along the edge over the normal layer's stiffness G ℓ / δ_y.
@@ -188,34 +180,6 @@ class ContactModel:
         floor = np.maximum(float(q[2]), self.z_bot[idx]) + self.dy
         return float(np.maximum(self.z_cut[idx] - floor, 0.0).sum()) / self.n_window
 
-    def _clear(self, pts: Array, R: Array, zc_max: float) -> bool:
-        """Whether no element of the edge (samples ``pts`` (N, 3), W) can be in the kerf's
-        material, ``zc_max`` the highest ``z_cut`` under the edge: a shortcut of :meth:`step`.
-
-        The elements' heights interpolate between neighbouring samples when the samples'
-        u is monotonic (each step along the blade moves > 1 nm along u), so none is below
-        the lowest sample; above every ``z_cut`` there (by 1e-12 m against rounding), none
-        is in the tissue.
-        """
-        if float(pts[:, 2].min()) < zc_max + 1e-12:
-            return False
-        du = self._steps @ (R[0] * self._u[0] + R[1] * self._u[1])  # the samples' steps along u
-        return bool((du > 1e-9).all() or (du < -1e-9).all())
-
-    def _span(self, lu: Array, lz: Array, zc_max: float, j0: int, j1: int) -> tuple[int, int]:
-        """The kerf bins j0..j1 narrowed to those whose neighbouring samples are not both above
-        ``zc_max`` (+1e-12 m): the others cannot be in the material (see :meth:`_clear`)."""
-        if not bool((lu[1:] >= lu[:-1]).all()):
-            return j0, j1
-        below = np.flatnonzero(lz < zc_max + 1e-12)
-        if not len(below):
-            return j0, -1
-        u_lo = lu[max(int(below[0]) - 1, 0)]
-        u_hi = lu[min(int(below[-1]) + 1, len(lu) - 1)]
-        ja = max(j0, int(np.floor((u_lo - self.u_centres[0]) / self.du)))
-        jb = min(j1, int(np.ceil((u_hi - self.u_centres[0]) / self.du)))
-        return ja, jb
-
     def step(self, R: Array, p: Array, dt: float) -> ContactStep:
         """Move the knife to flange pose (R, p) (rotation in W, m) and return the contact."""
         pts = self.edge_world(R, p)
@@ -234,7 +198,7 @@ class ContactModel:
         e_stored = 0.0
         jj = np.zeros(0, dtype=np.int64)
         zc_max = float(self.z_cut[j0 : j1 + 1].max()) if j1 >= j0 else 0.0
-        if j1 >= j0 and not self._clear(pts, R, zc_max):
+        if j1 >= j0 and not edge_clear(pts, self._steps, R, self._u, zc_max):
             d0, d1 = pts[:, 0] - cx, pts[:, 1] - cy  # box.local's (u, w, z), by columns
             lu, lw, lz = d0 * ux + d1 * uy, -d0 * uy + d1 * ux, pts[:, 2].copy()
             disp_all = pts - prev
@@ -244,9 +208,9 @@ class ContactModel:
             if flip:
                 disp_all, tan_all, pts_u = disp_all[::-1], tan_all[::-1], pts[::-1]
                 lu, lw, lz = lu[::-1], lw[::-1], lz[::-1]
-            ja, jb = self._span(lu, lz, zc_max, j0, j1)
+            ja, jb = narrow_span(lu, lz, zc_max, j0, j1, float(self.u_centres[0]), self.du)
             uc = self.u_centres[ja : jb + 1]
-            i1 = np.clip(_count_below(lu, uc), 1, len(lu) - 1)
+            i1 = np.clip(count_below(lu, uc), 1, len(lu) - 1)
             f = (uc - lu[i1 - 1]) / np.maximum(lu[i1] - lu[i1 - 1], 1e-15)
             zw_w = lw[i1 - 1] * (1.0 - f) + lw[i1] * f
             zw_z = lz[i1 - 1] * (1.0 - f) + lz[i1] * f
