@@ -1,0 +1,45 @@
+"""The contact model's shortcuts give what the full interpolation gives."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from cutpipe.sim.contact_span import count_below, edge_clear, narrow_span
+
+
+@pytest.mark.parametrize("seed", range(20))
+def test_count_below_is_searchsorted(seed: int) -> None:
+    rng = np.random.default_rng(seed)
+    lu = np.sort(rng.uniform(0, 1, 50).round(2))  # with ties
+    uc = np.sort(rng.uniform(-0.1, 1.1, 300).round(2))
+    assert np.array_equal(count_below(lu, uc), np.searchsorted(lu, uc))
+    shuffled = rng.permutation(lu)  # not sorted: the fallback
+    assert np.array_equal(count_below(shuffled, uc), np.searchsorted(shuffled, uc))
+
+
+@pytest.mark.parametrize("seed", range(20))
+def test_the_bins_left_out_are_above_every_kerf_depth(seed: int) -> None:
+    rng = np.random.default_rng(seed)
+    lu = np.linspace(0.0, 0.1, 41)
+    lz = 0.02 + 0.01 * np.sin(lu * rng.uniform(20, 80) + rng.uniform(0, 6))
+    zc_max = float(rng.uniform(0.012, 0.028))
+    u0, du = -0.01, 1e-3
+    j0, j1 = 10, 110
+    ja, jb = narrow_span(lu, lz, zc_max, j0, j1, u0, du)
+    uc = u0 + du * np.arange(j0, j1 + 1)
+    i1 = np.clip(np.searchsorted(lu, uc), 1, len(lu) - 1)
+    f = (uc - lu[i1 - 1]) / np.maximum(lu[i1] - lu[i1 - 1], 1e-15)
+    z_e = lz[i1 - 1] * (1.0 - f) + lz[i1] * f
+    out = (np.arange(j0, j1 + 1) < ja) | (np.arange(j0, j1 + 1) > jb)
+    assert np.all(z_e[out] >= zc_max)
+    assert np.any(z_e < zc_max) == (jb >= ja)
+
+
+def test_an_edge_above_the_kerf_is_clear_and_one_below_is_not() -> None:
+    pts = np.column_stack([np.linspace(0, 0.1, 11), np.zeros(11), np.full(11, 0.05)])
+    steps = np.diff(pts, axis=0)
+    assert edge_clear(pts, steps, np.eye(3), (1.0, 0.0), 0.04)
+    assert not edge_clear(pts, steps, np.eye(3), (1.0, 0.0), 0.06)
+    # an edge across u (no step along u): never a shortcut
+    assert not edge_clear(pts, steps, np.eye(3), (0.0, 1.0), 0.04)
