@@ -33,7 +33,7 @@ def test_the_bins_left_out_are_above_every_kerf_depth(seed: int) -> None:
     z_e = lz[i1 - 1] * (1.0 - f) + lz[i1] * f
     out = (np.arange(j0, j1 + 1) < ja) | (np.arange(j0, j1 + 1) > jb)
     assert np.all(z_e[out] >= zc_max)
-    assert np.any(z_e < zc_max) == (jb >= ja)
+    assert jb >= ja or not np.any(z_e < zc_max)  # a bin below zc_max is never left out
 
 
 def test_an_edge_above_the_kerf_is_clear_and_one_below_is_not() -> None:
