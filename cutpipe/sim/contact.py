@@ -43,7 +43,8 @@ Every force acts at its point; the wrench is summed at the flange origin in E
 springs engaged (for the admittance's stability and its implicit update) and
 accumulates the dissipated energies.
 Not modelled: the blade's faces rubbing the kerf walls, the spine's contact,
-visco-elastic relaxation.
+visco-elastic relaxation. A step skips the kerf bins the edge cannot touch
+(:mod:`cutpipe.sim.contact_span`; the same bits as the full step).
 """
 
 from __future__ import annotations
@@ -51,6 +52,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
+from cutpipe.sim.contact_span import count_below, edge_clear, narrow_span
 from cutpipe.sim.contact_step import ContactStep, Energy, _wrench
 from cutpipe.sim.edge import Blade
 from cutpipe.sim.plate import PlateContact
@@ -131,6 +133,9 @@ class ContactModel:
         self.edge_flange = np.asarray(edge_flange, dtype=np.float64)
         self.blade = blade if blade is not None else Blade.fit(self.edge_flange)
         self._tan = self.blade.tangents()
+        self._steps: Array = np.diff(self.blade.points, axis=0)
+        self._centre = (float(box.centre_xy[0]), float(box.centre_xy[1]))
+        self._u = (float(box.u_axis[0]), float(box.u_axis[1]))
         self.box = box
         self.G, self.mu, self.dy = toughness, mu, yield_m
         self.kb = toughness / yield_m  # N/m per metre of edge
@@ -169,11 +174,10 @@ class ContactModel:
         out: Array = e[int(np.argmin(e[:, 2]))]
         return out
 
-    def _front(self, loc: Array, ahead: int) -> float:
+    def _front(self, q: Array, ahead: int) -> float:
         """The energy (over G) per metre of advance into the crack front ahead of the edge's
-        leading end, m: averaged over the bins within δ_y ahead, ``A − δ_y/2`` for a gap A
-        between the front and the end (``A²/(2 δ_y)`` below δ_y)."""
-        q = loc[-1] if ahead > 0 else loc[0]
+        leading end ``q`` (u, w, z), m: averaged over the bins within δ_y ahead, ``A − δ_y/2``
+        for a gap A between the front and the end (``A²/(2 δ_y)`` below δ_y)."""
         if abs(q[1]) > self.box.size[1] / 2:
             return 0.0
         j = int(np.floor((q[0] - self.u_centres[0]) / self.du + 0.5)) + ahead
@@ -191,33 +195,42 @@ class ContactModel:
         pts = self.edge_world(R, p)
         prev = pts if self.prev is None else self.prev
         self.prev = pts
-        loc = self.box.local(pts)
-        disp_all = pts - prev
-        tan_all = self._tan @ R.T
-        up = R @ self.blade.up
-        pts_u = pts
-        if loc[-1, 0] < loc[0, 0]:  # keep u increasing along the samples
-            loc, disp_all, tan_all, pts_u = loc[::-1], disp_all[::-1], tan_all[::-1], pts[::-1]
-        j0 = max(0, int(np.ceil((loc[0, 0] - self.u_centres[0]) / self.du)))
-        j1 = min(self.n_bins - 1, int(np.floor((loc[-1, 0] - self.u_centres[0]) / self.du)))
+        (cx, cy), (ux, uy) = self._centre, self._u
+        u_a = (float(pts[0, 0]) - cx) * ux + (float(pts[0, 1]) - cy) * uy  # box.local's u
+        u_b = (float(pts[-1, 0]) - cx) * ux + (float(pts[-1, 1]) - cy) * uy
+        flip = u_b < u_a  # keep u increasing along the samples
+        u_lo, u_hi = (u_b, u_a) if flip else (u_a, u_b)
+        j0 = max(0, int(np.ceil((u_lo - self.u_centres[0]) / self.du)))
+        j1 = min(self.n_bins - 1, int(np.floor((u_hi - self.u_centres[0]) / self.du)))
         f_frac, f_fric, springs = [], [], []
         pts_f: list[Array] = []
         length = area = fn = xi_mean = 0.0
         e_stored = 0.0
         jj = np.zeros(0, dtype=np.int64)
-        if j1 >= j0:
-            lu = loc[:, 0]
-            uc = self.u_centres[j0 : j1 + 1]
-            i1 = np.clip(np.searchsorted(lu, uc), 1, len(lu) - 1)
-            f = ((uc - lu[i1 - 1]) / np.maximum(lu[i1] - lu[i1 - 1], 1e-15))[:, None]
-            zw = loc[i1 - 1, 1:] * (1.0 - f) + loc[i1, 1:] * f
-            jj = np.arange(j0, j1 + 1)
+        zc_max = float(self.z_cut[j0 : j1 + 1].max()) if j1 >= j0 else 0.0
+        if j1 >= j0 and not edge_clear(pts, self._steps, R, self._u, zc_max):
+            d0, d1 = pts[:, 0] - cx, pts[:, 1] - cy  # box.local's (u, w, z), by columns
+            lu, lw, lz = d0 * ux + d1 * uy, -d0 * uy + d1 * ux, pts[:, 2].copy()
+            disp_all = pts - prev
+            tan_all = self._tan @ R.T
+            up = R @ self.blade.up
+            pts_u = pts
+            if flip:
+                disp_all, tan_all, pts_u = disp_all[::-1], tan_all[::-1], pts[::-1]
+                lu, lw, lz = lu[::-1], lw[::-1], lz[::-1]
+            ja, jb = narrow_span(lu, lz, zc_max, j0, j1, float(self.u_centres[0]), self.du)
+            uc = self.u_centres[ja : jb + 1]
+            i1 = np.clip(count_below(lu, uc), 1, len(lu) - 1)
+            f = (uc - lu[i1 - 1]) / np.maximum(lu[i1] - lu[i1 - 1], 1e-15)
+            zw_w = lw[i1 - 1] * (1.0 - f) + lw[i1] * f
+            zw_z = lz[i1 - 1] * (1.0 - f) + lz[i1] * f
             on = (
-                self.has[jj]
-                & (np.abs(zw[:, 0]) <= self.box.size[1] / 2)
-                & (zw[:, 1] < self.z_cut[jj])
+                self.has[ja : jb + 1]
+                & (np.abs(zw_w) <= self.box.size[1] / 2)
+                & (zw_z < self.z_cut[ja : jb + 1])
             )
-            jj, i1, f, z_e = jj[on], i1[on], f[on], zw[on, 1]
+            jj = np.flatnonzero(on) + ja
+            i1, f, z_e = i1[on], f[on][:, None], zw_z[on]
         if j1 < j0 or not len(jj):
             self._release()
         else:
@@ -235,7 +248,8 @@ class ContactModel:
             x_mid = (ds[:, None] * x_b).sum(axis=0) / ds.sum()
             trial = self.slip + float((ds * (d @ t_c)).sum() / ds.sum())
             ahead = 1 if trial * float(t_c @ u_hat) > 0.0 else -1
-            y_front = self.G * self._front(loc, ahead)
+            k_end = -1 if ahead > 0 else 0
+            y_front = self.G * self._front(np.array([lu[k_end], lw[k_end], lz[k_end]]), ahead)
             z_f = np.maximum(z_e, self.z_bot[jj])  # the layer ends on the board
             old = self.z_cut[jj]
             d_rel = np.einsum("ij,ij->i", d, t)  # the element's slide along itself
@@ -291,6 +305,12 @@ class ContactModel:
         self.energy.board_friction = self.plate.e_friction
         self.energy.board_damping = self.plate.e_damping
         self.energy.stored = e_stored + self.plate.stored()
+        if not f_frac and not f_fric and plate_fn <= 0.0:  # nothing touches the knife
+            z = np.zeros((4, 3))
+            return ContactStep(
+                np.zeros(6), z[0], plate_fn, fn, length, area, np.zeros((0, 8)), -1, z[1], z[2],
+                z[3], xi_mean,
+            )  # fmt: skip
         ff = np.concatenate(f_frac) if f_frac else np.zeros((0, 3))
         fr = np.concatenate(f_fric) if f_fric else np.zeros((0, 3))
         forces = np.concatenate([ff, fr, f_board[None]])

@@ -19,6 +19,10 @@ Per step, at the flange position ``x``, velocity ``ẋ`` and the measured force
 4. force: the energy tank's eq. (21) (:class:`cutpipe.sim.energy_tank.EnergyTank`),
    ``λ1 = λ1C + λ1V``.
 
+Steps 1–3 are :meth:`VicController.plan` (the torque loop runs it at the
+controller's rate), step 4 :meth:`VicController.apply` (at every torque step,
+with the step's own ``ẋ``); :meth:`VicController.force` is both at once.
+
 Where the knife stalls (speed below 5 mm/s for 0.3 s) the phase ends: in the
 approach once it has touched the tissue (the tissue holds it before DS2's
 attractor: the cut starts there), in the cut within 10 mm of DS1's attractor,
@@ -29,17 +33,17 @@ there; the distance is the return error). A stall elsewhere for
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import NDArray
 
 from cutpipe.sim.energy_tank import EnergyTank
+from cutpipe.sim.vic_models import GmrField, SedsField
 from cutpipe.vic.coupled import CoupledDS, CoupledParams
-from cutpipe.vic.gmr_nd import gmr_condition
-from cutpipe.vic.seds import seds_velocity
 
-__all__ = ["VIC_CONTROLLERS", "VicController"]
+__all__ = ["VIC_CONTROLLERS", "Plan", "VicController"]
 
 Array = NDArray[np.float64]
 
@@ -51,8 +55,44 @@ VIC_CONTROLLERS = ("fixed-impedance", "position-vi", "ffbvi", "ffbvi+dsmod", "ff
 
 
 def _ds(vic: dict[str, Array], name: str):  # type: ignore[no-untyped-def]
-    pri, mu, cov = vic[f"{name}_priors"], vic[f"{name}_means"], vic[f"{name}_covariances"]
-    return lambda x, att: seds_velocity(pri, mu, cov, x - att)
+    f = SedsField(vic[f"{name}_priors"], vic[f"{name}_means"], vic[f"{name}_covariances"])
+    last: dict[bytes, Array] = {}
+
+    def field(x: Array, att: Array) -> Array:
+        key = x.tobytes() + att.tobytes()  # the cut's frame and velocity ask at the same point
+        if key not in last:
+            last.clear()
+            last[key] = f(x - att)
+        return last[key].copy()
+
+    return field
+
+
+def _norm(a: Array) -> float:
+    """``np.linalg.norm`` of a vector (it is ``sqrt(a.dot(a))``), without its overhead."""
+    return math.sqrt(float(a.dot(a)))
+
+
+def _cross(a: Array, b: Array) -> Array:
+    """``np.cross`` of two 3-vectors (the same products and differences), without its overhead."""
+    a0, a1, a2 = float(a[0]), float(a[1]), float(a[2])
+    b0, b1, b2 = float(b[0]), float(b[1]), float(b[2])
+    return np.array([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0])
+
+
+@dataclass(frozen=True, eq=False)
+class Plan:
+    """What :meth:`VicController.plan` gives the tank: the motion ``f`` and modulation ``f_n``
+    (3,) m/s, ``D`` and ``D_c`` (3, 3) N·s/m, ``λ1V``, ``e1`` (3,), and ``λ1``, ``λ2``."""
+
+    f: Array
+    f_n: Array
+    D: Array
+    D_c: Array
+    lambda_1v: float
+    e1: Array
+    lambda1: float
+    lambda2: float
 
 
 @dataclass
@@ -87,9 +127,12 @@ class VicController:
         self.a = float(v["gain_a"])
         self.lo, self.hi = float(v["damping_min_n_s_m"]), float(v["damping_max_n_s_m"])
         self.lam1c = float(v["lambda_1c_n_s_m"])
+        self._normal = np.cross(v["cut_dir"], np.array([0.0, 0.0, 1.0]))
+        self._gmrs: dict[str, GmrField] = {}
 
-    def _damping(self, force: Array) -> Array:
-        """The GPR mean at one force (its training solve done once, at the first call)."""
+    def _dampings(self, forces: Array) -> Array:
+        """The GPR mean (m, 3) at forces (m, 3) (its training solve done once, at the first
+        call); row by row the same operations as at one force."""
         v = self.vic
         if not hasattr(self, "_alpha"):
             # as cutpipe.vic.gpr.gpr_mean: mean(x) = C k(x, X) @ alpha * std + mean
@@ -101,41 +144,50 @@ class VicController:
             L = np.linalg.cholesky(K)
             yn = (y - v["gpr_y_mean"]) / v["gpr_y_std"]
             self._alpha = np.linalg.solve(L.T, np.linalg.solve(L, yn))
-        d = (force[None] - v["gpr_x_train"]) / v["gpr_length_scale"]
-        ks = float(v["gpr_constant"]) * np.exp(-0.5 * np.sum(d * d, axis=1))
-        out: Array = ks @ self._alpha * v["gpr_y_std"] + v["gpr_y_mean"]
+        d = (forces[:, None] - v["gpr_x_train"][None]) / v["gpr_length_scale"]
+        ks = float(v["gpr_constant"]) * np.exp(-0.5 * np.sum(d * d, axis=2))
+        out: Array = np.array([k @ self._alpha for k in ks]) * v["gpr_y_std"] + v["gpr_y_mean"]
         return out
 
     def _gmr(self, name: str, u: Array) -> Array:
-        v = self.vic
-        out: Array = gmr_condition(
-            v[f"{name}_priors"], v[f"{name}_means"], v[f"{name}_covariances"], u[None]
-        )[0]
+        g = self._gmrs.get(name)
+        if g is None:
+            v = self.vic
+            g = GmrField(v[f"{name}_priors"], v[f"{name}_means"], v[f"{name}_covariances"], len(u))
+            self._gmrs[name] = g
+        out: Array = g(u[None])[0]
         return out
 
     def _stall(self, x: Array, xdot: Array, dt: float) -> None:
         """Where the knife stalls in contact, the phase ends (see the module)."""
         ds = self.ds
-        self.stall_s = self.stall_s + dt if float(np.linalg.norm(xdot)) < STALL_M_S else 0.0
+        self.stall_s = self.stall_s + dt if float(_norm(xdot)) < STALL_M_S else 0.0
         if self.stall_s < STALL_S:
             return
         if ds.mode == "approach" and self.contacted:
             ds.mode, ds.xi_m = "cut", x.copy()
             self.stall_s = 0.0
-        elif ds.mode == "cut" and np.linalg.norm(x - ds.cut_end - ds.e_target) < END_M:
+        elif ds.mode == "cut" and _norm(x - ds.cut_end - ds.e_target) < END_M:
             ds.mode = "leave"
             self.stall_s = 0.0
-        elif ds.mode == "return" and np.linalg.norm(x - ds.xi_m) < 3 * ds.params.phi_m:
-            ds.return_errors.append(float(np.linalg.norm(x - ds.xi_m)))
+        elif ds.mode == "return" and _norm(x - ds.xi_m) < 3 * ds.params.phi_m:
+            ds.return_errors.append(float(_norm(x - ds.xi_m)))
             ds.mode = "cut"
             self.stall_s = 0.0
 
     def force(self, x: Array, xdot: Array, f_r: Array, dt: float) -> Array:
-        """The control force ``F_c`` (3,) N in W for this step."""
+        """The control force ``F_c`` (3,) N in W for this step: :meth:`plan`, then :meth:`apply`."""
+        return self.apply(self.plan(x, xdot, f_r, dt), xdot, dt)
+
+    def plan(self, x: Array, xdot: Array, f_r: Array, dt: float) -> Plan:
+        """Steps 1–3 (motion, modulation, damping) at ``x``; advances the DS and stall by ``dt``.
+
+        The torque loop calls this at the controller's rate and :meth:`apply` at its own.
+        """
         ds, variant = self.ds, self.variant
         self._stall(x, xdot, dt)
         f = ds.step(x, dt)
-        touching = float(np.linalg.norm(f_r)) > self.contact_force_n
+        touching = float(_norm(f_r)) > self.contact_force_n
         if "va" in variant.split("+") and ds.mode == "approach":
             if touching and not self.contacted:
                 shift = float((x - self.vic["contact"]) @ self.n)
@@ -144,38 +196,44 @@ class VicController:
             v_d = min(max(v_d, 0.0), float(self.vic["v_max_m_s"]))
             goal = ds.cut_start + ds.e_target
             gamma = float(self.n @ (x - goal + float(self.vic["va_epsilon_m"]) * self.n))
-            nf = float(np.linalg.norm(f))
+            nf = float(_norm(f))
             if gamma > 0 and not self.contacted and not touching:
                 f = self.n * v_d
             elif nf > 1e-9:
                 f = f / nf * min(v_d, nf) if self.contacted or touching else f / nf * v_d
         self.contacted = self.contacted or touching
-        nf = float(np.linalg.norm(f))
+        nf = float(_norm(f))
         e1 = f / nf if nf > 1e-6 else np.asarray(self.vic["cut_dir"], dtype=np.float64)
-        normal = np.cross(self.vic["cut_dir"], np.array([0.0, 0.0, 1.0]))
-        e2 = np.cross(normal, e1)
-        e2 = e2 / (float(np.linalg.norm(e2)) or 1.0)
-        e3 = np.cross(e1, e2)
+        e2 = _cross(self._normal, e1)
+        e2 = e2 / (float(np.sqrt(e2 @ e2)) or 1.0)
+        e3 = _cross(e1, e2)
         f_n = np.zeros(3)
         F_d = self._gmr("force_gmr", x - ds.e_target)
-        d_pos = self._damping(F_d)
+        if variant.startswith("ffbvi"):  # both GPR means in one evaluation
+            d_pos, d_1 = self._dampings(np.array([F_d, f_r]))
+        else:
+            d_pos = d_1 = self._dampings(F_d[None])[0]
         if "dsmod" in variant.split("+") and ds.mode == "cut":
-            d2 = max(float(np.linalg.norm(d_pos * e2)), self.lo)
+            d2 = max(float(_norm(d_pos * e2)), self.lo)
             f_n = -float(F_d @ e2) / d2 * e2
         if variant == "fixed-impedance":
             lam = np.full(3, self.lam1c)
         else:
-            d_1 = self._damping(f_r) if variant.startswith("ffbvi") else d_pos
-            l1 = self.a * float(np.linalg.norm(d_1 * e1))
-            l2 = self.a * float(np.linalg.norm(d_pos * e2))
+            l1 = self.a * float(_norm(d_1 * e1))
+            l2 = self.a * float(_norm(d_pos * e2))
             lam = np.clip(np.array([l1, l2, l2]), self.lo, self.hi)
-        Q = np.column_stack([e1, e2, e3])
-        D = Q @ np.diag(lam) @ Q.T
-        D_c = Q @ np.diag([min(self.lam1c, lam[0]), lam[1], lam[2]]) @ Q.T
+        Q = np.array([e1, e2, e3]).T
+        D = (Q * lam) @ Q.T  # Q diag(λ) Qᵀ
+        D_c = (Q * np.array([min(self.lam1c, lam[0]), lam[1], lam[2]])) @ Q.T
         lam_v = float(lam[0] - min(self.lam1c, lam[0]))
-        st = self.tank.step(xdot, D, D_c, f, f_n, lam_v, e1, dt)
+        return Plan(f, f_n, D, D_c, lam_v, e1, float(lam[0]), float(lam[1]))
+
+    def apply(self, plan: Plan, xdot: Array, dt: float) -> Array:
+        """Step 4: the tank's ``F_c`` (3,) N in W at velocity ``xdot`` for ``plan``; advances it."""
+        p = plan
+        st = self.tank.step(xdot, p.D, p.D_c, p.f, p.f_n, p.lambda_1v, p.e1, dt)
         self.last = {
-            "lambda1": float(lam[0]), "lambda2": float(lam[1]), "tank_j": st.s,
-            "power_w": st.power_in, "fn_mps": float(np.linalg.norm(f_n)),
+            "lambda1": p.lambda1, "lambda2": p.lambda2, "tank_j": st.s,
+            "power_w": st.power_in, "fn_mps": float(_norm(p.f_n)),
         }  # fmt: skip
         return st.force
