@@ -2,6 +2,8 @@
 
     .venv/bin/python bench/bench_vic.py [SKILL_DIR] [--trials N] [--rate HZ] [--only PARTS]
 
+The experiments are those of ``cutpipe simulate --experiments vic``
+(:mod:`cutpipe.sim.vic_experiments`), run here with their timings.
 SKILL_DIR: a skill with a vic.npz (default: the newest in out/store). PARTS: a
 comma list of fit, table1, table3, fig12 (default all). Prints
 
@@ -23,6 +25,7 @@ from __future__ import annotations
 import argparse
 import os
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -36,9 +39,11 @@ from cutpipe.core.artifacts import open_artifact  # noqa: E402
 from cutpipe.learn.params import FitParams  # noqa: E402
 from cutpipe.learn.stage import fit  # noqa: E402
 from cutpipe.sim.params import SimParams  # noqa: E402
-from cutpipe.sim.torque_loop import LoopParams, Push  # noqa: E402
-from cutpipe.sim.vic_controller import VIC_CONTROLLERS  # noqa: E402
+from cutpipe.sim.torque_loop import LoopParams  # noqa: E402
+from cutpipe.sim.vic_experiments import plan, run_plan, trial_row  # noqa: E402
+from cutpipe.sim.vic_params import VicSimParams  # noqa: E402
 from cutpipe.sim.vic_setup import Trial, VicSim, run_trial, vic_sim  # noqa: E402
+from cutpipe.sim.vic_tables import fig12, table1, table2, table3  # noqa: E402
 from cutpipe.vic.fit import fit_vic  # noqa: E402
 from cutpipe.vic.params import VicParams  # noqa: E402
 
@@ -71,70 +76,60 @@ def bench_fit(skill) -> None:  # type: ignore[no-untyped-def]
     print(f"  IO models held-out RMSE: {rep['io_test_rmse']}")
 
 
-def _trials(sim: VicSim, ctrl: str, g: float, n: int, offset: float, rng, loop):  # type: ignore[no-untyped-def]
-    out = []
-    for _ in range(n):
-        tr = Trial(ctrl, g * rng.uniform(0.9, 1.1), offset + rng.uniform(-0.001, 0.001))
-        out.append(run_trial(sim, tr, loop).figures)
-    return out
+def _rows(sim: VicSim, experiment: str, n: int, loop: LoopParams) -> list[dict]:  # type: ignore[type-arg]
+    """The trials of one experiment, run as ``cutpipe simulate --experiments`` runs them."""
+    trials = plan(VicSimParams(experiments=(experiment,), trials=n, hardness_n_m=HARDNESS))
+
+    def run(trial: Trial, every: int):  # type: ignore[no-untyped-def]
+        return run_trial(sim, trial, replace(loop, trace_every=every))
+
+    return [trial_row(pl, r) for pl, r in run_plan(trials, run)]
 
 
 def bench_table1(sim: VicSim, n: int, loop: LoopParams) -> None:
-    rng = np.random.default_rng(0)
     t0 = time.perf_counter()
-    rows = {}
+    rows = _rows(sim, "vic-table1", n, loop)
     print(f"Table I ({n} trials per controller and hardness)")
     print("  controller        G N/m  depth %  length %  peak approach N  success %")
-    for ctrl in VIC_CONTROLLERS:
-        for g in HARDNESS:
-            figs = _trials(sim, ctrl, g, n, 0.0, rng, loop)
-            rows[(ctrl, g)] = figs
-            print(
-                f"  {ctrl:16s}  {g:5.0f}  {np.mean([f['cut_depth_pct'] for f in figs]):7.1f}"
-                f"  {np.mean([f['cut_length_pct'] for f in figs]):8.1f}"
-                f"  {max(f['peak_approach_force_n'] for f in figs):15.2f}"
-                f"  {100 * np.mean([f['success'] for f in figs]):9.1f}"
-                f"   passive {all(f['passive'] for f in figs)}"
-            )
+    for r in table1(rows):
+        print(
+            f"  {r['controller']:16s}  {r['hardness_n_m']:5.0f}  {r['cut_depth_pct']:7.1f}"
+            f"  {r['cut_length_pct']:8.1f}  {r['peak_contact_force_n']:15.2f}"
+            f"  {r['success_pct']:9.1f}   passive {r['passive']}"
+        )
     print(f"  Table I took {time.perf_counter() - t0:.0f} s")
     print("Table II (per trial: peak and mean +- std normal force in the cut, N)")
-    for ctrl in ("ffbvi+dsmod+va", "ffbvi"):
-        for g in HARDNESS:
-            for i, f in enumerate(rows[(ctrl, g)]):
-                print(
-                    f"  {ctrl:16s} G {g:5.0f} trial {i + 1}: peak {f['cut_force_peak_n']:6.2f}"
-                    f"  mean {f['cut_force_mean_n']:5.2f} +- {f['cut_force_std_n']:4.2f}"
-                    f"  length {f['cut_length_pct']:5.1f} %  depth {f['cut_depth_pct']:5.1f} %"
-                )
+    for f in table2(rows):
+        print(
+            f"  {f['controller']:16s} G {f['hardness_n_m']:5.0f} trial {f['trial']}: peak "
+            f"{f['cut_force_peak_n']:6.2f}  mean {f['cut_force_mean_n']:5.2f} +- "
+            f"{f['cut_force_std_n']:4.2f}  length {f['cut_length_pct']:5.1f} %  depth "
+            f"{f['cut_depth_pct']:5.1f} %"
+        )
 
 
 def bench_table3(sim: VicSim, n: int, loop: LoopParams) -> None:
-    rng = np.random.default_rng(1)
     t0 = time.perf_counter()
+    rows = _rows(sim, "vic-table3", n, loop)
     print(f"Table III ({n} trials each): peak approach force, N (fail = no success)")
-    for ctrl in ("ffbvi+dsmod+va", "ffbvi+dsmod"):
-        at0 = None
-        for off, label in ((0.0, "expected"), (0.025, "25 mm higher"), (-0.025, "25 mm lower")):
-            figs = _trials(sim, ctrl, HARDNESS[0], n, off, rng, loop)
-            peaks = [f["peak_approach_force_n"] if f["success"] else None for f in figs]
-            ok = [p for p in peaks if p is not None]
-            at0 = (max(ok) if ok else None) if off == 0.0 else at0
-            ratio = f"{max(ok) / at0:.2f}x of expected" if ok and at0 else ""
-            cells = " ".join("fail" if p is None else f"{p:.2f}" for p in peaks)
-            print(f"  {ctrl:16s} {label:13s}: {cells}  {ratio}")
+    for r in table3(rows):
+        cells = " ".join("fail" if p is None else f"{p:.2f}" for p in r["peak_n"])
+        ratio = f"{r['ratio']:.2f}x of expected" if r["ratio"] is not None else ""
+        print(f"  {r['controller']:16s} {r['offset_m'] * 1e3:+4.0f} mm: {cells}  {ratio}")
     print(f"  Table III took {time.perf_counter() - t0:.0f} s")
 
 
 def bench_fig12(sim: VicSim, loop: LoopParams) -> None:
-    up = np.array([0.0, 0.0, 25.0])
-    for mode, t in (("approach", 0.5), ("cut", 0.3)):
-        tr = Trial("ffbvi+dsmod+va", HARDNESS[0], push=Push(mode, t, 0.3, up))
-        f = run_trial(sim, tr, loop).figures
+    t0 = time.perf_counter()
+    for f in fig12(_rows(sim, "vic-fig12", 1, loop)):
+        err = f["return_error_max_mm"]
         print(
-            f"Fig. 12: push 25 N up for 0.3 s in the {mode}: disturbances {f['disturbances']}, "
-            f"return error {[round(e, 2) for e in f['return_error_mm']]} mm, success "
-            f"{f['success']} ({f['stop_reason'] or 'done'})"
+            f"Fig. 12: push {f['push_force_n']:.0f} N up for {f['push_duration_s']:g} s in the "
+            f"{f['push_mode']}: disturbances {f['disturbances']}, return error "
+            f"{'-' if err is None else f'{err:.2f}'} mm, success {f['success']} "
+            f"({f['stop_reason'] or 'done'})"
         )
+    print(f"  Fig. 12 took {time.perf_counter() - t0:.0f} s")
 
 
 def bench_rate(sim: VicSim, loop: LoopParams) -> None:

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Any
 
 import typer
 
@@ -26,6 +26,51 @@ def _signed_pct(v: float | None) -> str:
     return "   -  " if v is None else f"{v:+5.1f} %"
 
 
+def _num(v: float | None, fmt: str) -> str:
+    return "-" if v is None else format(v, fmt)
+
+
+def _vic_lines(v: dict[str, Any]) -> list[str]:
+    """The torque-level runs and the paper's tables, as the terminal shows them."""
+    out = [f"  variable-impedance runs (torque loop {v['rate_hz']:.0f} Hz):"] if v["runs"] else []
+    head = "    controller        offset  length  depth  approach F  cut F mean+-std  tank min"
+    out += [head + "  passive  success"] if v["runs"] else []
+    for r in v["runs"]:
+        out.append(
+            f"    {r['controller']:<16} {r['offset_m'] * 1e3:+5.0f} mm {r['cut_length_pct']:5.1f} %"
+            f" {r['cut_depth_pct']:5.1f} % {r['peak_approach_force_n']:8.1f} N"
+            f" {r['cut_force_mean_n']:7.1f} +- {r['cut_force_std_n']:4.1f} N"
+            f" {r['tank_min_j']:6.2f} J  {'yes' if r['passive'] else 'NO':>7}"
+            f"  {'yes' if r['success'] else 'no':>7}"
+            + (f"  {r['stop_reason']}" if r["stop_reason"] else "")
+        )
+    if v["table1"]:
+        out.append("  Table I   controller        G N/m  depth %  length %  peak F N  success %")
+        for r in v["table1"]:
+            out.append(
+                f"            {r['controller']:<16} {r['hardness_n_m']:6.0f}"
+                f" {r['cut_depth_pct']:8.1f}"
+                f" {r['cut_length_pct']:9.1f} {r['peak_contact_force_n']:9.1f}"
+                f" {r['success_pct']:10.0f}"
+            )
+    for r in v["table3"]:
+        peaks = " ".join("fail" if p is None else f"{p:.1f} N" for p in r["peak_n"])
+        out.append(
+            f"  Table III {r['controller']:<16} surface {r['offset_m'] * 1e3:+4.0f} mm: peak F "
+            f"{peaks}, success {r['success_pct']:.0f} %, x{_num(r['ratio'], '.2f')} of expected"
+        )
+    for r in v["fig12"]:
+        out.append(
+            f"  Fig. 12   push {r['push_force_n']:.0f} N in the {r['push_mode']}: return error "
+            f"{_num(r['return_error_max_mm'], '.1f')} mm, cut "
+            f"{'completes' if r['success'] else 'fails: ' + (r['stop_reason'] or 'incomplete')}"
+        )
+    if v.get("wall_s"):
+        took = ", ".join(f"{k} {s:.0f} s" for k, s in v["wall_s"].items())
+        out.append(f"  torque-level time: {took}; every run passive: {v['passive']}")
+    return out
+
+
 def simulate(
     skill: Annotated[Path, typer.Argument(help="A `skill` artifact folder.")],
     out: OutOpt,
@@ -44,9 +89,24 @@ def simulate(
         str | None,
         typer.Option(
             "--controller",
-            help="ivac, position (the baseline), press-push-slice, a comma-separated list, "
-            "both (ivac,position) or all (default: the three).",
+            help="ivac, position (the baseline), press-push-slice, the variable-impedance "
+            "fixed-impedance, position-vi, ffbvi, ffbvi+dsmod, ffbvi+dsmod+va (torque-level, "
+            "a skill with vic.npz), a comma-separated list, both (ivac,position) or all "
+            "(default: the first three).",
         ),
+    ] = None,
+    experiments: Annotated[
+        str | None,
+        typer.Option(
+            "--experiments",
+            help="Wu & Billard's experiments: vic (all), none, or a comma list of vic-table1, "
+            "vic-table2, vic-table3, vic-fig12 (default [simulate.vic] experiments: none). "
+            "Minutes: Table I is 5 x 2 x --trials torque-level runs.",
+        ),
+    ] = None,
+    trials: Annotated[
+        int | None,
+        typer.Option("--trials", help="Trials per cell of Tables I and III (default 6)."),
     ] = None,
     as_json: JsonOpt = False,
     print_path: PrintPathOpt = False,
@@ -71,15 +131,18 @@ def simulate(
     cfg = load_checked_config(config)
     with progress_bar(quiet) as progress:
         art, skipped = run_simulate(
-            Store(out), skill, cfg, robot, plate_offset, controller, progress
+            Store(out), skill, cfg, robot, plate_offset, controller, progress, experiments, trials
         )
     s = summarize(art)
     lines = [
         f"{'reused' if skipped else 'wrote'} simulation of {skill} on {s['robot']} "
         f"({s['rate_hz']:.0f} Hz)",
-        "  controller        offset   peak F   plate F  fz min   cut/block cut/ref  depth  limit"
-        "  success  separated  energy",
     ]
+    if s["runs"]:
+        lines.append(
+            "  controller        offset   peak F   plate F  fz min   cut/block cut/ref  depth"
+            "  limit  success  separated  energy"
+        )
     for r in s["runs"]:
         i = s["plate_offsets_m"].index(r["offset_m"])
         fz = s["table2"][r["controller"]]["fz"]["min"][i]
@@ -97,5 +160,7 @@ def simulate(
     for c, g in s["peak_force_growth_n_per_m"].items():
         if g is not None:
             lines.append(f"  {c}: peak force grows {g:.0f} N/m of plate offset (offsets >= 0)")
+    if s.get("vic"):
+        lines += _vic_lines(s["vic"])
     lines += [f"  warning: {w}" for w in s["warnings"]]
     emit({"skipped": skipped, **s}, art.path, as_json, lines, print_path)

@@ -13,6 +13,7 @@ from dataclasses import replace
 
 import pyarrow as pa
 
+from cutpipe.core.kinds_vic import VIC_TABLES
 from cutpipe.core.spec import F64, I32, I64, STR, ArraySpec, Field, KindSpec, NpzSpec, TableSpec
 
 __all__ = ["KINDS", "OLDER_SPECS", "READABLE_VERSIONS"]
@@ -430,6 +431,7 @@ SKILL_V1 = KindSpec(
     ),
 )
 
+
 def _vic_arrays() -> tuple[ArraySpec, ...]:
     out: list[ArraySpec] = []
     for ds, what in (("ds1", "cut"), ("ds2", "approach / return"), ("ds3", "leave")):
@@ -492,8 +494,7 @@ SKILL_V2 = KindSpec(
 )
 
 KINDS: dict[str, KindSpec] = {
-    spec.kind: spec
-    for spec in (RECORDING_V2, CALIBRATION_V2, DEMO_V2, ALIGNED_SET_V2, SKILL_V2)
+    spec.kind: spec for spec in (RECORDING_V2, CALIBRATION_V2, DEMO_V2, ALIGNED_SET_V2, SKILL_V2)
 }
 
 #: Earlier versions still read and still published in schemas/ (an older
@@ -645,6 +646,17 @@ SIMULATION_V2 = replace(
     ),
 )
 
-KINDS[SIMULATION_V2.kind] = SIMULATION_V2
-OLDER_SPECS = (*OLDER_SPECS, SIMULATION_V1)
-READABLE_VERSIONS[SIMULATION_V2.kind] = (SIMULATION_V1.version, SIMULATION_V2.version)
+#: Version 3 (docs/variable-impedance.md §7): the torque-level runs of the five
+#: variable-impedance controllers and the paper's experiments, two optional tables.
+SIMULATION_V3 = replace(
+    SIMULATION_V2,
+    version=3,
+    doc=SIMULATION_V2.doc
+    + " Version 3 adds vic_runs and vic_traces: the variable-impedance controllers of Wu & "
+    "Billard on a torque-level loop, and their Tables I-III and Fig. 12, when asked for.",
+    tables=(*SIMULATION_V2.tables, *VIC_TABLES),
+)
+
+KINDS[SIMULATION_V3.kind] = SIMULATION_V3
+OLDER_SPECS = (*OLDER_SPECS, SIMULATION_V1, SIMULATION_V2)
+READABLE_VERSIONS[SIMULATION_V3.kind] = (1, 2, 3)

@@ -29,6 +29,7 @@ from cutpipe.sim.edge import curve_problem
 from cutpipe.sim.presets import MATERIALS, PressPushSlice
 from cutpipe.sim.registry import parse_controllers
 from cutpipe.sim.tissue import contour_problem
+from cutpipe.sim.vic_params import VicSimParams, parse_experiments, vic_sim_params
 
 __all__ = [
     "CONTROLLERS",
@@ -127,6 +128,9 @@ class SimParams:
         the box ``tissue_size_m``.
     pps : PressPushSlice
         The press-push-slice controller's gains (``[simulate.pps]``).
+    vic : VicSimParams
+        The torque-level runs of the variable-impedance controllers and the
+        paper's experiments (``[simulate.vic]``, :mod:`cutpipe.sim.vic_params`).
     """
 
     robot: str = "ur5e"
@@ -155,6 +159,7 @@ class SimParams:
     spine_degree: int = 1
     tissue_contour_m: Profile | None = None
     pps: PressPushSlice = PressPushSlice()
+    vic: VicSimParams = VicSimParams()
 
     def as_dict(self) -> dict[str, Any]:
         """The parameters as plain JSON data (for manifests and hashing)."""
@@ -179,7 +184,9 @@ BOUNDS = {
 }
 
 _KEYS = tuple(
-    f.name for f in fields(SimParams) if f.name not in ("controllers", "plate_offsets_m", "pps")
+    f.name
+    for f in fields(SimParams)
+    if f.name not in ("controllers", "plate_offsets_m", "pps", "vic")
 )
 _PPS_KEYS = tuple(f.name for f in fields(PressPushSlice))
 
@@ -285,6 +292,8 @@ def sim_params(
     robot: str | None = None,
     offsets: str | None = None,
     controller: str | None = None,
+    experiments: str | None = None,
+    trials: int | None = None,
 ) -> SimParams:
     """Validate ``config``'s ``[simulate]`` table, then apply the command-line options.
 
@@ -297,10 +306,10 @@ def sim_params(
     where = config.source or "config"
     values: dict[str, Any] = {}
     for key, v in raw.items():
-        if key == "pps":
+        if key in ("pps", "vic"):
             continue
         if key not in _KEYS:
-            raise _fail(where, key, unknown_key(key, (*_KEYS, "pps")))
+            raise _fail(where, key, unknown_key(key, (*_KEYS, "pps", "vic")))
         values[key] = _value(where, key, v)
     pps_raw = raw.get("pps", {})
     if not isinstance(pps_raw, Mapping):
@@ -312,7 +321,8 @@ def sim_params(
         pps[key] = _num(where, f"pps.{key}", v, 0.0)
     if "material" in values and "mu" not in values:
         values["mu"] = MATERIALS[values["material"]]
-    params = SimParams(**values, pps=PressPushSlice(**pps))
+    vic = vic_sim_params(raw.get("vic", {}), where)
+    params = SimParams(**values, pps=PressPushSlice(**pps), vic=vic)
     check_params(params, "simulate", where, BOUNDS)
     _check_geometry(params, where)
     if robot is not None:
@@ -323,4 +333,11 @@ def sim_params(
         params = replace(params, plate_offsets_m=parse_offsets(offsets))
     if controller is not None:
         params = replace(params, controllers=parse_controllers(controller))
+    if experiments is not None:
+        chosen = parse_experiments(experiments.split(","), "--experiments")
+        params = replace(params, vic=replace(params.vic, experiments=chosen))
+    if trials is not None:
+        if trials < 1:
+            raise ConfigError(f"--trials: expected at least 1 trial, got {trials}")
+        params = replace(params, vic=replace(params.vic, trials=trials))
     return params

@@ -7,6 +7,12 @@ named by ``"module:function"`` and imported when first run, so that the
 command line lists and validates controllers without importing pinocchio.
 A new controller is one :func:`register` line (or an entry of :data:`RUNNERS`)
 next to its module.
+
+The five variable-impedance controllers of Wu & Billard (:data:`TORQUE_LEVEL`)
+run on the torque-level loop instead: their runner takes a
+:class:`cutpipe.sim.vic_run.VicContext` and returns a
+:class:`cutpipe.sim.torque_loop.TorqueRun`, and the stage writes them into the
+``vic_runs`` and ``vic_traces`` tables.
 """
 
 from __future__ import annotations
@@ -29,7 +35,15 @@ if TYPE_CHECKING:
     from cutpipe.sim.setup import Reference
     from cutpipe.sim.trace import RunTrace
 
-__all__ = ["RUNNERS", "RunContext", "names", "parse_controllers", "register", "runner"]
+__all__ = [
+    "RUNNERS",
+    "TORQUE_LEVEL",
+    "RunContext",
+    "names",
+    "parse_controllers",
+    "register",
+    "runner",
+]
 
 #: name → "module:function" of its runner.
 RUNNERS: dict[str, str] = {
@@ -37,6 +51,11 @@ RUNNERS: dict[str, str] = {
     "position": "cutpipe.sim.controller:run_position",
     "press-push-slice": "cutpipe.sim.pps:run_pps",
 }
+
+#: The paper's five experiments (Table I, :data:`cutpipe.sim.vic_controller.VIC_CONTROLLERS`),
+#: one torque-level runner for all.
+TORQUE_LEVEL = ("fixed-impedance", "position-vi", "ffbvi", "ffbvi+dsmod", "ffbvi+dsmod+va")
+RUNNERS.update({name: "cutpipe.sim.vic_run:run_vic" for name in TORQUE_LEVEL})
 
 
 @dataclass(frozen=True, eq=False)
@@ -63,7 +82,7 @@ def names() -> tuple[str, ...]:
 
 
 def runner(name: str) -> Callable[[RunContext], RunTrace]:
-    """The runner of ``name`` (imported now)."""
+    """The runner of ``name`` (imported now); a :data:`TORQUE_LEVEL` one takes a ``VicContext``."""
     module, func = RUNNERS[name].split(":")
     out: Any = getattr(importlib.import_module(module), func)
     return out  # type: ignore[no-any-return]

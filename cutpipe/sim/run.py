@@ -10,12 +10,12 @@ from cutpipe.core.config import Config
 from cutpipe.core.progress import Progress
 from cutpipe.robots import urdf_path
 from cutpipe.sim.params import SimParams, sim_params
-from cutpipe.sim.stage import simulate
+from cutpipe.sim.stage import n_runs, simulate
 
 __all__ = ["SIMULATE_VERSION", "run_simulate", "simulate_stage_params"]
 
 #: Bumped when the stage's output changes for the same inputs and parameters.
-SIMULATE_VERSION = 3
+SIMULATE_VERSION = 4
 
 
 def simulate_stage_params(params: SimParams) -> dict[str, Any]:
@@ -32,6 +32,8 @@ def run_simulate(
     offsets: str | None = None,
     controller: str | None = None,
     progress: Progress | None = None,
+    experiments: str | None = None,
+    trials: int | None = None,
 ) -> tuple[Artifact, bool]:
     """Simulate a ``skill`` artifact folder; options override ``[simulate]``.
 
@@ -39,13 +41,13 @@ def run_simulate(
     -------
     artifact, skipped : skipped is True when an identical simulation was reused
     """
-    params = sim_params(config, robot, offsets, controller)
+    params = sim_params(config, robot, offsets, controller, experiments, trials)
     art = open_artifact(Path(skill), "skill")
     inputs = {"skill": InputRef(str(skill), art.content_hash)}
     prog = progress or Progress()
 
     def compute() -> ArtifactData:
-        prog.start("simulate", len(params.controllers) * len(params.plate_offsets_m))
+        prog.start("simulate", n_runs(params))
         return simulate(art, params, lambda c, o: prog.advance(1))
 
     return store.run("simulation", simulate_stage_params(params), inputs, compute)

@@ -13,12 +13,13 @@ import numpy as np
 import pyarrow as pa
 
 from cutpipe.core.artifacts import Artifact, ArtifactData
+from cutpipe.core.kinds import KINDS
 from cutpipe.sim.contact import ContactModel
 from cutpipe.sim.controller import Admittance
 from cutpipe.sim.errors import SimulationError
 from cutpipe.sim.metrics import AXES, run_figures
 from cutpipe.sim.params import RATE_HZ, SimParams
-from cutpipe.sim.registry import RunContext, runner
+from cutpipe.sim.registry import TORQUE_LEVEL, RunContext, runner
 from cutpipe.sim.setup import (
     Reference,
     blade_of,
@@ -30,7 +31,15 @@ from cutpipe.sim.stability import board_bound
 from cutpipe.sim.tissue import TissueBox
 from cutpipe.sim.trace import RunTrace
 
-__all__ = ["simulate"]
+__all__ = ["n_runs", "simulate"]
+
+
+def n_runs(params: SimParams) -> int:
+    """How many runs and trials :func:`simulate` makes (its progress total)."""
+    from cutpipe.sim.vic_run import vic_plan
+
+    dmp = [c for c in params.controllers if c not in TORQUE_LEVEL]
+    return len(dmp) * len(params.plate_offsets_m) + len(vic_plan(params))
 
 
 def _contact(params: SimParams, box0: TissueBox, offset: float) -> ContactModel:
@@ -122,7 +131,9 @@ def _columns(ctrl: str, off: float, tr: RunTrace) -> dict[str, Any]:
     return cols
 
 
-def _concat(parts: list[dict[str, Any]]) -> pa.Table:
+def _concat(parts: list[dict[str, Any]], name: str) -> pa.Table:
+    if not parts:  # only torque-level controllers ran
+        return KINDS["simulation"].table(name).arrow_schema().empty_table()
     keys = parts[0].keys()
     return pa.table({k: np.concatenate([np.asarray(p[k]) for p in parts]) for k in keys})
 
@@ -140,20 +151,26 @@ def simulate(
         Of kind ``skill``.
     params : SimParams
     on_run : callable, optional
-        Called with (controller, offset) after each run (progress).
+        Called with (controller, offset) after each run and each torque-level
+        trial (progress: :func:`n_runs` calls in all).
 
     Returns
     -------
     ArtifactData
         Kind ``simulation``: tables ``runs``, ``traces``, ``kerf``; the report
         holds the scene (robot, base, start angles, plate, block, edge), the
-        stability bound of the plate and every run's figures.
+        stability bound of the plate and every run's figures. With a
+        torque-level controller or an experiment (:mod:`cutpipe.sim.vic_run`)
+        also ``vic_runs`` and ``vic_traces``, and the report's ``vic``.
 
     Raises
     ------
     SimulationError
-        An unreachable workspace, a plate above the start, a diverging run.
+        An unreachable workspace, a plate above the start, a diverging run, a
+        torque-level controller asked of a skill without ``vic.npz``.
     """
+    from cutpipe.sim.vic_run import simulate_vic  # pinocchio's torque loop, when asked for
+
     where = str(skill.path)
     ref = reference_from_skill(skill)
     box0 = nominal_box(ref, params)
@@ -177,7 +194,7 @@ def simulate(
             )
         )
     runs, traces, kerfs = [], [], []
-    for ctrl in params.controllers:
+    for ctrl in [c for c in params.controllers if c not in TORQUE_LEVEL]:
         run = runner(ctrl)
         for off in params.plate_offsets_m:
             cm = _contact(params, box0, off)
@@ -197,7 +214,13 @@ def simulate(
             )
             if on_run is not None:
                 on_run(ctrl, off)
-    runs_table = pa.table({k: [r[k] for r in runs] for k in runs[0]})
+    tick = None if on_run is None else lambda pl: on_run(pl.trial.controller, pl.offset_m)
+    vic_tables, vic_report = simulate_vic(skill, params, tick)
+    runs_table = (
+        pa.table({k: [r[k] for r in runs] for k in runs[0]})
+        if runs
+        else KINDS["simulation"].table("runs").arrow_schema().empty_table()
+    )
     report: dict[str, Any] = {
         "robot": robot.name,
         "rate_hz": RATE_HZ,
@@ -219,6 +242,12 @@ def simulate(
         "admittance": {"K": adm.K.tolist(), "D": adm.D.tolist()},
         "runs": runs,
         "warnings": warnings,
+        **vic_report,
     }
-    tables = {"runs": runs_table, "traces": _concat(traces), "kerf": _concat(kerfs)}
+    tables = {
+        "runs": runs_table,
+        "traces": _concat(traces, "traces"),
+        "kerf": _concat(kerfs, "kerf"),
+        **vic_tables,
+    }
     return ArtifactData("simulation", tables, {}, report)

@@ -9,8 +9,9 @@ import numpy as np
 from cutpipe.core.artifacts import Artifact
 from cutpipe.core.errors import ArtifactError
 from cutpipe.sim.names import AXES
+from cutpipe.sim.vic_tables import fig12, table1, table2, table3
 
-__all__ = ["RUN_KEYS", "RUN_KEYS_V2", "summarize"]
+__all__ = ["RUN_KEYS", "RUN_KEYS_V2", "summarize", "vic_summary"]
 
 #: Per-run figures of the summary (besides controller and offset_m).
 RUN_KEYS = (
@@ -79,6 +80,34 @@ def block_cut_pct(art: Artifact) -> dict[tuple[str, float], float]:
     return out
 
 
+def vic_summary(art: Artifact) -> dict[str, Any] | None:
+    """The torque-level runs and the paper's tables (:mod:`cutpipe.sim.vic_tables`); None
+    for a simulation without them (any version-1 or -2 one).
+
+    Returns
+    -------
+    dict
+        The report's ``vic`` (rate, time limit, trials, experiments, seconds
+        each took), ``runs`` (the ``--controller`` runs, rows of ``vic_runs``),
+        ``table1``, ``table2``, ``table3``, ``fig12`` (lists of rows), and
+        ``passive`` and ``tank_min_j`` over every trial.
+    """
+    if not art.has_table("vic_runs"):
+        return None
+    rows = art.table("vic_runs").to_pylist()
+    rep = art.report.get("vic", {}) if isinstance(art.report, dict) else {}
+    return {
+        **rep,
+        "runs": [r for r in rows if r["experiment"] == "run"],
+        "table1": table1(rows),
+        "table2": table2(rows),
+        "table3": table3(rows),
+        "fig12": fig12(rows),
+        "passive": all(r["passive"] for r in rows),
+        "tank_min_j": min((r["tank_min_j"] for r in rows), default=None),
+    }
+
+
 def summarize(art: Artifact) -> dict[str, Any]:
     """Scene and per-run figures of a simulation (N, N·m, m, rad, %).
 
@@ -93,7 +122,7 @@ def summarize(art: Artifact) -> dict[str, Any]:
         ``max``/``min``/``mean`` lists over the offsets: the paper's Table 2);
         ``peak_force_n`` (controller → list over the offsets) and
         ``peak_force_growth_n_per_m`` (its slope over the offsets >= 0);
-        ``warnings``.
+        ``warnings``; ``vic`` (:func:`vic_summary`, None without torque-level runs).
     """
     if art.kind != "simulation":
         raise ArtifactError(f"{art.path}: expected a simulation artifact, got {art.kind}")
@@ -140,4 +169,5 @@ def summarize(art: Artifact) -> dict[str, Any]:
         "peak_force_n": peaks,
         "peak_force_growth_n_per_m": growth,
         "warnings": rep.get("warnings", []),
+        "vic": vic_summary(art),
     }

@@ -98,11 +98,13 @@ def vic_sim(skill: Artifact, params: SimParams) -> VicSim:
 
 
 def run_trial(sim: VicSim, trial: Trial, loop: LoopParams | None = None) -> TorqueRun:
-    """Run one trial and add the cut figures (the existing sim's definitions)."""
+    """Run one trial and add the cut figures (the existing sim's definitions) and the points
+    of disturbance (``disturbance_points_m``, the frozen ξ_m* of each, m in W)."""
     p = sim.params
     cm = _contact(p, sim.box0, trial.surface_offset_m, trial.toughness_n_m)
     ctrl = VicController(sim.vic, trial.controller, trial.tank)
     run = run_torque_loop(sim.robot, sim.q0, sim.R_d, cm, ctrl, loop or LoopParams(), trial.push)
+    run.figures["disturbance_points_m"] = [p.tolist() for p in ctrl.ds.disturbances]
     through = cm.through_cut(p.through_tol_m)
     depth = cm.depth_fraction(p.through_tol_m)
     n_exp = int(sim.expected.sum())
