@@ -52,7 +52,11 @@ def _by_offset(ax: Axes, s: dict[str, Any], value: Any, ylabel: str, title: str)
 
 def simulation_figures(art: Artifact) -> list[tuple[str, Figure, str]]:
     """Table 2's forces, the cut and the peak force against the offset; fz over time per offset."""
+    from cutpipe.report.figures_vic import vic_figures
+
     s = summarize(art)
+    if not s["runs"]:  # only torque-level runs
+        return vic_figures(art)
     runs = simulation_runs(art)
     ok = {(r["controller"], r["offset_m"]): r["success"] for r in s["runs"]}
 
@@ -152,7 +156,7 @@ def simulation_figures(art: Artifact) -> list[tuple[str, Figure, str]]:
     dec = decomposition_figure(art)
     if dec is not None:
         pages.append(dec)
-    return pages
+    return pages + vic_figures(art)
 
 
 def decomposition_figure(art: Artifact) -> tuple[str, Figure, str] | None:

@@ -173,6 +173,7 @@ def _html(
     pics: list[tuple[str, str]],
     table: list[dict[str, Any]],
     table2: list[dict[str, Any]] | None = None,
+    extra: str = "",
 ) -> str:
     m = art.manifest
     head = [
@@ -209,6 +210,8 @@ def _html(
         parts.append("</table>")
     if table2:
         parts.append(_table2_html(table2))
+    if extra:
+        parts.append(extra)
     for name, caption in pics:
         parts.append(f"<h2>{html.escape(caption)}</h2><img src='{name}' alt='{name}'>")
     report = json.dumps(art.report, indent=2, sort_keys=True, default=str)
@@ -245,11 +248,15 @@ def write_report(art: Artifact, out: Path, dpi: int = 110) -> ReportResult:
 
             table = skill_table(summarize(art))
         table2: list[dict[str, Any]] = []
+        extra = ""
         if art.kind == "simulation":
+            from cutpipe.report.vic_page import vic_html
             from cutpipe.sim.summary import summarize as sim_summary
 
-            table2 = simulation_table(sim_summary(art))
-        (tmp / "index.html").write_text(_html(art, pics, table, table2))
+            s = sim_summary(art)
+            table2 = simulation_table(s) if s["runs"] else []
+            extra = vic_html(s["vic"], fmt_value)
+        (tmp / "index.html").write_text(_html(art, pics, table, table2, extra))
         write_marker(tmp, REPORT_MARKER, artifact=art.path.name, content_hash=art.content_hash)
         if out.exists():
             check_replaceable_folder(out, REPORT_MARKER, "report folder")
