@@ -62,9 +62,8 @@ def _refuse_without_vic(skill: Artifact, params: SimParams) -> None:
     asked = [c for c in params.controllers if c in TORQUE_LEVEL]
     what = f"--controller {','.join(asked)}" if asked else "--experiments"
     raise SimulationError(
-        f"{skill.path}: {what} needs the skill's variable-impedance part (vic.npz), which this "
-        "skill has not: refit it with [vic] enabled = true from demos with contact (cutpipe "
-        "fit warns 'no variable-impedance skill' when the demos cannot give it)"
+        f"{skill.path}: {what} needs a variable-impedance skill (vic.npz), this one has none: "
+        "refit it with [vic] enabled = true from demos with contact"
     )
 
 
