@@ -117,12 +117,16 @@ def simulate(
     A simulated arm cuts a simulated block on a rigid plate, with the
     inverse-velocity admittance controller (IVAC, 50 Hz) and the position
     baseline, one run per plate offset: wrench max/min/mean per axis, cut
-    length and depth, peak force.
+    length and depth, peak force. The variable-impedance controllers of Wu &
+    Billard run on a torque-level loop, with the energy tank's figures per run;
+    --experiments adds the paper's Tables I-III and Fig. 12.
 
     Example:
 
     \b
         cutpipe simulate out/store/skill-* --plate-offset -0.03:0.03:0.01 --out out/store
+        cutpipe simulate out/store/skill-* --controller ffbvi+dsmod+va --plate-offset 0 \\
+            --experiments vic-fig12 --out out/store
     """
     from cutpipe.core.artifacts import Store
     from cutpipe.sim.run import run_simulate
