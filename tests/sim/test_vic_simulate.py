@@ -186,3 +186,27 @@ def test_a_skill_without_vic_is_refused_in_one_line(
     err = capsys.readouterr().err.strip()
     assert e.value.code == 1 and len(err.splitlines()) == 1
     assert skill.path.name in err and "--controller ffbvi" in err and "[vic] enabled" in err
+
+
+def test_a_version_2_simulation_still_reads_and_reports(vic_sim: Artifact, tmp_path: Path) -> None:
+    import json
+    import shutil
+
+    from cutpipe.core.artifacts import _content_hash
+    from cutpipe.report import write_report
+
+    copy = tmp_path / vic_sim.path.name
+    shutil.copytree(vic_sim.path, copy)
+    m = json.loads((copy / "manifest.json").read_text())
+    m["schema_version"] = 2
+    for name in ("vic_runs", "vic_traces"):
+        del m["tables"][name], m["files"][f"{name}.parquet"]
+        (copy / f"{name}.parquet").unlink()
+    m["report"].pop("vic")
+    m["content_hash"] = _content_hash(m["files"])
+    (copy / "manifest.json").write_text(json.dumps(m))
+    old = open_artifact(copy, "simulation")
+    assert summarize(old)["vic"] is None
+    write_report(old, tmp_path / "rep")
+    page = (tmp_path / "rep" / "index.html").read_text()
+    assert "Table I:" not in page and "Table 2:" in page
