@@ -7,6 +7,7 @@ offset, each from the same start (IK of the skill's start pose) on a fresh block
 from __future__ import annotations
 
 from collections.abc import Callable
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -19,7 +20,7 @@ from cutpipe.sim.controller import Admittance
 from cutpipe.sim.errors import SimulationError
 from cutpipe.sim.metrics import AXES, run_figures
 from cutpipe.sim.params import RATE_HZ, SimParams
-from cutpipe.sim.registry import TORQUE_LEVEL, RunContext, runner
+from cutpipe.sim.registry import TORQUE_LEVEL, RunContext, names, runner
 from cutpipe.sim.setup import (
     Reference,
     blade_of,
@@ -169,9 +170,20 @@ def simulate(
         An unreachable workspace, a plate above the start, a diverging run, a
         torque-level controller asked of a skill without ``vic.npz``.
     """
-    from cutpipe.sim.vic_run import simulate_vic  # pinocchio's torque loop, when asked for
+    from cutpipe.sim.vic_run import refuse_without_vic, simulate_vic  # the torque loop
 
     where = str(skill.path)
+    warnings: list[str] = []
+    if not (skill.path / "vic.npz").is_file() and set(params.controllers) == set(names()):
+        # ``--controller all`` on a DMP-only skill: every controller it can run
+        params = replace(
+            params, controllers=tuple(c for c in params.controllers if c not in TORQUE_LEVEL)
+        )
+        warnings.append(
+            "the skill has no variable-impedance part (vic.npz): the torque-level "
+            f"controllers ({', '.join(TORQUE_LEVEL)}) were not run"
+        )
+    refuse_without_vic(skill, params)
     ref = reference_from_skill(skill)
     box0 = nominal_box(ref, params)
     _check_start(ref, params, box0, where)
@@ -180,7 +192,6 @@ def simulate(
     adm = Admittance.from_skill(a["admittance_M"], a["admittance_K"], a["admittance_Gamma"])
     expected = _expected_cut(ref, params, box0)
     k_max, k_explicit = _plate_limits(ref, params, adm)
-    warnings: list[str] = []
     if "ivac" in params.controllers and params.plate_stiffness_n_m >= k_max:
         raise SimulationError(
             f"{where}: [simulate] plate_stiffness_n_m = {params.plate_stiffness_n_m:.6g} N/m is "

@@ -92,11 +92,12 @@ def run_plan(
     trials: Sequence[Planned],
     run: RunFn,
     on_trial: Callable[[Planned, TorqueRun], None] | None = None,
+    trace_every: int = 10,
 ) -> list[tuple[Planned, TorqueRun]]:
-    """Run every trial; a Fig. 12 trial keeps every step of its trace (``trace_every`` 1)."""
+    """Run every trial, tracing every ``trace_every``-th step; a Fig. 12 trial keeps every step."""
     out = []
     for pl in trials:
-        r = run(pl.trial, 1 if pl.experiment == "fig12" else 10)
+        r = run(pl.trial, 1 if pl.experiment == "fig12" else trace_every)
         out.append((pl, r))
         if on_trial is not None:
             on_trial(pl, r)

@@ -5,7 +5,8 @@
     [simulate.vic]
     experiments = ["vic-table1", "vic-table3", "vic-fig12"]   # or [] (the default), or ["vic"]
     trials = 6                  # randomised trials per cell of Tables I and III
-    rate_hz = 500.0             # the torque loop's rate
+    rate_hz = 200.0             # the torque loop's rate (the arm, the contact, the tank)
+    control_hz = 100.0          # the controller's slow part (DS, GMRs, GPR), held between
     t_max_s = 25.0              # a run that is not done by then fails
     hardness_n_m = [100.0, 200.0]   # Table I's two tissues (toughness G, N/m)
     seed = 0
@@ -43,7 +44,10 @@ class VicSimParams:
         Randomised trials per controller and hardness (Table I) and per
         surface height (Table III); the paper ran 6.
     rate_hz : float, Hz
-        The torque loop's rate (:class:`cutpipe.sim.torque_loop.LoopParams`).
+        The torque loop's rate (:class:`cutpipe.sim.torque_loop.LoopParams`; its
+        stability bound is derived in docs/torque-loop.md).
+    control_hz : float, Hz
+        The controller's slow part (the DS, the GMRs, the GPR), at most ``rate_hz``.
     t_max_s : float, s
         A run not done by then stops and fails.
     hardness_n_m : (float, float), N/m
@@ -55,7 +59,8 @@ class VicSimParams:
 
     experiments: tuple[str, ...] = ()
     trials: int = 6
-    rate_hz: float = 500.0
+    rate_hz: float = 200.0
+    control_hz: float = 100.0
     t_max_s: float = 25.0
     hardness_n_m: tuple[float, float] = (100.0, 200.0)
     seed: int = 0
@@ -136,6 +141,13 @@ def vic_sim_params(raw: Any, where: str) -> VicSimParams:
             out[key] = (a, b)
         elif key == "rate_hz":
             out[key] = _number(where, key, v, 100.0, 20_000.0)
+        elif key == "control_hz":
+            out[key] = _number(where, key, v, 1.0, 20_000.0)
         else:
             out[key] = _number(where, key, v, 0.01, 3600.0)
-    return VicSimParams(**out)
+    res = VicSimParams(**out)
+    if res.control_hz > res.rate_hz:
+        raise _fail(
+            where, "control_hz", f"{res.control_hz:g} Hz is above rate_hz {res.rate_hz:g} Hz"
+        )
+    return res

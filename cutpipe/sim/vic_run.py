@@ -27,7 +27,10 @@ from cutpipe.sim.torque_loop import LoopParams, TorqueRun
 from cutpipe.sim.vic_experiments import Planned, plan, run_plan, trial_row
 from cutpipe.sim.vic_setup import Trial, VicSim, run_trial, vic_sim
 
-__all__ = ["VicContext", "run_vic", "simulate_vic", "vic_plan"]
+__all__ = ["TRACE_HZ", "VicContext", "refuse_without_vic", "run_vic", "simulate_vic", "vic_plan"]
+
+#: The rate the trials are traced at (a Fig. 12 trial: every step), Hz.
+TRACE_HZ = 50.0
 
 
 @dataclass(frozen=True, eq=False)
@@ -56,7 +59,10 @@ def vic_plan(params: SimParams) -> list[Planned]:
     return runs + plan(params.vic)
 
 
-def _refuse_without_vic(skill: Artifact, params: SimParams) -> None:
+def refuse_without_vic(skill: Artifact, params: SimParams) -> None:
+    """Refuse torque-level controllers or experiments on a skill without ``vic.npz``."""
+    if not vic_plan(params):
+        return
     if (skill.path / "vic.npz").is_file():
         return
     asked = [c for c in params.controllers if c in TORQUE_LEVEL]
@@ -107,20 +113,25 @@ def simulate_vic(
     trials = vic_plan(params)
     if not trials:
         return {}, {}
-    _refuse_without_vic(skill, params)
+    refuse_without_vic(skill, params)
     sim = vic_sim(skill, params)
     p = params.vic
     wall: dict[str, float] = {}
     wall_s: list[float] = []
 
     def run(trial: Trial, every: int) -> TorqueRun:
-        loop = LoopParams(rate_hz=p.rate_hz, t_max_s=p.t_max_s, trace_every=every)
+        loop = LoopParams(
+            rate_hz=p.rate_hz, control_hz=p.control_hz, t_max_s=p.t_max_s, trace_every=every
+        )
         t0 = time.perf_counter()
         out: Any = runner(trial.controller)(VicContext(sim, trial, loop))  # type: ignore[arg-type]
         wall_s.append(time.perf_counter() - t0)
         return out  # type: ignore[no-any-return]
 
-    results = run_plan(trials, run, (lambda pl, _r: on_trial(pl)) if on_trial else None)
+    every = max(1, round(p.rate_hz / TRACE_HZ))
+    results = run_plan(
+        trials, run, (lambda pl, _r: on_trial(pl)) if on_trial else None, trace_every=every
+    )
     for (pl, _r), w in zip(results, wall_s, strict=True):
         wall[pl.experiment] = wall.get(pl.experiment, 0.0) + w
     spec = KINDS["simulation"]
@@ -134,6 +145,7 @@ def simulate_vic(
     report = {
         "vic": {
             "rate_hz": p.rate_hz,
+            "control_hz": p.control_hz,
             "t_max_s": p.t_max_s,
             "trials": p.trials,
             "hardness_n_m": list(p.hardness_n_m),

@@ -186,6 +186,18 @@ def test_a_skill_without_vic_is_refused_in_one_line(
     err = capsys.readouterr().err.strip()
     assert e.value.code == 1 and len(err.splitlines()) == 1
     assert skill.path.name in err and "--controller ffbvi" in err and "[vic] enabled" in err
+    # ``all`` is every controller the skill can run: the DMP ones, with a warning
+    monkeypatch.setattr(
+        sys, "argv", [*argv, "--controller", "all", "--plate-offset", "0", "--print-path"]
+    )
+    with pytest.raises(SystemExit) as e:
+        main()
+    assert e.value.code in (0, None)
+    sim = open_artifact(Path(capsys.readouterr().out.strip().splitlines()[-1]), "simulation")
+    assert set(sim.table("runs").column("controller").to_pylist()) == {
+        "ivac", "position", "press-push-slice"
+    }  # fmt: skip
+    assert any("vic.npz" in w for w in sim.report["warnings"])
 
 
 def test_a_version_2_simulation_still_reads_and_reports(vic_sim: Artifact, tmp_path: Path) -> None:
