@@ -136,19 +136,26 @@ class VicController:
         self._stall(x, xdot, dt)
         f = ds.step(x, dt)
         touching = float(np.linalg.norm(f_r)) > self.contact_force_n
-        if "va" in variant.split("+") and ds.mode == "approach":
+        va = "va" in variant.split("+")
+        if va and ds.mode in ("approach", "return"):
+            v_d = float(self._gmr("speed_gmr", f_r)[0])
+            v_d = min(max(v_d, 0.0), float(self.vic["v_max_m_s"]))
+        if va and ds.mode == "return":
+            # the same DS2, so the same VA: its direction at the learned speed for the force
+            # (near the point of disturbance DS2 alone is too slow to re-enter the tissue)
+            nf = float(np.linalg.norm(f))
+            f = f / nf * v_d if nf > 1e-9 else f
+        if va and ds.mode == "approach":
             if touching and not self.contacted:
                 shift = float((x - self.vic["contact"]) @ self.n)
                 ds.e_target = shift * self.n
-            v_d = float(self._gmr("speed_gmr", f_r)[0])
-            v_d = min(max(v_d, 0.0), float(self.vic["v_max_m_s"]))
             goal = ds.cut_start + ds.e_target
             gamma = float(self.n @ (x - goal + float(self.vic["va_epsilon_m"]) * self.n))
             nf = float(np.linalg.norm(f))
             if gamma > 0 and not self.contacted and not touching:
                 f = self.n * v_d
             elif nf > 1e-9:
-                f = f / nf * min(v_d, nf) if self.contacted or touching else f / nf * v_d
+                f = f / nf * v_d  # eq. (10): DS2's direction at the learned speed
         self.contacted = self.contacted or touching
         nf = float(np.linalg.norm(f))
         e1 = f / nf if nf > 1e-6 else np.asarray(self.vic["cut_dir"], dtype=np.float64)

@@ -29,6 +29,7 @@ position every loop, a push at 1 kHz would never exceed ``φ`` in one step.
 
 from __future__ import annotations
 
+from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
@@ -38,6 +39,8 @@ from numpy.typing import NDArray
 __all__ = ["CoupledDS", "CoupledParams", "VelocityField"]
 
 Array = NDArray[np.float64]
+#: Cut steps kept to find the point of disturbance (4 s at 1 kHz).
+TRAIL_STEPS = 4000
 VelocityField = Callable[[Array, Array], Array]
 
 
@@ -99,6 +102,9 @@ class CoupledDS:
     disturbances: list[Array] = field(default_factory=list)
     return_errors: list[float] = field(default_factory=list)
     done: bool = False
+    trail: deque[tuple[Array, float]] = field(
+        default_factory=lambda: deque(maxlen=TRAIL_STEPS), repr=False
+    )
 
     def frame(self, x: Array) -> tuple[Array, Array, Array]:
         """``e1, e2, e3`` at ``x`` (eq. (3)'s basis): e1 along DS1, e2 in the cutting plane."""
@@ -110,6 +116,32 @@ class CoupledDS:
         n2 = float(np.linalg.norm(e2))
         e2 = e2 / n2 if n2 > 1e-9 else np.array([0.0, 0.0, 1.0])
         return e1, e2, np.cross(e1, e2)
+
+    def cut_frame(self) -> tuple[Array, Array, Array]:
+        """``e1, e2, e3`` of the switch (6): along the cut, up (out of the tissue), sideways.
+
+        The frame of the cut itself, not of DS1 at the knife: at a knife pushed off the
+        cut DS1 points back to it, and its ``e1`` would carry the moving attractor up and
+        its ``e2`` would no longer be the depth direction.
+        """
+        u = np.array([self.cut_dir[0], self.cut_dir[1], 0.0])
+        e1 = u / (float(np.linalg.norm(u)) or 1.0)
+        e2 = np.array([0.0, 0.0, 1.0])
+        return e1, e2, np.cross(e1, e2)
+
+    def _separation(self) -> Array:
+        """The point of disturbance: the knife's last position in the cut before it rose.
+
+        The moving attractor runs forward with the knife while a push lifts it towards
+        ``φ``; the knife left the cut where it last was no higher than the attractor.
+        """
+        out = self.xi_m.copy()
+        for x, rise in reversed(self.trail):
+            if rise <= 0.0:
+                out = x
+                break
+        self.trail.clear()
+        return out
 
     def step(self, x: Array, dt: float) -> Array:
         """Desired velocity (3,) m/s at ``x (3,)`` m; advances the switch state by ``dt`` s."""
@@ -123,12 +155,14 @@ class CoupledDS:
             self.return_errors.append(float(np.linalg.norm(x - self.xi_m)))
             self.mode = "cut"
         if self.mode == "cut":
-            e1, e2, e3 = self.frame(x)
+            e1, e2, e3 = self.cut_frame()
             d = x - self.xi_m
             if float(d @ e2) >= p.phi_m:  # pulled out of the tissue (see the module)
                 self.mode = "return"
+                self.xi_m = self._separation()
                 self.disturbances.append(self.xi_m.copy())
             else:
+                self.trail.append((x.copy(), float(d @ e2)))
                 a = min(1.0, dt / p.follow_tau_s)
                 progress = max(float(d @ e1), 0.0)  # the cut's progress never runs back
                 self.xi_m = self.xi_m + progress * e1 + (d @ e3) * e3 + a * (d @ e2) * e2

@@ -52,3 +52,15 @@ def test_a_push_mid_cut_returns_to_the_point_of_disturbance_and_the_cut_complete
     assert ds.return_errors and max(ds.return_errors) <= 0.002
     # after the return the knife passes the point of disturbance at cut depth
     assert np.min(np.linalg.norm(path - xi_d, axis=1)) < 0.0011
+
+
+
+def test_a_push_forward_and_up_returns_to_where_the_knife_left_the_cut() -> None:
+    # a push along the cut and up: the moving attractor runs forward with the knife until
+    # the rise reaches phi; the point of disturbance is where the knife left the cut
+    ds, modes, path = _run(0.0, np.array([0.0, 0.02, 0.01]))  # forward 20 mm, up 10 mm
+    assert modes == ["approach", "cut", "return", "cut", "leave"] and ds.done
+    (xi_d,) = ds.disturbances
+    pushed_at = path[np.argmax(path[:, 1] > 0.0)]
+    assert np.linalg.norm(xi_d - pushed_at) < 0.002  # where the push began (was 8 mm ahead)
+    assert ds.return_errors and max(ds.return_errors) <= 0.002
