@@ -1,19 +1,22 @@
 """Benchmark of the variable-impedance skill (Wu & Billard): fit, Tables I-III, Fig. 12, loop rate.
 
     .venv/bin/python bench/bench_vic.py [SKILL_DIR] [--trials N] [--rate HZ] [--only PARTS]
+        [--seds-smooth S]
 
 SKILL_DIR: a skill with a vic.npz (default: the newest in out/store). PARTS: a
 comma list of fit, table1, table3, fig12 (default all). Prints
 
-* fit: the SEDS fit time and accuracy per phase (position / velocity RMSE,
-  DTW, convergence) against the DMP fit on the same aligned set (time, PE_avg);
+* fit: the SEDS fit time and accuracy per phase (position RMSE, time-free path
+  error, velocity RMSE, DTW, convergence) against the DMP fit on the same aligned
+  set (time, PE_avg), and both per phase on the same samples, time-indexed and
+  time-free; then the same for a fit with ``[vic] seds_smooth_s = S`` (0.2 s);
 * table1: the five controllers on two tissue hardnesses (toughness G = 100
   and 200 N/m), N randomised trials each (G ± 10 %, surface ± 1 mm): cut depth
   %, cut length %, peak approach force, success rate; Table II: per-trial peak
   and mean ± std normal force in the cut for ffbvi and the full method;
 * table3: the surface 25 mm above, at and 25 mm below the expected height, with
   (ffbvi+dsmod+va) and without VA (ffbvi+dsmod): peak approach force, success;
-* fig12: a push mid-approach and mid-cut: return error (mm), success;
+* fig12: a push mid-approach, as the cut begins and mid-cut: return error (mm), success;
 * the loop rate of the torque-level simulation as a real-time factor (target
   >= 20x), against the bare pinocchio dynamics step measured in the same run.
 """
@@ -23,6 +26,7 @@ from __future__ import annotations
 import argparse
 import os
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -36,7 +40,7 @@ from cutpipe.core.artifacts import open_artifact  # noqa: E402
 from cutpipe.learn.params import FitParams  # noqa: E402
 from cutpipe.learn.stage import fit  # noqa: E402
 from cutpipe.sim.params import SimParams  # noqa: E402
-from cutpipe.sim.torque_loop import LoopParams, Push  # noqa: E402
+from cutpipe.sim.torque_loop import MODES, LoopParams, Push  # noqa: E402
 from cutpipe.sim.vic_controller import VIC_CONTROLLERS  # noqa: E402
 from cutpipe.sim.vic_setup import Trial, VicSim, run_trial, vic_sim  # noqa: E402
 from cutpipe.vic.fit import fit_vic  # noqa: E402
@@ -45,7 +49,7 @@ from cutpipe.vic.params import VicParams  # noqa: E402
 HARDNESS = (100.0, 200.0)
 
 
-def bench_fit(skill) -> None:  # type: ignore[no-untyped-def]
+def bench_fit(skill, smooth_s: float) -> None:  # type: ignore[no-untyped-def]
     aligned = open_artifact(Path(skill.manifest["inputs"]["aligned_set"]["path"]))
     t0 = time.perf_counter()
     dmp = fit(aligned, FitParams())
@@ -53,22 +57,75 @@ def bench_fit(skill) -> None:  # type: ignore[no-untyped-def]
     t0 = time.perf_counter()
     _arrays, rep = fit_vic(aligned, VicParams())
     t_vic = time.perf_counter() - t0
+    _print_fit(rep, dmp, t_dmp, t_vic)
+    _like_for_like(aligned, _arrays)
+    if smooth_s > 0:
+        print(f"fit with [vic] seds_smooth_s = {smooth_s:g} (Savitzky-Golay velocities):")
+        arrays, rep = fit_vic(aligned, VicParams(seds_smooth_s=smooth_s))
+        _print_fit(rep, dmp, t_dmp, t_vic)
+        print("  (its own samples above; below on the same samples as the default fit)")
+        _like_for_like(aligned, arrays)
+
+
+def _print_fit(rep, dmp, t_dmp, t_vic) -> None:  # type: ignore[no-untyped-def]
     pe = dmp.report["quality"]["pe_avg_m"]
     print(f"fit: DMP skill {t_dmp:.2f} s, PE_avg {pe * 1e3:.2f} mm (the DMP's path error)")
     print(f"fit: VIC skill {t_vic:.2f} s (3 SEDS + IO models); damping: {rep['damping_source']}")
-    print("  DS   phase  fit s   pos RMSE mm  vel RMSE mm/s  DTW mm  converged mm")
+    print("  DS   phase  fit s   pos RMSE mm  path mm  vel RMSE mm/s  DTW mm  converged mm")
     for ds, ph in (("ds2", 1), ("ds1", 2), ("ds3", 3)):
         a = rep["ds_accuracy"][ds]
         print(
             f"  {ds}  {ph}      {a['fit_s']:5.2f}  {a['pos_rmse_m'] * 1e3:10.2f}  "
-            f"{a['vel_rmse_m_s'] * 1e3:12.2f}  {a['dtw_m'] * 1e3:6.1f}  "
-            f"{a['converged_max_m'] * 1e3:10.4f}"
+            f"{a['path_m'] * 1e3:7.2f}  {a['vel_rmse_m_s'] * 1e3:12.2f}  "
+            f"{a['dtw_m'] * 1e3:6.1f}  {a['converged_max_m'] * 1e3:10.4f}"
         )
     worst = max(a["pos_rmse_m"] for a in rep["ds_accuracy"].values())
     print(
         f"  target: every pos RMSE <= DMP PE_avg: worst {worst * 1e3:.2f} mm vs {pe * 1e3:.2f} mm"
     )
     print(f"  IO models held-out RMSE: {rep['io_test_rmse']}")
+
+
+def _like_for_like(aligned, arrays) -> None:  # type: ignore[no-untyped-def]
+    """Per phase, on the same samples: the DMP's reference and the SEDS rollouts, both ways.
+
+    Time-indexed: ``|x_ref(t_k) - x_k|`` (the DMP's PE_avg restricted to the phase) and
+    ``|rollout(t_k) - x_k|`` (the rollout from the demo's start on its time steps, to the
+    demo's own end, or to the model's one attractor as the DMP has one reference).
+    Time-free: the distance of each demo sample to the nearest point of the reference /
+    of the rollout run to convergence. Mean and RMS of the distances.
+    """
+    from scipy.spatial import cKDTree
+
+    from cutpipe.learn.demos import demo_set_from_table
+    from cutpipe.learn.model import fit_latent_reference
+    from cutpipe.vic.demos import phased_demos
+    from cutpipe.vic.motion import DS_OF_PHASE, PhaseDS, moving_part
+
+    where = str(aligned.path)
+    demos = demo_set_from_table(aligned.table("aligned"), where)
+    x_ref = fit_latent_reference(demos, FitParams(), where).reference(demos.t_common)[0]
+    ref_tree = cKDTree(x_ref)
+    pd = phased_demos(aligned, VicParams().phase_params())
+    print("  like for like, per phase on the same samples (mm; mean / RMS of the distances):")
+    print("  DS   time-indexed: DMP ref   SEDS own end  SEDS one att | time-free: DMP ref  SEDS")
+    for phase, name in DS_OF_PHASE.items():
+        a = {k: arrays[f"{name}_{k}"] for k in ("priors", "means", "covariances", "attractor")}
+        m = PhaseDS(a["priors"], a["means"], a["covariances"], a["attractor"], np.zeros(0), 0.0)
+        e: dict[str, list[np.ndarray]] = {k: [] for k in ("dmp", "own", "one", "dmp_s", "ds_s")}
+        for t, x, _v in moving_part(pd, phase):
+            dt = float(np.median(np.diff(t)))
+            e["dmp"].append(np.linalg.norm(x_ref[np.searchsorted(demos.t_common, t)] - x, axis=1))
+            e["own"].append(np.linalg.norm(m.rollout(x[0], dt, len(t) - 1, x[-1]) - x, axis=1))
+            e["one"].append(np.linalg.norm(m.rollout(x[0], dt, len(t) - 1) - x, axis=1))
+            e["dmp_s"].append(ref_tree.query(x)[0])
+            e["ds_s"].append(cKDTree(m.rollout(x[0], dt, 20 * len(t), x[-1])).query(x)[0])
+        c = {k: np.concatenate(v) * 1e3 for k, v in e.items()}
+        cell = {k: f"{v.mean():5.1f} / {np.sqrt(np.mean(v**2)):5.1f}" for k, v in c.items()}
+        print(
+            f"  {name}  {cell['dmp']:>24s}  {cell['own']:>12s}  {cell['one']:>12s} | "
+            f"{cell['dmp_s']:>18s}  {cell['ds_s']}"
+        )
 
 
 def _trials(sim: VicSim, ctrl: str, g: float, n: int, offset: float, rng, loop):  # type: ignore[no-untyped-def]
@@ -126,13 +183,28 @@ def bench_table3(sim: VicSim, n: int, loop: LoopParams) -> None:
 
 
 def bench_fig12(sim: VicSim, loop: LoopParams) -> None:
+    """A push at the first step in a mode after t (s): mid-approach, as the cut begins, mid-cut.
+
+    Return error: the distance from the point of disturbance to where the return ends
+    (the coupled DS's own figure); ``from push`` is the distance from the knife's position
+    at the push's onset to the point of disturbance.
+    """
     up = np.array([0.0, 0.0, 25.0])
-    for mode, t in (("approach", 0.5), ("cut", 0.3)):
+    fine = replace(loop, trace_every=1)
+    for mode, t in (("approach", 0.5), ("cut", 0.3), ("cut", 3.3)):
         tr = Trial("ffbvi+dsmod+va", HARDNESS[0], push=Push(mode, t, 0.3, up))
-        f = run_trial(sim, tr, loop).figures
+        run = run_trial(sim, tr, fine)
+        f = run.figures
+        k0 = int(np.argmax((run.t >= t) & (run.mode == MODES.index(mode))))
+        ret = np.flatnonzero(run.mode == MODES.index("return"))
+        gap = ""
+        if ret.size:  # the return's target is the point of disturbance
+            k1 = min(int(ret[-1]) + 1, len(run.t) - 1)
+            gap = f", resumed {np.linalg.norm(run.x[k1] - run.x[k0]) * 1e3:.2f} mm from the push"
         print(
-            f"Fig. 12: push 25 N up for 0.3 s in the {mode}: disturbances {f['disturbances']}, "
-            f"return error {[round(e, 2) for e in f['return_error_mm']]} mm, success "
+            f"Fig. 12: push 25 N up for 0.3 s in the {mode} (t >= {t:g} s, at {run.t[k0]:.2f} s): "
+            f"disturbances {f['disturbances']}, return error "
+            f"{[round(e, 2) for e in f['return_error_mm']]} mm{gap}, success "
             f"{f['success']} ({f['stop_reason'] or 'done'})"
         )
 
@@ -160,13 +232,14 @@ def main() -> None:
     ap.add_argument("--trials", type=int, default=6)
     ap.add_argument("--rate", type=float, default=500.0)
     ap.add_argument("--only", default="fit,table1,table3,fig12,rate")
+    ap.add_argument("--seds-smooth", type=float, default=0.2, help="also fit with it (0: not)")
     a = ap.parse_args()
     skill_dir = a.skill or max(Path("out/store").glob("skill-*"), key=lambda p: p.stat().st_mtime)
     skill = open_artifact(skill_dir, "skill")
     parts = set(a.only.split(","))
     loop = LoopParams(rate_hz=a.rate, t_max_s=25.0)
     if "fit" in parts:
-        bench_fit(skill)
+        bench_fit(skill, a.seds_smooth)
     sim = vic_sim(skill, SimParams())
     if "table1" in parts:
         bench_table1(sim, a.trials, loop)

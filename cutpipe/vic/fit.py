@@ -57,8 +57,9 @@ def fit_vic(aligned: Artifact, params: VicParams) -> tuple[dict[str, Array], dic
     pd = phased_demos(aligned, params.phase_params())
     damping = aligned_damping(aligned, pd.demos)
     models = fit_motion_model(
-        pd, params.seds_components, params.seds_objective, params.random_state
-    )
+        pd, params.seds_components, params.seds_objective, params.random_state,
+        params.seds_smooth_s,
+    )  # fmt: skip
     io = fit_io_models(
         pd,
         damping,
@@ -111,7 +112,7 @@ def fit_vic(aligned: Artifact, params: VicParams) -> tuple[dict[str, Array], dic
             "tank_s0_j": _f(params.tank_s0_j),
         }
     )
-    accuracy = ds_accuracy(pd, models)
+    accuracy = ds_accuracy(pd, models, params.seds_smooth_s)
     report = {
         "phases_source": pd.source,
         "phases": {

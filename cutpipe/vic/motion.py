@@ -2,7 +2,8 @@
 
 Each phase's samples of every demo are moved into that demo's own attractor
 frame (``ξ = x − x_end``, the phase's last sample) and their velocities taken
-by ``numpy.gradient`` over the common time axis; one SEDS is fitted per
+by ``numpy.gradient`` (or a Savitzky–Golay derivative, ``[vic] seds_smooth_s``)
+over the common time axis; one SEDS is fitted per
 phase, its attractor the mean of the demos' ends. The paper's naming: DS2 runs
 phase 1 (and the return to a disturbance), DS1 phase 2, DS3 phase 3.
 """
@@ -15,6 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 from dtaidistance import dtw_ndim
 from numpy.typing import NDArray
+from scipy.signal import savgol_filter
 
 from cutpipe.vic.demos import PhasedDemos
 from cutpipe.vic.errors import VicError
@@ -72,23 +74,54 @@ class PhaseDS:
         return out[:, 0] if np.ndim(x0) == 1 else out
 
 
-def moving_part(pd: PhasedDemos, phase: int) -> list[tuple[Array, Array, Array]]:
-    """Per demo ``(t, x, v)`` of a phase without its idle head (speed < 5 % of the peak)."""
+def velocity(t: Array, x: Array, smooth_s: float = 0.0) -> Array:
+    """``ẋ`` (n, 3) of ``x (n, 3)``: ``numpy.gradient``, or with ``smooth_s`` > 0 s a
+    Savitzky–Golay derivative (order 2) over that window.
+
+    The plain gradient of the demos carries their tremor (±20 mm/s on the
+    generator's demos), which is no motion a DS can fit.
+    """
+    dt = float(np.median(np.diff(t)))
+    w = min(max(3, int(round(smooth_s / dt)) | 1), len(t) if len(t) % 2 else len(t) - 1)
+    if smooth_s <= 0.0 or w < 3:
+        out: Array = np.gradient(x, t, axis=0)
+        return out
+    return np.asarray(savgol_filter(x, w, 2, deriv=1, delta=dt, axis=0), dtype=np.float64)
+
+
+def moving_part(
+    pd: PhasedDemos, phase: int, smooth_s: float = 0.0
+) -> list[tuple[Array, Array, Array]]:
+    """Per demo ``(t, x, v)`` of a phase without its idle head.
+
+    With ``smooth_s`` = 0 the head is the samples before the first of speed ≥ 5 % of
+    the peak. With ``smooth_s`` > 0 (a smoothed velocity, see :func:`velocity`) it ends
+    where the motion to the phase's fastest sample starts: the run of speed ≥ 5 % of
+    the peak that holds the peak (a first-order DS cannot wait in place).
+    """
     out = []
     for t, x, _w in pd.segment(phase):
         if len(t) < 3:
             continue
-        v = np.gradient(x, t, axis=0)
+        v = velocity(t, x, smooth_s)
         speed = np.linalg.norm(v, axis=1)
-        a = int(np.argmax(speed >= 0.05 * speed.max()))
+        peak = int(np.argmax(speed))
+        if smooth_s > 0.0:
+            a = peak
+            while a > 0 and speed[a - 1] >= 0.05 * speed[peak]:
+                a -= 1
+        else:
+            a = int(np.argmax(speed >= 0.05 * speed[peak]))
         if len(t) - a >= 3:
             out.append((t[a:], x[a:], v[a:]))
     return out
 
 
-def _phase_samples(pd: PhasedDemos, phase: int) -> tuple[Array, Array, Array, list[int]]:
+def _phase_samples(
+    pd: PhasedDemos, phase: int, smooth_s: float = 0.0
+) -> tuple[Array, Array, Array, list[int]]:
     xs, vs, ends, sizes = [], [], [], []
-    for t, x, v in moving_part(pd, phase):
+    for t, x, v in moving_part(pd, phase, smooth_s):
         xs.append(x - x[-1])
         vs.append(v)
         ends.append(x[-1])
@@ -99,9 +132,13 @@ def _phase_samples(pd: PhasedDemos, phase: int) -> tuple[Array, Array, Array, li
 
 
 def fit_motion_model(
-    pd: PhasedDemos, n_components: int, objective: str, random_state: int = 0
+    pd: PhasedDemos,
+    n_components: int,
+    objective: str,
+    random_state: int = 0,
+    smooth_s: float = 0.0,
 ) -> dict[int, PhaseDS]:
-    """One SEDS per phase, keyed by phase (1, 2, 3).
+    """One SEDS per phase, keyed by phase (1, 2, 3), on :func:`moving_part` (``smooth_s``).
 
     Raises
     ------
@@ -110,7 +147,7 @@ def fit_motion_model(
     """
     out = {}
     for phase in (1, 2, 3):
-        xi, xi_dot, attractor, _sizes = _phase_samples(pd, phase)
+        xi, xi_dot, attractor, _sizes = _phase_samples(pd, phase, smooth_s)
         t0 = time.perf_counter()
         m = SEDS(n_components, objective, random_state=random_state).fit(
             xi, xi_dot, name=f"phase {phase} ({DS_OF_PHASE[phase]})"
@@ -121,8 +158,10 @@ def fit_motion_model(
     return out
 
 
-def ds_accuracy(pd: PhasedDemos, models: dict[int, PhaseDS]) -> dict[str, dict[str, float]]:
-    """The ds-opt toolbox's measures per phase, against every demo.
+def ds_accuracy(
+    pd: PhasedDemos, models: dict[int, PhaseDS], smooth_s: float = 0.0
+) -> dict[str, dict[str, float]]:
+    """The ds-opt toolbox's measures per phase, against every demo's :func:`moving_part`.
 
     Per phase: ``pos_rmse_m`` (rollout from the demo's first sample, in the
     demo's own attractor frame, on the demo's time steps, against the demo),
@@ -130,19 +169,26 @@ def ds_accuracy(pd: PhasedDemos, models: dict[int, PhaseDS]) -> dict[str, dict[s
     ``dtw_m`` (``dtaidistance.dtw_ndim`` distance between rollout and demo,
     mean over demos), ``converged_max_m`` (largest distance to the attractor
     after rolling out from each demo's start for 20 phase durations) and
-    ``fit_s``.
+    ``fit_s``; and ``path_m``, the time-free counterpart of ``pos_rmse_m``: the mean
+    distance of each demo sample to the nearest point of the rollout from the demo's
+    start run to convergence (20 phase durations; a SEDS is time-invariant, and a
+    time-indexed error also counts how far the rollout runs ahead of or behind the demo).
     """
+    from scipy.spatial import cKDTree
+
     res = {}
     for phase, m in models.items():
-        pos, vel, dtw, starts, ends = [], [], [], [], []
+        pos, vel, dtw, starts, ends, path = [], [], [], [], [], []
         steps, step_dt = 0, 0.0
-        for t, x, v in moving_part(pd, phase):
+        for t, x, v in moving_part(pd, phase, smooth_s):
             dt = float(np.median(np.diff(t)))
             end = x[-1]
             roll = m.rollout(x[0], dt, len(t) - 1, attractor=end)
             pos.append(np.mean(np.sum((roll - x) ** 2, axis=1)))
             vel.append(np.mean(np.sum((m.velocity(x, end) - v) ** 2, axis=1)))
             dtw.append(dtw_ndim.distance(np.ascontiguousarray(roll), np.ascontiguousarray(x)))
+            full = m.rollout(x[0], dt, 20 * len(t), attractor=end)
+            path.append(cKDTree(full).query(x)[0])
             starts.append(x[0])
             ends.append(end)
             steps = max(steps, 20 * len(t))
@@ -154,6 +200,7 @@ def ds_accuracy(pd: PhasedDemos, models: dict[int, PhaseDS]) -> dict[str, dict[s
             "vel_rmse_m_s": float(np.sqrt(np.mean(vel))),
             "dtw_m": float(np.mean(dtw)),
             "converged_max_m": float(np.max(conv)),
+            "path_m": float(np.mean(np.concatenate(path))),
             "fit_s": m.fit_s,
         }
     return res

@@ -7,6 +7,7 @@
     required = false        # true: refuse (exit 1) when it cannot be fitted
     seds_components = 2
     seds_objective = "mse"  # or "likelihood"
+    seds_smooth_s = 0.0     # > 0: Savitzky-Golay velocities over this window, s
     gain_a = 3.0            # a of eq. (14)
     v_max_m_s = 0.2         # the paper's speed limit
     damping_max_n_s_m = 160.0
@@ -38,6 +39,11 @@ class VicParams:
         The phase segmentation (:class:`cutpipe.vic.phases.PhaseParams`).
     seds_components : int
     seds_objective : "mse" or "likelihood"
+    seds_smooth_s : float, s
+        0: the DS data's velocities by ``numpy.gradient``; > 0: a Savitzky–Golay
+        derivative over this window and the idle head cut at the motion's onset
+        (:func:`cutpipe.vic.motion.moving_part`). Off by default: it fits the demos
+        closer, but the closed loop is not yet validated with it (docs/variable-impedance.md).
     gain_a : float
         ``a`` of eq. (14): controller damping = a × the learned arm damping.
     v_max_m_s : float, m/s
@@ -61,6 +67,7 @@ class VicParams:
     depth_fraction: float = 0.75
     seds_components: int = 2
     seds_objective: str = "mse"
+    seds_smooth_s: float = 0.0
     gain_a: float = 3.0
     v_max_m_s: float = 0.2
     damping_max_n_s_m: float = 160.0

@@ -54,7 +54,6 @@ def test_a_push_mid_cut_returns_to_the_point_of_disturbance_and_the_cut_complete
     assert np.min(np.linalg.norm(path - xi_d, axis=1)) < 0.0011
 
 
-
 def test_a_push_forward_and_up_returns_to_where_the_knife_left_the_cut() -> None:
     # a push along the cut and up: the moving attractor runs forward with the knife until
     # the rise reaches phi; the point of disturbance is where the knife left the cut

@@ -83,8 +83,37 @@ def test_rollouts_from_the_demos_starts_converge_within_1mm(models) -> None:
     for a in acc.values():
         assert a["converged_max_m"] < 1e-3
         assert a["dtw_m"] > 0 and a["pos_rmse_m"] < 0.05
+        # the rollout on the demo's steps is the head of the converged one: pointwise the
+        # nearest point is no farther than the same-time point, and mean <= RMS
+        assert 0 < a["path_m"] <= a["pos_rmse_m"]
 
 
 def test_seds_refuses_too_few_samples() -> None:
     with pytest.raises(VicError, match=r"phase 2 \(ds1\): 8 samples, too few to fit a DS"):
         SEDS(2).fit(np.ones((8, 3)), np.ones((8, 3)), name="phase 2 (ds1)")
+
+
+def test_the_idle_head_ends_where_the_motion_starts_despite_tremor() -> None:
+    # 0.6 s still with a 0.3 mm tremor (its plain gradient: ~20 mm/s, above 5 % of the
+    # peak), then a 100 mm min-jerk move over 1.5 s: the phase's DS starts with the move
+    from cutpipe.learn.demos import DemoSet
+    from cutpipe.vic.demos import PhasedDemos
+    from cutpipe.vic.motion import moving_part
+    from cutpipe.vic.phases import Phases
+
+    t = np.arange(0.0, 3.0, 0.01)
+    tau = np.clip((t - 0.6) / 1.5, 0.0, 1.0)
+    s = 0.1 * (10 * tau**3 - 15 * tau**4 + 6 * tau**5)
+    x = np.column_stack([s, np.zeros_like(t), -s])
+    x += np.random.default_rng(0).normal(scale=3e-4, size=x.shape)
+    n = len(t)
+    quat = np.tile([1.0, 0.0, 0.0, 0.0], (1, n, 1))
+    demos = DemoSet(("d",), t[None], x[None], quat, np.zeros((1, n, 6)))
+    pd = PhasedDemos(demos, (Phases(int(2.2 / 0.01), int(2.6 / 0.01), n, np.eye(3)[0]),), "table")
+    ((tm, _xm, vm),) = moving_part(pd, 1, 0.2)
+    assert moving_part(pd, 1)[0][0][0] < 0.3  # the plain gradient: the tremor passes
+    assert 0.6 <= tm[0] <= 0.75
+    # the velocity is the move's, not the tremor's: within 10 mm/s of the closed form
+    k = (tm > 0.8) & (tm < 2.0)
+    v_true = 0.1 * (30 * tau**2 - 60 * tau**3 + 30 * tau**4) / 1.5
+    np.testing.assert_allclose(vm[k, 0], v_true[np.isin(t, tm[k])], atol=0.01)
