@@ -134,9 +134,11 @@ class VicController:
         """The control force ``F_c`` (3,) N in W for this step."""
         ds, variant = self.ds, self.variant
         self._stall(x, xdot, dt)
-        f = ds.step(x, dt)
         touching = float(np.linalg.norm(f_r)) > self.contact_force_n
         va = "va" in variant.split("+")
+        # with VA the cut starts at a contact: no contact at the target, go on along n
+        ds.await_contact = va and not (self.contacted or touching)
+        f = ds.step(x, dt)
         if va and ds.mode in ("approach", "return"):
             v_d = float(self._gmr("speed_gmr", f_r)[0])
             v_d = min(max(v_d, 0.0), float(self.vic["v_max_m_s"]))

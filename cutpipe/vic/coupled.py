@@ -102,6 +102,9 @@ class CoupledDS:
     disturbances: list[Array] = field(default_factory=list)
     return_errors: list[float] = field(default_factory=list)
     done: bool = False
+    #: The approach does not end at DS2's target before this is cleared (the VA strategy
+    #: moves on along the surface normal until it touches the tissue, eq. (10)).
+    await_contact: bool = False
     trail: deque[tuple[Array, float]] = field(
         default_factory=lambda: deque(maxlen=TRAIL_STEPS), repr=False
     )
@@ -149,7 +152,7 @@ class CoupledDS:
         target1 = self.cut_end + self.e_target
         if self.mode == "approach":
             goal = self.cut_start + self.e_target
-            if np.linalg.norm(x - goal) < p.reach_m:
+            if np.linalg.norm(x - goal) < p.reach_m and not self.await_contact:
                 self.mode, self.xi_m = "cut", x.copy()
         if self.mode == "return" and np.linalg.norm(x - self.xi_m) < p.return_tol_m:
             self.return_errors.append(float(np.linalg.norm(x - self.xi_m)))

@@ -63,3 +63,15 @@ def test_a_push_forward_and_up_returns_to_where_the_knife_left_the_cut() -> None
     pushed_at = path[np.argmax(path[:, 1] > 0.0)]
     assert np.linalg.norm(xi_d - pushed_at) < 0.002  # where the push began (was 8 mm ahead)
     assert ds.return_errors and max(ds.return_errors) <= 0.002
+
+
+def test_while_awaiting_contact_the_approach_does_not_end_at_the_target() -> None:
+    ds = CoupledDS(
+        _linear(2.0), _linear(3.0), _linear(2.0), np.zeros(3), np.array([0.0, 0.1, 0.0]),
+        np.array([0.0, 0.1, 0.1]), np.array([0.0, 1.0, 0.0]), await_contact=True,
+    )  # fmt: skip
+    ds.step(np.array([0.0, 0.0, 0.001]), 0.001)
+    assert ds.mode == "approach"
+    ds.await_contact = False
+    ds.step(np.array([0.0, 0.0, 0.001]), 0.001)
+    assert ds.mode == "cut"
