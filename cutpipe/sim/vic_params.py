@@ -12,7 +12,7 @@
     seed = 0
 
 The experiments are the paper's (docs/variable-impedance.md §7) and opt-in:
-they run 5 × 2 × ``trials`` + 2 × 3 × ``trials`` + 2 torque-level trials.
+they run 5 × 2 × ``trials`` + 2 × 3 × ``trials`` + 3 torque-level trials.
 """
 
 from __future__ import annotations

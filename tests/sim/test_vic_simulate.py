@@ -77,7 +77,7 @@ def test_table3_marks_failures_and_the_ratio_to_the_expected_height() -> None:
 def test_the_plan_has_every_cell_and_is_reproducible() -> None:
     p = VicSimParams(experiments=parse_experiments(["vic"], "x"), trials=3)
     trials = plan(p)
-    assert len(trials) == 5 * 2 * 3 + 2 * 3 * 3 + 2
+    assert len(trials) == 5 * 2 * 3 + 2 * 3 * 3 + 3
     t1 = [q for q in trials if q.experiment == "table1"]
     assert {(q.trial.controller, q.hardness_n_m) for q in t1} == {
         (c, g) for c in VIC_CONTROLLERS for g in (100.0, 200.0)
@@ -89,7 +89,7 @@ def test_the_plan_has_every_cell_and_is_reproducible() -> None:
     assert [
         (q.trial.controller, q.trial.toughness_n_m, q.trial.surface_offset_m) for q in again
     ] == key
-    assert [q.trial.push.mode for q in trials if q.trial.push] == ["approach", "cut"]
+    assert [q.trial.push.mode for q in trials if q.trial.push] == ["approach", "cut", "cut"]
 
 
 def test_experiment_names_and_the_config_table_are_checked() -> None:
@@ -155,7 +155,7 @@ def test_summary_report_and_view_show_the_tables(vic_sim: Artifact, tmp_path: Pa
     from cutpipe.viz import write_rrd
 
     v = summarize(vic_sim)["vic"]
-    assert len(v["table1"]) == 10 and len(v["table3"]) == 6 and len(v["fig12"]) == 2
+    assert len(v["table1"]) == 10 and len(v["table3"]) == 6 and len(v["fig12"]) == 3
     assert [r["controller"] for r in v["runs"]] == ["ffbvi+dsmod+va"]
     res = write_report(vic_sim, tmp_path / "rep")
     page = (tmp_path / "rep" / "index.html").read_text()
