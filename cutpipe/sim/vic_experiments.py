@@ -31,9 +31,10 @@ from cutpipe.sim.vic_tables import TABLE3_CONTROLLERS, TABLE3_OFFSETS_M
 
 __all__ = ["FIG12_PUSHES", "Planned", "plan", "run_plan", "trial_row"]
 
-#: Fig. 12: a push of 25 N up for 0.3 s, from 0.5 s into the approach, 0.3 s into the cut (as
-#: it begins) and 3.3 s into it (mid-cut on the sample skill, whose cut lasts about 7 s; the
-#: times are fixed, not scaled to a skill's cut).
+#: Fig. 12: a push of 25 N up for 0.3 s, at the first step in the given mode from the given
+#: time of the run (s): in the approach from 0.5 s, in the cut from 0.3 s (as it begins) and
+#: from 3.3 s (mid-cut on the sample skill, whose cut runs from about 2 to 9 s; the times are
+#: fixed, not scaled to a skill's cut).
 FIG12_PUSHES = (("approach", 0.5), ("cut", 0.3), ("cut", 3.3))
 PUSH_N, PUSH_S = 25.0, 0.3
 
