@@ -32,6 +32,14 @@ def _style(c: str) -> tuple[str, str]:
     return CONTROLLER_STYLE.get(c, ("tab:gray", "^"))
 
 
+def _offset_axis(ax: Axes, off_mm: Any) -> None:
+    """The plate-offset axis spans at least 20 mm (one offset alone is not a ±0.05 mm axis)."""
+    off = np.asarray(off_mm, dtype=np.float64)
+    if off.size and float(np.ptp(off)) < 20.0:
+        c = 0.5 * (float(off.min()) + float(off.max()))
+        ax.set_xlim(c - 10.0, c + 10.0)
+
+
 def _by_offset(ax: Axes, s: dict[str, Any], value: Any, ylabel: str, title: str) -> None:
     """``value(run)`` against the plate offset, one line per controller, failures crossed."""
     for c in s["controllers"]:
@@ -44,6 +52,7 @@ def _by_offset(ax: Axes, s: dict[str, Any], value: Any, ylabel: str, title: str)
         if bad.any():
             ax.plot(off[bad], v[bad], "x", color="tab:red", ms=10, mew=2)
     ax.plot([], [], "x", color="tab:red", ms=8, mew=2, label="failed run")
+    _offset_axis(ax, [r["offset_m"] * 1e3 for r in s["runs"]])
     ax.set_xlabel("plate offset, mm")
     ax.set_ylabel(ylabel)
     ax.set_title(title, fontsize=10)
@@ -72,9 +81,12 @@ def simulation_figures(art: Artifact) -> list[tuple[str, Figure, str]]:
             )
             n = min(len(off), len(mean))
             ax.fill_between(off[:n], lo[:n], hi[:n], color=color, alpha=0.15, lw=0)
+            if n == 1:  # one offset: the band is a bar
+                ax.vlines(off[:1], lo[:1], hi[:1], color=color, alpha=0.35, lw=6)
             ax.plot(
                 off[:n], mean[:n], marker=marker, color=color, label=f"{c} mean (band: min..max)"
             )
+        _offset_axis(ax, np.array(s["plate_offsets_m"]) * 1e3)
         ax.set_xlabel("plate offset, mm")
         ax.set_ylabel(f"{axis}, {unit}")
         ax.set_title(f"Table 2: {axis} at the flange (E)", fontsize=10)
