@@ -14,7 +14,11 @@ the generator's truth; the targets of issues 3-5 in brackets):
 - ``fused mm/deg``: fused flange pose RMSE, mean over the demos [0.3 mm / 0.1 deg];
 - ``F N``, ``T Nm``: compensated wrench RMSE [0.1 N / 0.01 N*m];
 - ``dtw``: median DTW correspondence error, samples [2];
-- ``gmr mm``: the skill's GMR reference against the demos' pointwise mean [1 mm].
+- ``gmr mm``: the skill's GMR reference against the demos' pointwise mean [1 mm];
+- ``dmp mm``: the skill's DMP rollout against the demos' pointwise mean, mean distance
+  (the skill as a robot would play it: GMR loss plus DMP loss) [no target of its own];
+- ``gate %``: the share of marker detections the Kalman gate (``gate_chi2``) rejected
+  (IPPE flips are rare: a gate that rejects more than ~1 % cuts good data).
 
 A variation cutpipe refuses prints the refusal instead. Then the time-offset
 recovery table (calibration sessions with cam1 = +d, cam2 = -d) and the fused
@@ -22,6 +26,7 @@ pose error of one demo with a 30 ms offset left uncorrected against corrected.
 
 Usage:
   .venv/bin/python bench/bench_grid.py [--scale 1.0] [--demos 3] [--only NAME ...]
+      [--keep DIR]  # keep each row's recordings and store in DIR/v<row> (else a temp dir)
       [--before]   # also calibrate with the fixed settings of before (0.5 s, 0.1 s trim,
                    # 2 mm/s, no time offsets) on the same recordings
 """
@@ -50,7 +55,9 @@ from cutpipe.core.camera import MarkerSpec  # noqa: E402
 from cutpipe.core.config import Config, config_from_dict  # noqa: E402
 from cutpipe.core.errors import CutpipeError  # noqa: E402
 from cutpipe.ingest.run import run_ingest  # noqa: E402
+from cutpipe.learn.demos import demo_set_from_table  # noqa: E402
 from cutpipe.learn.run import run_fit  # noqa: E402
+from cutpipe.learn.skill import load_skill  # noqa: E402
 from cutpipe.synth import (  # noqa: E402
     CalibrationParams,
     DemoParams,
@@ -180,13 +187,25 @@ def run_variation(
     wr = [wrench_rmse(a.table("demo"), r) for a, r in zip(demo_arts, demos, strict=True)]
     dtw = dtw_median(demo_arts, aligned, demos)
     gmr = skill.report["quality"]["gmr_vs_mean_m"] * 1e3
+    dmp = dmp_vs_mean_mm(skill, aligned)
+    det = sum(a.report["detections"] for a in demo_arts)
+    gate = 100.0 * sum(sum(a.report["rejected"].values()) for a in demo_arts) / max(det, 1)
     return (
         f"{v.name:22s} {e['cam_mm']:5.2f} {e['cam_deg']:6.3f}  {e['mk_mm']:5.2f} {e['mk_deg']:6.3f}"
         f"  {e['mass_g']:5.2f} {e['com_mm']:5.2f} {e['bias_n']:6.3f}  {e['dt_ms']:5.2f}"
         f"  {np.mean([f[0] for f in fused]):5.3f} {np.mean([f[1] for f in fused]):6.3f}"
         f"  {np.mean([w[0] for w in wr]):6.3f} {np.mean([w[1] for w in wr]):7.4f}"
-        f"  {dtw:5.2f}  {gmr:6.3f}{before}"
+        f"  {dtw:5.2f}  {gmr:6.3f} {dmp:6.3f}  {gate:5.2f}{before}"
     )
+
+
+def dmp_vs_mean_mm(skill: Any, aligned: Any) -> float:
+    """Mean distance (mm) of the skill's DMP rollout to the aligned demos' pointwise mean."""
+    demos = demo_set_from_table(aligned.table("aligned"), str(aligned.path))
+    roll = load_skill(skill).rollout()
+    tc = demos.t_common - demos.t_common[0]
+    x = np.column_stack([np.interp(tc, roll.t, roll.x_world[:, j]) for j in range(3)])
+    return float(np.mean(np.linalg.norm(x - demos.x_world.mean(axis=0), axis=-1))) * 1e3
 
 
 def dtw_median(demo_arts: list[Any], aligned: Any, recs: list[Path]) -> float:
@@ -258,7 +277,7 @@ def uncorrected(out: Path, scale: float) -> list[str]:
 HEADER = (
     f"{'variation':22s} {'cam mm/deg':>12s}  {'mk mm/deg':>12s}  {'g':>5s} {'CoM':>5s} "
     f"{'bias':>6s}  {'dt ms':>5s}  {'fused mm/deg':>12s}  {'F N':>6s} {'T Nm':>7s}  "
-    f"{'dtw':>5s}  {'gmr mm':>6s}"
+    f"{'dtw':>5s}  {'gmr mm':>6s} {'dmp mm':>6s}  {'gate%':>5s}"
 )
 
 
@@ -274,9 +293,10 @@ def main() -> None:
     )  # fmt: skip
     ap.add_argument("--no-grid", action="store_true")
     ap.add_argument("--no-offsets", action="store_true")
+    ap.add_argument("--keep", type=Path, help="write the recordings and stores here (kept)")
     args = ap.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
-        root = Path(tmp)
+        root = Path(tmp) if args.keep is None else args.keep
         if not args.no_grid:
             print(HEADER, flush=True)
             for i, v in enumerate(GRID):

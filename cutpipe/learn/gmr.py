@@ -2,14 +2,15 @@
 
 Three ways to build the GMM (``[fit] gmm``, docs/fit.md):
 
-- ``"slices"`` (the default): the samples are cut into K slices of equal time
-  (equal sample counts, as pbdlib's ``init_GMM_timeBased``), and component k
+- ``"slices"``: the samples are cut into K slices of equal time (equal
+  sample counts, as pbdlib's ``init_GMM_timeBased``), and component k
   is the weight, mean and covariance of slice k, used as they are. Every
   component is local in time and the pieces are spread evenly along the
   motion, so the GMR follows the demos' mean wherever it curves;
-- ``"slices_em"``: the same components as the initialisation of EM
-  (scikit-learn's :class:`~sklearn.mixture.GaussianMixture`, ``weights_init``,
-  ``means_init``, ``precisions_init``);
+- ``"slices_em"`` (the default): the same components as the initialisation
+  of EM whose samples of one aligned index share their responsibilities
+  (:mod:`cutpipe.learn.tied_em`), so every demo weighs the same in every
+  component;
 - ``"kmeans_em"`` (the paper's): k-means initialisation, then EM. EM places
   its components where the joint density of ``[t, z]`` needs them (the
   contact phase, whose wrench varies), and leaves one straight piece for a
@@ -32,8 +33,6 @@ of the machine's core count.
 
 from __future__ import annotations
 
-from typing import Any
-
 import numpy as np
 from numpy.typing import NDArray
 from scipy.special import logsumexp
@@ -43,6 +42,7 @@ from threadpoolctl import threadpool_limits
 
 from cutpipe.core.frames import quat_conj, quat_mul, rotvec_from_quat
 from cutpipe.learn.params import GMM_METHODS
+from cutpipe.learn.tied_em import grouped_em
 
 __all__ = [
     "GMM_METHODS",
@@ -63,9 +63,14 @@ TIME_WEIGHT = 10.0
 def time_slices(t: Array, x: Array, k: int, reg_covar: float) -> tuple[Array, Array, Array]:
     """Weights, means and covariances of K slices of samples of equal time extent.
 
-    The samples are ordered by ``t`` and cut into K runs of (as nearly as
-    possible) equal counts: on an aligned set's common grid these are K
-    slices of equal time, and no slice is ever empty.
+    The distinct values of ``t`` are cut into K runs of (as nearly as possible)
+    equal counts, and slice k holds every sample whose key is in run k: on an
+    aligned set (key: the aligned sample index, or a time grid the demos share)
+    these are K slices of equal time that hold every demo's samples of their
+    times, never a part of them. A slice cut between the demos of one time
+    would weigh one demo more than the others, and with demos centimetres
+    apart its mean would miss theirs by millimetres. With fewer distinct keys
+    than K the sorted samples are cut instead. No slice is ever empty.
 
     Parameters
     ----------
@@ -82,7 +87,14 @@ def time_slices(t: Array, x: Array, k: int, reg_covar: float) -> tuple[Array, Ar
     -------
     weights (K,) summing to 1, means (K, D), covariances (K, D, D)
     """
-    parts = np.array_split(np.argsort(t, kind="stable"), k)
+    order = np.argsort(t, kind="stable")
+    ts = np.asarray(t)[order]
+    starts = np.flatnonzero(np.r_[True, ts[1:] != ts[:-1]])  # first sample of each key
+    if len(starts) >= k:
+        first = [int(starts[g[0]]) for g in np.array_split(np.arange(len(starts)), k)]
+        parts = np.split(order, first[1:])
+    else:
+        parts = np.array_split(order, k)
     eye = reg_covar * np.eye(x.shape[1])
     weights = np.array([len(p) for p in parts], dtype=np.float64) / len(t)
     means = np.array([x[p].mean(axis=0) for p in parts])
@@ -173,8 +185,14 @@ class TimeGMM:
         self.random_state = random_state
         self.method = method
 
-    def fit(self, t: Array, z: Array) -> TimeGMM:
+    def fit(self, t: Array, z: Array, key: Array | None = None) -> TimeGMM:
         """Fit on samples ``t (n,)`` s and ``z (n, d)``.
+
+        ``key (n,)``, increasing with time (default ``t``), names the aligned
+        sample each sample belongs to (an aligned set's index ``k``): the slices
+        hold whole keys, and EM of ``"slices_em"`` shares the responsibilities
+        of one key's samples (:func:`cutpipe.learn.tied_em.grouped_em`), so
+        that every demo weighs the same in every component.
 
         The GMM is built (see :data:`GMM_METHODS`) on ``[c (t − t̄), z]``
         with ``c`` making the spread of time :data:`TIME_WEIGHT` times the
@@ -190,7 +208,7 @@ class TimeGMM:
         c = TIME_WEIGHT * z_std / t_std
         xi = np.column_stack([c * (t - t_mean), z])
         with threadpool_limits(limits=1):
-            w, mu, cov = self._build(t, xi)
+            w, mu, cov = self._build(t if key is None else np.asarray(key), xi)
         order = np.argsort(mu[:, 0], kind="stable")  # by time: a canonical order
         means = np.array(mu[order], dtype=np.float64)
         covs = np.array(cov[order], dtype=np.float64)
@@ -206,7 +224,7 @@ class TimeGMM:
     def _build(self, t: Array, xi: Array) -> tuple[Array, Array, Array]:
         """Weights, means, covariances on the scaled samples ``xi``; sets ``bic_``, ``converged_``.
 
-        ``t`` (n,) orders the slices.
+        ``t`` (n,) is the key of the slices and of EM's groups.
         """
         k = self.n_components
         if self.method != "kmeans_em":
@@ -215,22 +233,16 @@ class TimeGMM:
                 self.bic_ = gmm_bic(xi, w, mu, cov)
                 self.converged_ = True
                 return w, mu, cov
-        init: dict[str, Any] = {"init_params": "kmeans"}
-        if self.method == "slices_em":
-            # All three given: scikit-learn's own initial draw is overwritten.
-            init = {
-                "init_params": "random_from_data",
-                "weights_init": w,
-                "means_init": mu,
-                "precisions_init": np.linalg.inv(cov),
-            }
+            w, mu, cov, self.converged_ = grouped_em(xi, t, w, mu, cov, self.reg_covar)
+            self.bic_ = gmm_bic(xi, w, mu, cov)
+            return w, mu, cov
         gmm = GaussianMixture(
             n_components=k,
             covariance_type="full",
             reg_covar=self.reg_covar,
             max_iter=500,
             random_state=self.random_state,
-            **init,
+            init_params="kmeans",
         ).fit(xi)
         self.bic_ = float(gmm.bic(xi))
         self.converged_ = bool(gmm.converged_)

@@ -76,6 +76,7 @@ def fit_latent_reference(
     q = demos.quat_wxyz.reshape(-1, 4)
     f = demos.wrench_flange.reshape(-1, 6)
     t = demos.t.reshape(-1)
+    key = np.tile(np.arange(demos.n_samples, dtype=np.float64), demos.n_demos)  # aligned index
     n = len(t)
     want = params.latent_dim if latent_dim is None else latent_dim
     dim_trace: list[dict[str, float]] = []
@@ -96,7 +97,7 @@ def fit_latent_reference(
                 f"for {params.bic_min} GMM components on [t, z] ({d + 1}-D): need at least "
                 f"{min_samples(params.bic_min, d)}"
             )
-        gmm = _search_k(demos, pca, t, z, ks, params, bic_trace)
+        gmm = _search_k(demos, pca, (t, z, key), ks, params, bic_trace)
     else:
         k = PAPER_COMPONENTS if params.components == "paper" else int(params.components)
         if n < min_samples(k, d):
@@ -106,7 +107,7 @@ def fit_latent_reference(
                 f"{min_samples(k, d)} (K x (latent_dim + 2)); record more demos or lower "
                 "--components / --latent-dim"
             )
-        gmm = TimeGMM(k, params.reg_covar, params.random_state, params.gmm_method).fit(t, z)
+        gmm = TimeGMM(k, params.reg_covar, params.random_state, params.gmm_method).fit(t, z, key)
     return LatentReference(pca, gmm, dim_trace, bic_trace)
 
 
@@ -119,13 +120,14 @@ def gmr_vs_mean_m(pca: LatentPCA, gmm: TimeGMM, demos: DemoSet) -> float:
 def _search_k(
     demos: DemoSet,
     pca: LatentPCA,
-    t: Array,
-    z: Array,
+    samples: tuple[Array, Array, Array],
     ks: list[int],
     params: FitParams,
     trace: list[dict[str, float]],
 ) -> TimeGMM:
     """The GMM of ``"bic"`` (least BIC over ``ks``) or ``"auto"`` (smallest K within tolerance).
+
+    ``samples`` are ``t (n,)`` s, ``z (n, d)`` and the aligned index ``key (n,)``.
 
     ``trace`` receives ``{"k", "bic", "gmr_vs_mean_m", "em"}`` for every GMM fitted;
     ``"auto"`` stops at the first K within ``params.gmr_tol_m`` and otherwise keeps the
@@ -134,11 +136,12 @@ def _search_k(
     runs EM (``em`` 1) from that K on: EM moves components into the contact and needs
     at least as many as the slices; the K below are not worth its time.
     """
+    t, z, key = samples
     method = params.gmm_method
     todo = list(ks)
     if params.components == "auto" and method == "slices_em":
         for i, k in enumerate(ks):
-            g = TimeGMM(k, params.reg_covar, params.random_state, "slices").fit(t, z)
+            g = TimeGMM(k, params.reg_covar, params.random_state, "slices").fit(t, z, key)
             err = gmr_vs_mean_m(pca, g, demos)
             trace.append({"k": k, "bic": g.bic_, "gmr_vs_mean_m": err, "em": 0.0})
             if err <= params.gmr_tol_m:
@@ -148,12 +151,12 @@ def _search_k(
             todo = ks[-1:]
     fits, rows = [], []
     for k in todo:
-        g = TimeGMM(k, params.reg_covar, params.random_state, method).fit(t, z)
+        g = TimeGMM(k, params.reg_covar, params.random_state, method).fit(t, z, key)
         err = gmr_vs_mean_m(pca, g, demos)
         fits.append(g)
         rows.append({"k": k, "bic": g.bic_, "gmr_vs_mean_m": err, "em": float(method != "slices")})
         trace.append(rows[-1])
         if params.components == "auto" and err <= params.gmr_tol_m:
             return g
-    key = "bic" if params.components == "bic" else "gmr_vs_mean_m"
-    return fits[int(np.argmin([row[key] for row in rows]))]
+    rule = "bic" if params.components == "bic" else "gmr_vs_mean_m"
+    return fits[int(np.argmin([row[rule] for row in rows]))]
