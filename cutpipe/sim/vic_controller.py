@@ -8,7 +8,8 @@ Per step, at the flange position ``x``, velocity ``ẋ`` and the measured force
    ``v_d = f_gmrV(F_r)`` along DS2's direction while ``γ < 0``, along the
    surface normal ``n`` once past the expected contact (``γ > 0``); the first
    contact (``|F_r| > contact_force_n``) shifts the attractors by
-   ``e_target = ((x_contact − x_contact*)·n) n``;
+   ``e_target = ((x_contact − x_r*)·n) n``, ``x_r*`` the phase-1 target (DS2's, the cut
+   start), so that DS1 and ``F_d`` start from the contact;
 2. modulation (``…+dsmod``, cut only), eq. (13): ``ẋ_n = −(F_d·e2) / ‖D_d(F_d) e2‖ e2``
    with ``F_d = f_gmrF(x − e_target)``;
 3. damping, eqs. (3), (14): ``Λ = diag(λ1, λ2, λ3)`` on ``Q = [e1 e2 e3]``
@@ -201,7 +202,9 @@ class VicController:
             f = f / nf * v_d if nf > 1e-9 else f
         if va and ds.mode == "approach":
             if touching and not self.contacted:
-                shift = float((x - self.vic["contact"]) @ self.n)
+                # eq. (11)'s e_target = x_contact − x_r*, x_r* the phase-1 target (DS2's, the
+                # cut start), along n: DS1 and F_d are read as if the contact were the start
+                shift = float((x - ds.cut_start) @ self.n)
                 ds.e_target = shift * self.n
             goal = ds.cut_start + ds.e_target
             gamma = float(self.n @ (x - goal + float(self.vic["va_epsilon_m"]) * self.n))

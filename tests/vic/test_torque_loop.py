@@ -123,3 +123,22 @@ def test_the_fast_loop_at_its_defaults_keeps_the_references_physics(sim) -> None
     # the kerf: the same bins cut through
     tol = sim.params.through_tol_m
     assert np.mean(cm_fast.through_cut(tol) != cm_ref.through_cut(tol)) < 0.01
+
+
+@pytest.mark.parametrize("height", [0.025, -0.025, 0.004])
+def test_the_va_contact_shift_starts_ds1_and_f_d_at_the_contact(sim, height: float) -> None:
+    """Eq. (11)'s e_target = x_contact − x_r* (x_r* DS2's target, the cut start), along n:
+    at a contact ``height`` above the cut start, DS1 and F_d read the cut start."""
+    c = VicController(sim.vic, "ffbvi+dsmod+va")
+    start = np.asarray(sim.vic["ds2_attractor"], dtype=np.float64)
+    x = start + np.array([0.0, 0.0, height])
+    c.plan(x, np.zeros(3), np.array([0.0, 0.0, 3.0]), 0.01)  # the first contact, 3 N
+    n = np.asarray(sim.vic["surface_normal"], dtype=np.float64)
+    np.testing.assert_allclose(c.ds.e_target, -height * n, atol=1e-12)
+    target = c.ds.cut_end + c.ds.e_target
+    np.testing.assert_allclose(
+        c.ds.ds1(x[None], target), c.ds.ds1(start[None], c.ds.cut_end), atol=1e-12
+    )
+    np.testing.assert_allclose(
+        c._gmr("force_gmr", x - c.ds.e_target), c._gmr("force_gmr", start), atol=1e-12
+    )
