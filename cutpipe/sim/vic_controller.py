@@ -10,8 +10,8 @@ Per step, at the flange position ``x``, velocity ``ẋ`` and the measured force
    contact (``|F_r| > contact_force_n``) shifts the attractors by
    ``e_target = ((x_contact − x_r*)·n) n``, ``x_r*`` the phase-1 target (DS2's, the cut
    start), so that DS1 and ``F_d`` start from the contact;
-2. modulation (``…+dsmod``, cut only), eq. (13): ``ẋ_n = −(F_d·e2) / ‖D_d(F_d) e2‖ e2``
-   with ``F_d = f_gmrF(x − e_target)``;
+2. modulation (``…+dsmod``, cut only, in contact: ``|F_r| > contact_force_n``), eq. (13):
+   ``ẋ_n = −(F_d·e2) / ‖D_d(F_d) e2‖ e2`` with ``F_d = f_gmrF(x − e_target)``;
 3. damping, eqs. (3), (14): ``Λ = diag(λ1, λ2, λ3)`` on ``Q = [e1 e2 e3]``
    (``e1`` along ``f``): ``fixed-impedance``: all ``λ1C``; ``position-vi``:
    ``λ1 = a‖D_d(F_d(x)) e1‖``, ``λ2 = λ3 = a‖D_d(F_d(x)) e2‖``; ``ffbvi…``:
@@ -225,7 +225,10 @@ class VicController:
             d_pos, d_1 = self._dampings(np.array([F_d, f_r]))
         else:
             d_pos = d_1 = self._dampings(F_d[None])[0]
-        if "dsmod" in variant.split("+") and ds.mode == "cut":
+        if "dsmod" in variant.split("+") and ds.mode == "cut" and touching:
+            # it keeps the contact (eq. (12)): once the tissue is cut through there is none,
+            # and near DS1's attractor, below it, e1 turns up and e2 horizontal: the
+            # "normal" push then drove the knife to and fro past the cut's end
             d2 = max(float(_norm(d_pos * e2)), self.lo)
             f_n = -float(F_d @ e2) / d2 * e2
         if variant == "fixed-impedance":

@@ -142,3 +142,19 @@ def test_the_va_contact_shift_starts_ds1_and_f_d_at_the_contact(sim, height: flo
     np.testing.assert_allclose(
         c._gmr("force_gmr", x - c.ds.e_target), c._gmr("force_gmr", start), atol=1e-12
     )
+
+
+def test_the_modulation_presses_only_in_contact(sim) -> None:
+    """Eq. (13) keeps the contact: in the cut at the same point it is −(F_d·e2)/‖D_d e2‖ e2
+    in contact and zero once the tissue no longer touches the knife (cut through)."""
+    start = np.asarray(sim.vic["ds2_attractor"], dtype=np.float64)
+    x = start + 0.3 * (np.asarray(sim.vic["ds1_attractor"]) - start)
+    plans = {}
+    for name, f_r in (("touching", np.array([0.0, -3.0, 10.0])), ("free", np.zeros(3))):
+        c = VicController(sim.vic, "ffbvi+dsmod+va")
+        c.contacted, c.ds.mode, c.ds.xi_m = True, "cut", x.copy()
+        plans[name] = c.plan(x, np.zeros(3), f_r, 0.01)
+    p = plans["touching"]
+    e2 = p.f_n / np.linalg.norm(p.f_n)
+    assert np.linalg.norm(p.f_n) > 1e-3 and abs(e2 @ p.e1) < 1e-9
+    np.testing.assert_array_equal(plans["free"].f_n, np.zeros(3))
