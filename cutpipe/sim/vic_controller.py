@@ -192,6 +192,14 @@ class VicController:
         # with VA the cut starts at a contact: no contact at the target, go on along n
         ds.await_contact = va and not (self.contacted or touching)
         f = ds.step(x, dt)
+        if va and ds.mode == "approach" and touching and not self.contacted:
+            # a contact before DS2's target: eq. (11)'s e_target = x_contact − x_r*, x_r* the
+            # phase-1 target (DS2's, the cut start), along n, so DS1 and F_d are read as if
+            # the contact were the start; the approach stops where the force finds the
+            # tissue and the cut starts there
+            ds.e_target = float((x - ds.cut_start) @ self.n) * self.n
+            ds.mode, ds.xi_m = "cut", x.copy()
+            f = ds.step(x, dt)
         if va and ds.mode in ("approach", "return"):
             v_d = float(self._gmr("speed_gmr", f_r)[0])
             v_d = min(max(v_d, 0.0), float(self.vic["v_max_m_s"]))
@@ -201,11 +209,6 @@ class VicController:
             nf = float(_norm(f))
             f = f / nf * v_d if nf > 1e-9 else f
         if va and ds.mode == "approach":
-            if touching and not self.contacted:
-                # eq. (11)'s e_target = x_contact − x_r*, x_r* the phase-1 target (DS2's, the
-                # cut start), along n: DS1 and F_d are read as if the contact were the start
-                shift = float((x - ds.cut_start) @ self.n)
-                ds.e_target = shift * self.n
             goal = ds.cut_start + ds.e_target
             gamma = float(self.n @ (x - goal + float(self.vic["va_epsilon_m"]) * self.n))
             nf = float(_norm(f))

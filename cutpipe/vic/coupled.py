@@ -9,7 +9,8 @@ optional attractor) and a switch:
   attractor follows the knife: forward along ``e1`` (the DS1 direction; it
   never runs back) and along ``e3`` at once, along ``e2`` (``e1`` turned 90°
   about the normal of the cutting plane, i.e. the depth direction) with the
-  time constant ``follow_tau_s``;
+  time constant ``follow_tau_s`` and with the rise DS1 itself commands (no
+  disturbance);
   eq. (6): when ``(x − ξ_m*)ᵀ e2 ≥ φ`` a disturbance has pulled the knife
   off (up, out of the tissue: one-sided, since the DS modulation itself moves
   the knife along −e2, into the tissue), ``ξ_m*`` freezes and the DS switches to
@@ -121,6 +122,8 @@ class CoupledDS:
     trail: deque[tuple[Array, float]] = field(
         default_factory=lambda: deque(maxlen=TRAIL_STEPS), repr=False
     )
+    #: DS1's last command in the cut (m/s, else 0): a rise it commands is not a disturbance.
+    command: Array = field(default_factory=lambda: np.zeros(3))
 
     def frame(self, x: Array) -> tuple[Array, Array, Array]:
         """``e1, e2, e3`` at ``x`` (eq. (3)'s basis): e1 along DS1, e2 in the cutting plane."""
@@ -181,7 +184,10 @@ class CoupledDS:
                 self.trail.append((x.copy(), float(d @ e2)))
                 a = min(1.0, dt / p.follow_tau_s)
                 progress = max(float(d @ e1), 0.0)  # the cut's progress never runs back
-                self.xi_m = self.xi_m + progress * e1 + (d @ e3) * e3 + a * (d @ e2) * e2
+                # along e2 the attractor moves with DS1's own commanded rise (the virtual DS
+                # the paper's ξ_m* follows) and catches up with the knife with follow_tau_s
+                lift = max(float(self.command @ e2), 0.0) * dt
+                self.xi_m = self.xi_m + progress * e1 + (d @ e3) * e3 + (a * (d @ e2) + lift) * e2
                 if _norm(x - target1) < p.reach_m:
                     self.mode = "leave"
         if self.mode == "leave" and _norm(x - self.leave_end - self.e_target) < p.reach_m:
@@ -200,4 +206,5 @@ class CoupledDS:
         if 1e-12 < speed < p.v_min and _norm(x - target) > 2 * p.reach_m:
             v, speed = v * (p.v_min / speed), p.v_min
         out: Array = v * (p.v_max / speed) if speed > p.v_max else v
+        self.command = out if self.mode == "cut" else np.zeros(3)
         return out

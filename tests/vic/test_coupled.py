@@ -75,3 +75,21 @@ def test_while_awaiting_contact_the_approach_does_not_end_at_the_target() -> Non
     ds.await_contact = False
     ds.step(np.array([0.0, 0.0, 0.001]), 0.001)
     assert ds.mode == "cut"
+
+
+def test_a_rise_ds1_commands_is_no_disturbance_but_the_same_rise_pushed_is() -> None:
+    """DS1 whose attractor is 20 mm above the cut: the knife rising as DS1 commands stays in
+    the cut (the moving attractor moves with the command); the same rise without DS1's
+    command (a push, DS1 level) is a disturbance once it exceeds φ."""
+    end = np.array([0.0, 0.05, 0.02])
+    for level, expect in ((False, "cut"), (True, "return")):
+        ds = CoupledDS(
+            _linear(2.0), _linear(3.0), _linear(2.0), np.zeros(3), end, end, np.array([0, 1.0, 0])
+        )
+        ds.mode, ds.xi_m, x, dt = "cut", np.zeros(3), np.zeros(3), 0.001
+        for _ in range(600):
+            v = ds.step(x, dt)
+            if level:
+                ds.command = ds.command * np.array([1.0, 1.0, 0.0])  # DS1 commands no rise
+            x = x + dt * np.array([0.0, v[1], 0.02])  # the knife rises at 20 mm/s
+        assert x[2] > 2 * ds.params.phi_m and ds.mode == expect

@@ -135,6 +135,8 @@ def test_the_va_contact_shift_starts_ds1_and_f_d_at_the_contact(sim, height: flo
     c.plan(x, np.zeros(3), np.array([0.0, 0.0, 3.0]), 0.01)  # the first contact, 3 N
     n = np.asarray(sim.vic["surface_normal"], dtype=np.float64)
     np.testing.assert_allclose(c.ds.e_target, -height * n, atol=1e-12)
+    # the contact before DS2's target ends the approach: the cut starts at the contact
+    assert c.ds.mode == "cut" and np.array_equal(c.ds.xi_m, x)
     target = c.ds.cut_end + c.ds.e_target
     np.testing.assert_allclose(
         c.ds.ds1(x[None], target), c.ds.ds1(start[None], c.ds.cut_end), atol=1e-12
