@@ -8,9 +8,10 @@ Per step, at the flange position ``x``, velocity ``ẋ`` and the measured force
    ``v_d = f_gmrV(F_r)`` along DS2's direction while ``γ < 0``, along the
    surface normal ``n`` once past the expected contact (``γ > 0``); the first
    contact (``|F_r| > contact_force_n``) shifts the attractors by
-   ``e_target = ((x_contact − x_contact*)·n) n``;
-2. modulation (``…+dsmod``, cut only), eq. (13): ``ẋ_n = −(F_d·e2) / ‖D_d(F_d) e2‖ e2``
-   with ``F_d = f_gmrF(x − e_target)``;
+   ``e_target = ((x_contact − x_r*)·n) n``, ``x_r*`` the phase-1 target (DS2's, the cut
+   start), so that DS1 and ``F_d`` start from the contact;
+2. modulation (``…+dsmod``, cut only, in contact: ``|F_r| > contact_force_n``), eq. (13):
+   ``ẋ_n = −(F_d·e2) / ‖D_d(F_d) e2‖ e2`` with ``F_d = f_gmrF(x − e_target)``;
 3. damping, eqs. (3), (14): ``Λ = diag(λ1, λ2, λ3)`` on ``Q = [e1 e2 e3]``
    (``e1`` along ``f``): ``fixed-impedance``: all ``λ1C``; ``position-vi``:
    ``λ1 = a‖D_d(F_d(x)) e1‖``, ``λ2 = λ3 = a‖D_d(F_d(x)) e2‖``; ``ffbvi…``:
@@ -191,6 +192,14 @@ class VicController:
         # with VA the cut starts at a contact: no contact at the target, go on along n
         ds.await_contact = va and not (self.contacted or touching)
         f = ds.step(x, dt)
+        if va and ds.mode == "approach" and touching and not self.contacted:
+            # a contact before DS2's target: eq. (11)'s e_target = x_contact − x_r*, x_r* the
+            # phase-1 target (DS2's, the cut start), along n, so DS1 and F_d are read as if
+            # the contact were the start; the approach stops where the force finds the
+            # tissue and the cut starts there
+            ds.e_target = float((x - ds.cut_start) @ self.n) * self.n
+            ds.mode, ds.xi_m = "cut", x.copy()
+            f = ds.step(x, dt)
         if va and ds.mode in ("approach", "return"):
             v_d = float(self._gmr("speed_gmr", f_r)[0])
             v_d = min(max(v_d, 0.0), float(self.vic["v_max_m_s"]))
@@ -200,9 +209,6 @@ class VicController:
             nf = float(_norm(f))
             f = f / nf * v_d if nf > 1e-9 else f
         if va and ds.mode == "approach":
-            if touching and not self.contacted:
-                shift = float((x - self.vic["contact"]) @ self.n)
-                ds.e_target = shift * self.n
             goal = ds.cut_start + ds.e_target
             gamma = float(self.n @ (x - goal + float(self.vic["va_epsilon_m"]) * self.n))
             nf = float(_norm(f))
@@ -222,7 +228,10 @@ class VicController:
             d_pos, d_1 = self._dampings(np.array([F_d, f_r]))
         else:
             d_pos = d_1 = self._dampings(F_d[None])[0]
-        if "dsmod" in variant.split("+") and ds.mode == "cut":
+        if "dsmod" in variant.split("+") and ds.mode == "cut" and touching:
+            # it keeps the contact (eq. (12)): once the tissue is cut through there is none,
+            # and near DS1's attractor, below it, e1 turns up and e2 horizontal: the
+            # "normal" push then drove the knife to and fro past the cut's end
             d2 = max(float(_norm(d_pos * e2)), self.lo)
             f_n = -float(F_d @ e2) / d2 * e2
         if variant == "fixed-impedance":
