@@ -34,12 +34,12 @@ there; the distance is the return error). A stall elsewhere for
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import NDArray
 
+from cutpipe.core.vec3 import cross3, norm3
 from cutpipe.sim.energy_tank import EnergyTank
 from cutpipe.sim.vic_models import GmrField, SedsField
 from cutpipe.vic.coupled import CoupledDS, CoupledParams
@@ -67,18 +67,6 @@ def _ds(vic: dict[str, Array], name: str):  # type: ignore[no-untyped-def]
         return last[key].copy()
 
     return field
-
-
-def _norm(a: Array) -> float:
-    """``np.linalg.norm`` of a vector (it is ``sqrt(a.dot(a))``), without its overhead."""
-    return math.sqrt(float(a.dot(a)))
-
-
-def _cross(a: Array, b: Array) -> Array:
-    """``np.cross`` of two 3-vectors (the same products and differences), without its overhead."""
-    a0, a1, a2 = float(a[0]), float(a[1]), float(a[2])
-    b0, b1, b2 = float(b[0]), float(b[1]), float(b[2])
-    return np.array([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0])
 
 
 @dataclass(frozen=True, eq=False)
@@ -162,17 +150,17 @@ class VicController:
     def _stall(self, x: Array, xdot: Array, dt: float) -> None:
         """Where the knife stalls in contact, the phase ends (see the module)."""
         ds = self.ds
-        self.stall_s = self.stall_s + dt if float(_norm(xdot)) < STALL_M_S else 0.0
+        self.stall_s = self.stall_s + dt if float(norm3(xdot)) < STALL_M_S else 0.0
         if self.stall_s < STALL_S:
             return
         if ds.mode == "approach" and self.contacted:
             ds.mode, ds.xi_m = "cut", x.copy()
             self.stall_s = 0.0
-        elif ds.mode == "cut" and _norm(x - ds.cut_end - ds.e_target) < END_M:
+        elif ds.mode == "cut" and norm3(x - ds.cut_end - ds.e_target) < END_M:
             ds.mode = "leave"
             self.stall_s = 0.0
-        elif ds.mode == "return" and _norm(x - ds.xi_m) < 3 * ds.params.phi_m:
-            ds.return_errors.append(float(_norm(x - ds.xi_m)))
+        elif ds.mode == "return" and norm3(x - ds.xi_m) < 3 * ds.params.phi_m:
+            ds.return_errors.append(float(norm3(x - ds.xi_m)))
             ds.mode = "cut"
             self.stall_s = 0.0
 
@@ -187,7 +175,7 @@ class VicController:
         """
         ds, variant = self.ds, self.variant
         self._stall(x, xdot, dt)
-        touching = float(_norm(f_r)) > self.contact_force_n
+        touching = float(norm3(f_r)) > self.contact_force_n
         va = "va" in variant.split("+")
         # with VA the cut starts at a contact: no contact at the target, go on along n
         ds.await_contact = va and not (self.contacted or touching)
@@ -206,22 +194,22 @@ class VicController:
         if va and ds.mode == "return":
             # the same DS2, so the same VA: its direction at the learned speed for the force
             # (near the point of disturbance DS2 alone is too slow to re-enter the tissue)
-            nf = float(_norm(f))
+            nf = float(norm3(f))
             f = f / nf * v_d if nf > 1e-9 else f
         if va and ds.mode == "approach":
             goal = ds.cut_start + ds.e_target
             gamma = float(self.n @ (x - goal + float(self.vic["va_epsilon_m"]) * self.n))
-            nf = float(_norm(f))
+            nf = float(norm3(f))
             if gamma > 0 and not self.contacted and not touching:
                 f = self.n * v_d
             elif nf > 1e-9:
                 f = f / nf * v_d  # eq. (10): DS2's direction at the learned speed
         self.contacted = self.contacted or touching
-        nf = float(_norm(f))
+        nf = float(norm3(f))
         e1 = f / nf if nf > 1e-6 else np.asarray(self.vic["cut_dir"], dtype=np.float64)
-        e2 = _cross(self._normal, e1)
+        e2 = cross3(self._normal, e1)
         e2 = e2 / (float(np.sqrt(e2 @ e2)) or 1.0)
-        e3 = _cross(e1, e2)
+        e3 = cross3(e1, e2)
         f_n = np.zeros(3)
         F_d = self._gmr("force_gmr", x - ds.e_target)
         if variant.startswith("ffbvi"):  # both GPR means in one evaluation
@@ -232,13 +220,13 @@ class VicController:
             # it keeps the contact (eq. (12)): once the tissue is cut through there is none,
             # and near DS1's attractor, below it, e1 turns up and e2 horizontal: the
             # "normal" push then drove the knife to and fro past the cut's end
-            d2 = max(float(_norm(d_pos * e2)), self.lo)
+            d2 = max(float(norm3(d_pos * e2)), self.lo)
             f_n = -float(F_d @ e2) / d2 * e2
         if variant == "fixed-impedance":
             lam = np.full(3, self.lam1c)
         else:
-            l1 = self.a * float(_norm(d_1 * e1))
-            l2 = self.a * float(_norm(d_pos * e2))
+            l1 = self.a * float(norm3(d_1 * e1))
+            l2 = self.a * float(norm3(d_pos * e2))
             lam = np.clip(np.array([l1, l2, l2]), self.lo, self.hi)
         Q = np.array([e1, e2, e3]).T
         D = (Q * lam) @ Q.T  # Q diag(λ) Qᵀ
@@ -252,6 +240,6 @@ class VicController:
         st = self.tank.step(xdot, p.D, p.D_c, p.f, p.f_n, p.lambda_1v, p.e1, dt)
         self.last = {
             "lambda1": p.lambda1, "lambda2": p.lambda2, "tank_j": st.s,
-            "power_w": st.power_in, "fn_mps": float(_norm(p.f_n)),
+            "power_w": st.power_in, "fn_mps": float(norm3(p.f_n)),
         }  # fmt: skip
         return st.force

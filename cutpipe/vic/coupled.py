@@ -30,7 +30,6 @@ position every loop, a push at 1 kHz would never exceed ``φ`` in one step.
 
 from __future__ import annotations
 
-import math
 from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -38,24 +37,14 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
+from cutpipe.core.vec3 import cross3, norm3
+
 __all__ = ["CoupledDS", "CoupledParams", "VelocityField"]
 
 Array = NDArray[np.float64]
 #: Cut steps kept to find the point of disturbance (4 s at 1 kHz).
 TRAIL_STEPS = 4000
 VelocityField = Callable[[Array, Array], Array]
-
-
-def _norm(a: Array) -> float:
-    """``np.linalg.norm`` of a vector (it is ``sqrt(a.dot(a))``), without its overhead."""
-    return math.sqrt(float(a.dot(a)))
-
-
-def _cross(a: Array, b: Array) -> Array:
-    """``np.cross`` of two 3-vectors (the same products and differences), without its overhead."""
-    a0, a1, a2 = float(a[0]), float(a[1]), float(a[2])
-    b0, b1, b2 = float(b[0]), float(b[1]), float(b[2])
-    return np.array([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0])
 
 
 @dataclass(frozen=True)
@@ -128,13 +117,13 @@ class CoupledDS:
     def frame(self, x: Array) -> tuple[Array, Array, Array]:
         """``e1, e2, e3`` at ``x`` (eq. (3)'s basis): e1 along DS1, e2 in the cutting plane."""
         f = self.ds1(x[None], self.cut_end + self.e_target)[0]
-        nf = float(_norm(f))
+        nf = float(norm3(f))
         e1 = f / nf if nf > 1e-9 else self.cut_dir
-        normal = _cross(self.cut_dir, np.array([0.0, 0.0, 1.0]))
-        e2 = _cross(normal, e1)
-        n2 = float(_norm(e2))
+        normal = cross3(self.cut_dir, np.array([0.0, 0.0, 1.0]))
+        e2 = cross3(normal, e1)
+        n2 = float(norm3(e2))
         e2 = e2 / n2 if n2 > 1e-9 else np.array([0.0, 0.0, 1.0])
-        return e1, e2, _cross(e1, e2)
+        return e1, e2, cross3(e1, e2)
 
     def cut_frame(self) -> tuple[Array, Array, Array]:
         """``e1, e2, e3`` of the switch (6): along the cut, up (out of the tissue), sideways.
@@ -144,9 +133,9 @@ class CoupledDS:
         its ``e2`` would no longer be the depth direction.
         """
         u = np.array([self.cut_dir[0], self.cut_dir[1], 0.0])
-        e1 = u / (float(_norm(u)) or 1.0)
+        e1 = u / (float(norm3(u)) or 1.0)
         e2 = np.array([0.0, 0.0, 1.0])
-        return e1, e2, _cross(e1, e2)
+        return e1, e2, cross3(e1, e2)
 
     def _separation(self) -> Array:
         """The point of disturbance: the knife's last position in the cut before it rose.
@@ -168,10 +157,10 @@ class CoupledDS:
         target1 = self.cut_end + self.e_target
         if self.mode == "approach":
             goal = self.cut_start + self.e_target
-            if _norm(x - goal) < p.reach_m and not self.await_contact:
+            if norm3(x - goal) < p.reach_m and not self.await_contact:
                 self.mode, self.xi_m = "cut", x.copy()
-        if self.mode == "return" and _norm(x - self.xi_m) < p.return_tol_m:
-            self.return_errors.append(float(_norm(x - self.xi_m)))
+        if self.mode == "return" and norm3(x - self.xi_m) < p.return_tol_m:
+            self.return_errors.append(float(norm3(x - self.xi_m)))
             self.mode = "cut"
         if self.mode == "cut":
             e1, e2, e3 = self.cut_frame()
@@ -188,9 +177,9 @@ class CoupledDS:
                 # the paper's ξ_m* follows) and catches up with the knife with follow_tau_s
                 lift = max(float(self.command @ e2), 0.0) * dt
                 self.xi_m = self.xi_m + progress * e1 + (d @ e3) * e3 + (a * (d @ e2) + lift) * e2
-                if _norm(x - target1) < p.reach_m:
+                if norm3(x - target1) < p.reach_m:
                     self.mode = "leave"
-        if self.mode == "leave" and _norm(x - self.leave_end - self.e_target) < p.reach_m:
+        if self.mode == "leave" and norm3(x - self.leave_end - self.e_target) < p.reach_m:
             self.done = True
         if self.mode == "approach":
             v = self.ds2(x[None], self.cut_start + self.e_target)[0]
@@ -202,8 +191,8 @@ class CoupledDS:
             v = self.ds3(x[None], self.leave_end + self.e_target)[0]
         target = {"approach": self.cut_start + self.e_target, "return": self.xi_m,
                   "cut": target1}.get(self.mode, self.leave_end + self.e_target)  # fmt: skip
-        speed = float(_norm(v))
-        if 1e-12 < speed < p.v_min and _norm(x - target) > 2 * p.reach_m:
+        speed = float(norm3(v))
+        if 1e-12 < speed < p.v_min and norm3(x - target) > 2 * p.reach_m:
             v, speed = v * (p.v_min / speed), p.v_min
         out: Array = v * (p.v_max / speed) if speed > p.v_max else v
         self.command = out if self.mode == "cut" else np.zeros(3)
