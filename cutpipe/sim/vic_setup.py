@@ -105,7 +105,9 @@ def run_trial(sim: VicSim, trial: Trial, loop: LoopParams | None = None) -> Torq
     ctrl = VicController(sim.vic, trial.controller, trial.tank)
     run = run_torque_loop(sim.robot, sim.q0, sim.R_d, cm, ctrl, loop or LoopParams(), trial.push)
     run.figures["disturbance_points_m"] = [p.tolist() for p in ctrl.ds.disturbances]
-    through = cm.through_cut(p.through_tol_m)
+    # the trials' tissue is as thick as the demos' contact was deep (a few mm, near δ_y + tol):
+    # a bin counts as cut through only once the crack has entered it
+    through = cm.through_cut(p.through_tol_m) & (cm.z_cut < cm.z_top)
     depth = cm.depth_fraction(p.through_tol_m)
     n_exp = int(sim.expected.sum())
     fig: dict[str, Any] = run.figures

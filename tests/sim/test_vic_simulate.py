@@ -142,6 +142,8 @@ def test_the_simulation_carries_every_run_and_experiment(vic_sim: Artifact) -> N
         assert 0.0 <= r["tank_min_j"] <= r["tank_max_j"] <= r["tank_limit_j"] + 1e-9
         assert r["passive"] == (r["energy_injected_max_j"] <= r["tank_s0_j"] * 1.001 + 1e-9)
         assert r["sim_time_s"] <= 2.0 + 1e-9
+        if r["cut_length_pct"] >= 99.9:  # cut through along its length: so in depth too
+            assert r["cut_depth_pct"] >= 99.9, r
     push = [r for r in rows if r["push_mode"] == "approach"][0]
     assert push["push_start_s"] == pytest.approx(0.5)  # the loop's own start, traced every step
     tr = vic_sim.table("vic_traces").to_pydict()
