@@ -36,7 +36,9 @@ def test_position_led_demos_on_a_spring_give_the_springs_stiffness(
 ) -> None:
     # a demonstrator who holds depths d0 + offsets in a tissue F = k d: sigma_F = k sigma_d
     rng = np.random.default_rng(seed)
-    depth = d0 + rng.normal(0.0, 0.002, size=(5, 1)) + np.zeros((5, 40))
+    # offsets within ±4 mm, so every demo stays in the tissue (depth ≥ 1 mm, |F| ≥ 0.05 N)
+    off = np.clip(rng.normal(0.0, 0.002, size=(5, 1)), -0.004, 0.004)
+    depth = d0 + off + np.zeros((5, 40))
     x, q, w = _demos(depth, -k * depth)  # the tissue pushes the tool up: -z_E
     K = demo_stiffness(x, q, w, contact_n=0.01, k_max=1e5)
     assert np.isclose(K[2], k, rtol=1e-9)
