@@ -15,9 +15,11 @@ the run, the cut starts at the first sample of the run where the blade is
 down (``d ≥ depth_fraction d_max``) and moves along the cut (``v·u > 0.2
 max(v·u)``); it ends at the first later sample where the contact ends or
 the blade rises above ``(depth_fraction − 0.25) d_max`` (a hysteresis
-against tremor). Depth and not the velocity's direction decides, because the
-flange (not the blade point) is tracked and a change of the knife's pitch
-moves it sideways.
+against tremor). The start then moves on to the onset of the slice, the first
+sample of the run of ``v·u ≥ 5 %`` of its peak that holds the peak: the press
+(the blade at rest in the tissue before it slices) ends approach–penetrate.
+Depth and not the velocity's direction decides, because the flange (not the
+blade point) is tracked and a change of the knife's pitch moves it sideways.
 """
 
 from __future__ import annotations
@@ -120,6 +122,21 @@ def _runs(mask: NDArray[np.bool_]) -> list[tuple[int, int]]:
     return list(zip(np.flatnonzero(d == 1).tolist(), np.flatnonzero(d == -1).tolist(), strict=True))
 
 
+def _slice_onset(along: Array, start: int, end: int) -> int:
+    """The first sample of the motion along the cut that holds its fastest sample.
+
+    Walking back from the peak of ``along`` in ``[start, end)`` while it stays
+    above 5 % of the peak: the press (the blade at rest in the tissue before it
+    slices) stays in phase 1, the end of approach–penetrate, and phase 2 starts
+    where the slice starts moving.
+    """
+    peak = start + int(np.argmax(along[start:end]))
+    k = peak
+    while k > start and along[k - 1] >= 0.05 * along[peak]:
+        k -= 1
+    return k
+
+
 def segment_phases(
     t: Array, x_world: Array, force: Array, params: PhaseParams, name: str
 ) -> Phases:
@@ -173,6 +190,7 @@ def segment_phases(
     still = depth >= (params.depth_fraction - 0.25) * float(depth[a:b].max())
     later = np.flatnonzero(~(contact[start:] & still[start:]))
     end = start + int(later[0]) if later.size else n
+    start = _slice_onset(along, start, end)
     m = params.min_phase_samples
     for phase, length in ((1, start), (2, end - start), (3, n - end)):
         if length < m:

@@ -14,10 +14,11 @@ from tests.vic.synthetic import truth_demos
 def test_phases_match_the_template_knots(seed: int) -> None:
     for d in truth_demos(seed, 3):
         ph = segment_phases(d.t, d.x, d.wrench_flange[:, :3], PhaseParams(), d.name)
-        # the slice starts at template phase 0.35 and the lift at 0.8
+        # the slice's segment starts at template phase 0.35 (from rest) and the lift at 0.8:
+        # the cut starts once the slice moves, the press before it stays in phase 1
         t_start = d.t[np.argmax(d.phi >= 0.35)]
         t_lift = d.t[np.argmax(d.phi >= 0.8)]
-        assert -0.4 < d.t[ph.cut_start] - t_start < 0.1
+        assert 0.0 < d.t[ph.cut_start] - t_start < 0.6
         assert 0.0 < d.t[ph.cut_end] - t_lift < 0.4
         # in the cut phase the blade is in the tissue
         assert np.all(np.linalg.norm(d.force_world[ph.cut_start : ph.cut_end], axis=1) > 0.5)
