@@ -33,6 +33,7 @@ from __future__ import annotations
 from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 from numpy.typing import NDArray
@@ -114,17 +115,7 @@ class CoupledDS:
     #: DS1's last command in the cut (m/s, else 0): a rise it commands is not a disturbance.
     command: Array = field(default_factory=lambda: np.zeros(3))
 
-    def frame(self, x: Array) -> tuple[Array, Array, Array]:
-        """``e1, e2, e3`` at ``x`` (eq. (3)'s basis): e1 along DS1, e2 in the cutting plane."""
-        f = self.ds1(x[None], self.cut_end + self.e_target)[0]
-        nf = float(norm3(f))
-        e1 = f / nf if nf > 1e-9 else self.cut_dir
-        normal = cross3(self.cut_dir, np.array([0.0, 0.0, 1.0]))
-        e2 = cross3(normal, e1)
-        n2 = float(norm3(e2))
-        e2 = e2 / n2 if n2 > 1e-9 else np.array([0.0, 0.0, 1.0])
-        return e1, e2, cross3(e1, e2)
-
+    @cached_property
     def cut_frame(self) -> tuple[Array, Array, Array]:
         """``e1, e2, e3`` of the switch (6): along the cut, up (out of the tissue), sideways.
 
@@ -163,7 +154,7 @@ class CoupledDS:
             self.return_errors.append(float(norm3(x - self.xi_m)))
             self.mode = "cut"
         if self.mode == "cut":
-            e1, e2, e3 = self.cut_frame()
+            e1, e2, e3 = self.cut_frame
             d = x - self.xi_m
             if float(d @ e2) >= p.phi_m:  # pulled out of the tissue (see the module)
                 self.mode = "return"
