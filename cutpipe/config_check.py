@@ -19,6 +19,7 @@ from cutpipe.core.config import STAGE_TABLES, Config
 from cutpipe.core.errors import ConfigError
 from cutpipe.learn.params import fit_params
 from cutpipe.sim.params import sim_params
+from cutpipe.vic.params import vic_params
 
 __all__ = ["PARSERS", "check_config"]
 
@@ -27,6 +28,7 @@ PARSERS: dict[str, Callable[[Config], Any]] = {
     "calibrate": calibrate_params,
     "align": align_params,
     "fit": fit_params,
+    "vic": vic_params,
     "simulate": sim_params,
 }
 

@@ -63,3 +63,14 @@ def test_bad_values_name_table_and_key(tmp_path, text, match):
 def test_missing_file_is_a_config_error(tmp_path):
     with pytest.raises(ConfigError, match="config file not found"):
         load_config(tmp_path / "nope.toml")
+
+
+def test_every_stage_table_the_docs_name_is_accepted_by_the_whole_config_check(tmp_path):
+    """``[vic]`` (docs/variable-impedance.md) passed ``fit`` alone but the up-front check of
+    every table refused it as a table with no keys, so ``cutpipe fit -c`` never ran with it."""
+    from cutpipe.config_check import check_config
+
+    cfg = load_config(write(tmp_path, "[vic]\nenabled = true\nseds_components = 3\n"))
+    assert check_config(cfg) is cfg
+    with pytest.raises(ConfigError, match=r"\[vic\] enabled: expected bool, got 3"):
+        check_config(load_config(write(tmp_path, "[vic]\nenabled = 3\n")))
