@@ -22,6 +22,7 @@ test: $(STAMP)
 
 lint: $(STAMP)
 	$(BIN)/ruff check cutpipe tests bench
+	$(BIN)/ruff format --check cutpipe tests bench
 	$(BIN)/mypy cutpipe
 
 schemas: $(STAMP)

@@ -96,9 +96,7 @@ def calibrate_params(config: Config) -> CalibrateParams:
     values: dict[str, Any] = {}
     for key, value in raw.items():
         if key not in known:
-            raise ConfigError(
-                f"{where}: [calibrate] {key}: {unknown_key(key, known)}"
-            )
+            raise ConfigError(f"{where}: [calibrate] {key}: {unknown_key(key, known)}")
         if key in _INTS:
             if isinstance(value, bool) or not isinstance(value, int) or value < 3:
                 raise ConfigError(

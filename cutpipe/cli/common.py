@@ -29,12 +29,12 @@ __all__ = [
 ]
 
 
-
 def stderr() -> Console:
     """The console of progress bars (stderr), made on first use."""
     from rich.console import Console
 
     return Console(stderr=True)
+
 
 OutOpt = Annotated[
     Path,

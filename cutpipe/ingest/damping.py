@@ -25,9 +25,7 @@ __all__ = ["WORLD_FRAME_IDS", "damping_table"]
 WORLD_FRAME_IDS = ("world", "W", "map", "base", "base_link")
 
 
-def damping_table(
-    msgs: Sequence[Any], topic: str, where: str
-) -> tuple[pa.Table, dict[str, int]]:
+def damping_table(msgs: Sequence[Any], topic: str, where: str) -> tuple[pa.Table, dict[str, int]]:
     """Columns ``t_ns, dx, dy, dz, frame_id`` of the damping messages (rosbags objects).
 
     Also returns the topic's timing counts (``out_of_order``, ``duplicates``).
