@@ -8,36 +8,11 @@ import html
 from collections.abc import Callable, Sequence
 from typing import Any
 
+from cutpipe.sim.vic_columns import RUNS, TABLE1, TABLE2
+
 __all__ = ["vic_html"]
 
 Fmt = Callable[[Any, str], str]
-
-#: (key, heading, unit) of the runs table.
-RUNS = (
-    ("cut_length_pct", "cut length", "%"),
-    ("cut_depth_pct", "depth", "%"),
-    ("peak_approach_force_n", "peak approach force", "N"),
-    ("cut_force_mean_n", "cut force mean", "N"),
-    ("cut_force_std_n", "std", "N"),
-    ("tank_min_j", "tank min", "J"),
-    ("tank_max_j", "tank max", "J"),
-    ("energy_injected_max_j", "injected energy (max)", "J"),
-    ("tank_s0_j", "s(0)", "J"),
-)
-TABLE1 = (
-    ("trials", "trials", ""),
-    ("cut_depth_pct", "cut depth", "%"),
-    ("cut_length_pct", "cut length", "%"),
-    ("peak_contact_force_n", "peak contact force", "N"),
-    ("success_pct", "success", "%"),
-)
-TABLE2 = (
-    ("cut_force_peak_n", "peak normal force", "N"),
-    ("cut_force_mean_n", "mean", "N"),
-    ("cut_force_std_n", "std", "N"),
-    ("cut_length_pct", "cut length", "%"),
-    ("cut_depth_pct", "depth", "%"),
-)
 
 
 def _head(cols: Sequence[tuple[str, str, str]], first: Sequence[str], last: str) -> str:

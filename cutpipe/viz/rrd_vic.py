@@ -11,7 +11,9 @@ import rerun as rr
 import rerun.blueprint as rrb
 
 from cutpipe.core.artifacts import Artifact
+from cutpipe.core.numfmt import fmt_value
 from cutpipe.sim.summary import vic_summary
+from cutpipe.sim.vic_columns import TABLE1, TABLE2
 from cutpipe.viz.rrd_common import send_scalars
 
 __all__ = ["log_vic", "vic_markdown"]
@@ -33,24 +35,20 @@ def _num(v: Any, d: int) -> str:
 def vic_markdown(v: dict[str, Any]) -> str:
     """Tables I–III and Fig. 12 as markdown (N, %, mm at their report precision)."""
     out = [f"# Variable-impedance runs, torque loop {float(v.get('rate_hz', 0)):.0f} Hz", ""]
-    if v["table1"]:
-        out += ["## Table I", "", "| controller | G N/m | trials | depth % | length % | peak F N "
-                "| success % |", "|---|---|---|---|---|---|---|"]  # fmt: skip
-        out += [
-            f"| {r['controller']} | {r['hardness_n_m']:.0f} | {r['trials']} | "
-            f"{r['cut_depth_pct']:.1f} | {r['cut_length_pct']:.1f} | "
-            f"{r['peak_contact_force_n']:.1f} | {r['success_pct']:.0f} |"
-            for r in v["table1"]
-        ] + [""]
-    if v["table2"]:
-        out += ["## Table II (normal force in the cut)", "", "| controller | G N/m | trial | "
-                "peak N | mean ± std N |", "|---|---|---|---|---|"]  # fmt: skip
-        out += [
-            f"| {r['controller']} | {r['hardness_n_m']:.0f} | {r['trial']} | "
-            f"{r['cut_force_peak_n']:.1f} | {r['cut_force_mean_n']:.1f} ± "
-            f"{r['cut_force_std_n']:.1f} |"
-            for r in v["table2"]
-        ] + [""]
+    for key, title, lead, cols in (
+        ("table1", "Table I", ("controller", "G N/m"), TABLE1),
+        ("table2", "Table II (normal force in the cut)", ("controller", "G N/m", "trial"), TABLE2),
+    ):
+        if not v[key]:
+            continue
+        heads = [*lead, *(f"{h} {u}".strip() for _k, h, u in cols)]
+        out += [f"## {title}", "", "| " + " | ".join(heads) + " |", "|---" * len(heads) + "|"]
+        for r in v[key]:
+            cells = [str(r["controller"]), f"{r['hardness_n_m']:.0f}"]
+            cells += [str(r["trial"])] if "trial" in lead else []
+            cells += [fmt_value(r[k], u) for k, _h, u in cols]
+            out.append("| " + " | ".join(cells) + " |")
+        out.append("")
     if v["table3"]:
         out += ["## Table III", "", "| controller | surface mm | peak approach F per trial N | "
                 "success % |", "|---|---|---|---|"]  # fmt: skip

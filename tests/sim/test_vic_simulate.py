@@ -172,6 +172,30 @@ def test_summary_report_and_view_show_the_tables(vic_sim: Artifact, tmp_path: Pa
     assert any("/vic/push/fig12/" in e for e in ents)
 
 
+def test_the_view_and_the_page_show_tables_i_and_ii_with_the_same_columns_and_figures(
+    vic_sim: Artifact,
+) -> None:
+    import html
+
+    from cutpipe.core.numfmt import fmt_value
+    from cutpipe.report.vic_page import vic_html
+    from cutpipe.sim.vic_columns import TABLE1, TABLE2
+    from cutpipe.viz.rrd_vic import vic_markdown
+
+    v = summarize(vic_sim)["vic"]
+    md, page = vic_markdown(v), vic_html(v, fmt_value)
+    for key, cols, lead in (("table1", TABLE1, 2), ("table2", TABLE2, 3)):
+        head = next(ln for ln in md.splitlines() if ln.startswith("| controller") and
+                    len(ln.split("|")) - 2 == lead + len(cols))  # fmt: skip
+        assert [c.strip() for c in head.split("|")[1 + lead : -1]] == [
+            f"{h} {u}".strip() for _k, h, u in cols
+        ]
+        for r in v[key]:
+            cells = [fmt_value(r[k], u) for k, _h, u in cols]
+            assert "| " + " | ".join(cells) + " |" in md
+            assert "".join(f"<td>{html.escape(c)}</td>" for c in cells) in page
+
+
 def test_a_skill_without_vic_is_refused_in_one_line(
     tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
 ) -> None:
