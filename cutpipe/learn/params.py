@@ -11,6 +11,11 @@ ry, rz) live in the nested table ``[fit.admittance]``::
     [fit.admittance]
     M = [2.0, 2.0, 2.0, 0.05, 0.05, 0.05]
     K = 500.0                # a scalar applies to all six axes
+    # or a rule on the aligned demos (docs/fit.md, cutpipe.sim.demo_stiffness):
+    # K = "height"            # along the cut's normal K_n = sigma_F,n / height_uncertainty_m
+    # K = "demos"             # x, y, z from the demos' force/position spreads (eq. S)
+    # K = [500, 500, "height", 20, 20, 20]   # words on x, y, z, numbers elsewhere
+    height_uncertainty_m = 0.03   # the rigid medium's height uncertainty of "height", m
 """
 
 from __future__ import annotations
@@ -22,7 +27,14 @@ from typing import Any
 from cutpipe.core.config import Config, check_params, unknown_key
 from cutpipe.core.errors import ConfigError
 
-__all__ = ["COMPONENT_WORDS", "GMM_METHODS", "PAPER_COMPONENTS", "FitParams", "fit_params"]
+__all__ = [
+    "COMPONENT_WORDS",
+    "GMM_METHODS",
+    "K_WORDS",
+    "PAPER_COMPONENTS",
+    "FitParams",
+    "fit_params",
+]
 
 #: The ways of building the GMM (see :mod:`cutpipe.learn.gmr`).
 GMM_METHODS = ("slices", "slices_em", "kmeans_em")
@@ -32,6 +44,10 @@ COMPONENT_WORDS = ("auto", "bic", "paper")
 PAPER_COMPONENTS = 10
 
 Six = tuple[float, float, float, float, float, float]
+#: Six stiffnesses: numbers, or on x, y, z the words of :data:`K_WORDS`.
+SixK = tuple[float | str, float | str, float | str, float | str, float | str, float | str]
+#: The rules ``[fit.admittance] K`` takes besides numbers (cutpipe.sim.demo_stiffness.K_MODES).
+K_WORDS = ("demos", "height")
 
 
 @dataclass(frozen=True)
@@ -75,7 +91,15 @@ class FitParams:
         DMP gains K_p (= K_o) and D_p (= D_o), phase-time units.
     admittance_M, admittance_K, admittance_Gamma : six floats
         Virtual inertia (kg, kg·m²), stiffness (N/m, N·m/rad) and stiffness
-        factors (1) per end-effector axis, copied into the skill.
+        factors (1) per end-effector axis, copied into the skill. ``admittance_K``
+        may hold, on x, y, z, the words ``"demos"`` (eq. S of
+        :mod:`cutpipe.sim.demo_stiffness`: the demos' force spread over their
+        position spread) or ``"height"`` (eq. H: the demos' force spread over
+        ``admittance_height_uncertainty_m``), resolved on the aligned demos by
+        the fit; six times one word is the config's scalar word (``"demos"`` on
+        x, y, z; ``"height"`` on the cut's normal only; the other axes the defaults).
+    admittance_height_uncertainty_m : float, m
+        Δh of ``"height"``: how far the rigid medium may lie from its demonstrated height.
     """
 
     latent_dim: str | int = "auto"
@@ -94,8 +118,9 @@ class FitParams:
     stiffness: float = 400.0
     damping: float = 40.0
     admittance_M: Six = (2.0, 2.0, 2.0, 0.05, 0.05, 0.05)
-    admittance_K: Six = (500.0, 500.0, 500.0, 20.0, 20.0, 20.0)
+    admittance_K: SixK = (500.0, 500.0, 500.0, 20.0, 20.0, 20.0)
     admittance_Gamma: Six = (1.0, 1.0, 1.0, 1.0, 1.0, 1.0)
+    admittance_height_uncertainty_m: float = 0.03
 
     @property
     def gmm_method(self) -> str:
@@ -109,6 +134,7 @@ class FitParams:
 
 
 _FLAT = tuple(f.name for f in fields(FitParams) if not f.name.startswith("admittance_"))
+_ADMITTANCE = ("M", "K", "Gamma", "height_uncertainty_m")
 _INTS = ("bic_min", "bic_max", "random_state", "n_basis")
 
 #: Ranges a type cannot say (see :func:`cutpipe.core.config.check_params`): the
@@ -121,6 +147,7 @@ BOUNDS = {
     "components": (1, 200, "GMM components"),
     "latent_dim": (1, 12, "at most the 12 features"),
     "random_state": (0, 2**32 - 1, "a numpy seed"),
+    "admittance_height_uncertainty_m": (1e-4, 1.0, "a rigid medium within 1 m of its demos"),
 }
 
 
@@ -141,6 +168,21 @@ def _six(where: str, key: str, value: Any) -> Six:
     if len(vals) != 6:
         raise _fail(where, key, f"expected a number or 6 numbers, got {value!r}")
     out = tuple(_number(where, key, v) for v in vals)
+    return (out[0], out[1], out[2], out[3], out[4], out[5])
+
+
+def _stiffness(where: str, value: Any) -> SixK:
+    """``[fit.admittance] K``: a number, a word, or six of them (words on x, y, z only)."""
+    key = "admittance.K"
+    vals = value if isinstance(value, list) else [value] * 6
+    words = " or ".join(repr(w) for w in K_WORDS)
+    if len(vals) != 6 or any(isinstance(v, str) and v not in K_WORDS for v in vals):
+        raise _fail(where, key, f"expected a positive number, {words}, or 6 of them, got {value!r}")
+    if not isinstance(value, str) and any(isinstance(v, str) for v in vals[3:]):
+        raise _fail(where, key, f"{words} go on x, y, z (the first three), got {value!r}")
+    out = [v if isinstance(v, str) else _number(where, key, v) for v in vals]
+    if isinstance(value, str):
+        return (value, value, value, value, value, value)
     return (out[0], out[1], out[2], out[3], out[4], out[5])
 
 
@@ -171,9 +213,14 @@ def fit_params(
             if not isinstance(value, dict):
                 raise _fail(where, key, "expected a table [fit.admittance]")
             for k, v in value.items():
-                if k not in ("M", "K", "Gamma"):
-                    raise _fail(where, f"admittance.{k}", unknown_key(k, ("M", "K", "Gamma")))
-                values[f"admittance_{k}"] = _six(where, f"admittance.{k}", v)
+                if k not in _ADMITTANCE:
+                    raise _fail(where, f"admittance.{k}", unknown_key(k, _ADMITTANCE))
+                if k == "K":
+                    values["admittance_K"] = _stiffness(where, v)
+                elif k == "height_uncertainty_m":
+                    values[f"admittance_{k}"] = _number(where, f"admittance.{k}", v)
+                else:
+                    values[f"admittance_{k}"] = _six(where, f"admittance.{k}", v)
         elif key not in _FLAT:
             raise _fail(where, key, unknown_key(key, (*_FLAT, "admittance")))
         elif key == "latent_dim":

@@ -5,6 +5,7 @@ Pure apart from reading its input artifact: no writing, no printing.
 
 from __future__ import annotations
 
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -13,7 +14,7 @@ from cutpipe.core.artifacts import Artifact, ArtifactData
 from cutpipe.core.config import MAX_SAMPLES
 from cutpipe.core.errors import ConfigError
 from cutpipe.core.frames import quat_angle
-from cutpipe.learn.demos import demo_set_from_table
+from cutpipe.learn.demos import DemoSet, demo_set_from_table
 from cutpipe.learn.dmp import PhaseDMP, phase
 from cutpipe.learn.model import fit_latent_reference
 from cutpipe.learn.params import FitParams
@@ -23,7 +24,7 @@ from cutpipe.vic.errors import VicError
 from cutpipe.vic.fit import fit_vic
 from cutpipe.vic.params import VicParams
 
-__all__ = ["calibration_hash", "fit"]
+__all__ = ["admittance_stiffness", "calibration_hash", "fit"]
 
 
 def calibration_hash(aligned: Artifact) -> str | None:
@@ -32,6 +33,26 @@ def calibration_hash(aligned: Artifact) -> str | None:
     if isinstance(ref, dict) and isinstance(ref.get("content_hash"), str):
         return str(ref["content_hash"])
     return None
+
+
+def admittance_stiffness(demos: DemoSet, params: FitParams) -> dict[str, Any]:
+    """``[fit.admittance] K`` with its words resolved on the demos (cutpipe.sim.demo_stiffness).
+
+    Returns the report's ``admittance``: ``K`` (six numbers), ``spec`` (as configured) and,
+    for ``"height"``, ``normal_axis``, ``sigma_f_n``, ``height_uncertainty_m``.
+    """
+    from cutpipe.sim.demo_stiffness import admittance_stiffness as resolve  # numpy only
+
+    default = FitParams().admittance_K
+    _, info = resolve(
+        params.admittance_K,
+        demos.x_world,
+        demos.quat_wxyz,
+        demos.wrench_flange,
+        [float(v) for v in default],
+        params.admittance_height_uncertainty_m,
+    )
+    return info
 
 
 def fit(aligned: Artifact, params: FitParams, vic: VicParams | None = None) -> ArtifactData:
@@ -99,7 +120,9 @@ def fit(aligned: Artifact, params: FitParams, vic: VicParams | None = None) -> A
     scalars.update(rollout_rmse_m=rmse_m, rollout_rmse_rad=rmse_rad, goal_error_m=goal_m)
     ref = {"t": t_ref - t_ref[0], "s": phase(t_ref - t_ref[0], dmp.tau_), "x": x_ref}
     ref.update(q=q_ref, f=f_ref)
-    arrays = skill_arrays(dmp, model, ref, params, scalars)
+    adm = admittance_stiffness(demos, params)
+    k6 = tuple(adm["K"])
+    arrays = skill_arrays(dmp, model, ref, replace(params, admittance_K=k6), scalars)
     report: dict[str, Any] = {
         "demos": list(demos.names),
         "n_demos": demos.n_demos,
@@ -122,6 +145,7 @@ def fit(aligned: Artifact, params: FitParams, vic: VicParams | None = None) -> A
             "rollout_rmse_rad": rmse_rad,
             "goal_error_m": goal_m,
         },
+        "admittance": adm,
         "feature_order": ["x", "y", "z", "rx", "ry", "rz", "fx", "fy", "fz", "tx", "ty", "tz"],
         "provenance": {
             "aligned_set": aligned.content_hash,

@@ -182,3 +182,46 @@ def test_fit_config_names_the_gmm_method() -> None:
         fit_params(config_from_dict({"fit": {"gmm": "em"}}))
     with pytest.raises(ConfigError, match="--components: expected 'auto' or 'bic' or 'paper'"):
         fit_params(Config(), components="papers")
+
+
+def test_fit_admittance_stiffness_words_are_parsed_and_refused_in_one_line() -> None:
+    adm = {"K": [300, 300, "height", 20, 20, 20], "height_uncertainty_m": 0.02}
+    p = fit_params(config_from_dict({"fit": {"admittance": adm}}))
+    assert p.admittance_K == (300.0, 300.0, "height", 20.0, 20.0, 20.0)
+    assert p.admittance_height_uncertainty_m == 0.02
+    p = fit_params(config_from_dict({"fit": {"admittance": {"K": "demos"}}}))
+    assert p.admittance_K == ("demos",) * 6
+    for bad, needle in (
+        ("hieght", "expected a positive number, 'demos' or 'height', or 6 of them"),
+        ([500, 500, 500, "height", 20, 20], "'demos' or 'height' go on x, y, z"),
+        (-3.0, "expected a positive number"),
+    ):
+        with pytest.raises(ConfigError, match=r"\[fit\] admittance.K: " + needle):
+            fit_params(config_from_dict({"fit": {"admittance": {"K": bad}}}))
+    with pytest.raises(ConfigError, match=r"admittance.height_uncertainty_m: expected a pos"):
+        fit_params(config_from_dict({"fit": {"admittance": {"height_uncertainty_m": 0}}}))
+    with pytest.raises(ConfigError, match=r"admittance_height_uncertainty_m: expected 0.0001"):
+        fit_params(config_from_dict({"fit": {"admittance": {"height_uncertainty_m": 5.0}}}))
+
+
+def test_fit_with_the_height_rule_writes_the_demos_stiffness(
+    tmp_path: Path, aligned4: Artifact
+) -> None:
+    from cutpipe.learn.demos import demo_set_from_table
+    from cutpipe.sim.demo_stiffness import demo_stiffness, height_stiffness
+
+    d = demo_set_from_table(aligned4.table("aligned"), "aligned4")
+    h = height_stiffness(d.x_world, d.quat_wxyz, d.wrench_flange, 0.03)
+    cfg = config_from_dict({"fit": {"admittance": {"K": "height"}}})
+    skill, _ = run_fit(Store(tmp_path / "s"), aligned4.path, cfg)
+    K = skill.arrays("skill")["admittance_K"]
+    want = np.array([500.0, 500.0, 500.0, 20.0, 20.0, 20.0])
+    want[h.axis] = h.K
+    assert np.allclose(K, want) and 10.0 < h.K < 500.0
+    rep = skill.report["admittance"]
+    assert rep["spec"] == "height" and rep["normal_axis"] == h.axis
+    assert np.isclose(rep["sigma_f_n"], h.sigma_f_n) and rep["height_uncertainty_m"] == 0.03
+    cfg = config_from_dict({"fit": {"admittance": {"K": "demos"}}})
+    skill, _ = run_fit(Store(tmp_path / "d"), aligned4.path, cfg)
+    k_s = demo_stiffness(d.x_world, d.quat_wxyz, d.wrench_flange)
+    assert np.allclose(skill.arrays("skill")["admittance_K"], [*k_s, 20.0, 20.0, 20.0])

@@ -3,10 +3,18 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from cutpipe.sim.demo_stiffness import demo_stiffness
+from cutpipe.core.frames import matrix_from_quat, quat_from_matrix
+from cutpipe.sim.demo_stiffness import (
+    admittance_stiffness,
+    demo_stiffness,
+    height_stiffness,
+    normal_axis,
+    spreads,
+)
 
 R_DOWN = np.array([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])
 Q_DOWN = np.array([0.0, np.sqrt(0.5), np.sqrt(0.5), 0.0])  # wxyz of R_DOWN
@@ -24,8 +32,6 @@ def _demos(depth: np.ndarray, force_z_e: np.ndarray) -> tuple[np.ndarray, ...]:
 
 
 def test_quaternion_is_the_tool_down_rotation() -> None:
-    from cutpipe.core.frames import matrix_from_quat
-
     assert np.allclose(matrix_from_quat(Q_DOWN), R_DOWN)
 
 
@@ -65,3 +71,58 @@ def test_samples_out_of_contact_do_not_count() -> None:
     depth[:, :10] = np.array([[0.0], [0.05]])  # a big spread while free: ignored
     x, q, w = _demos(depth, f)
     assert np.isclose(demo_stiffness(x, q, w)[2], 2.0 / 0.01)
+
+
+def _force_led(sd_f: float, gap_m: float) -> tuple[np.ndarray, ...]:
+    """4 demos pressing 30 N ± sd_f on boards gap_m apart, tool down (E z = -W z)."""
+    depth = np.array([[0.0], [gap_m], [2 * gap_m], [gap_m]]) + np.zeros((4, 30))
+    f = -30.0 + sd_f * np.array([[1.0], [-1.0], [1.0], [-1.0]]) + np.zeros((4, 30))
+    return _demos(depth, f)
+
+
+def test_height_rule_is_the_force_spread_over_the_stated_uncertainty() -> None:
+    x, q, w = _force_led(0.6, 0.002)
+    h = height_stiffness(x, q, w, 0.03)
+    sd_f = np.std(0.6 * np.array([1.0, -1.0, 1.0, -1.0]), ddof=1)
+    assert h.axis == 2  # E z is the tool axis, vertical here
+    assert np.isclose(h.sigma_f_n, sd_f) and np.isclose(h.K, sd_f / 0.03)
+
+
+@settings(max_examples=25, deadline=None)
+@given(sd_f=st.floats(0.1, 5.0), gap=st.floats(0.001, 0.01), dh=st.floats(0.005, 0.1))
+def test_height_rule_is_eq_s_scaled_by_the_demos_height_spread_over_dh(
+    sd_f: float, gap: float, dh: float
+) -> None:
+    x, q, w = _force_led(sd_f, gap)
+    sx, _ = spreads(x, q, w)
+    k_s = demo_stiffness(x, q, w, k_min=0.0, k_max=1e9)[2]
+    h = height_stiffness(x, q, w, dh, k_min=0.0, k_max=1e9)
+    assert np.isclose(h.K, k_s * sx[:, 2].mean() / dh, rtol=1e-9)
+
+
+def test_normal_axis_follows_the_tool_frame() -> None:
+    x, q, w = _force_led(0.5, 0.002)
+    # turn E by 90 deg about its y: E's x axis is now the vertical one
+    R = matrix_from_quat(Q_DOWN) @ np.array([[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]])
+    q_x = np.broadcast_to(quat_from_matrix(R), q.shape).copy()
+    assert normal_axis(q, w) == 2 and normal_axis(q_x, w) == 0
+
+
+def test_admittance_stiffness_resolves_words_and_keeps_numbers() -> None:
+    x, q, w = _force_led(0.6, 0.002)
+    default = [500.0, 500.0, 500.0, 20.0, 20.0, 20.0]
+    k_s = demo_stiffness(x, q, w)
+    h = height_stiffness(x, q, w, 0.03)
+    K, info = admittance_stiffness(["height"] * 6, x, q, w, default, 0.03)
+    assert np.allclose(K, [500, 500, h.K, 20, 20, 20]) and info["normal_axis"] == 2
+    assert info["spec"] == "height"
+    K, _ = admittance_stiffness(["demos"] * 6, x, q, w, default, 0.03)
+    assert np.allclose(K, [*k_s, 20, 20, 20])
+    K, _ = admittance_stiffness([300.0, "demos", "height", 5, 6, 7], x, q, w, default, 0.06)
+    assert np.allclose(K, [300, k_s[1], h.K / 2, 5, 6, 7])
+    K, _ = admittance_stiffness([1.0, 2, 3, 4, 5, 6], x, q, w, default, 0.03)
+    assert np.allclose(K, [1, 2, 3, 4, 5, 6])
+    with pytest.raises(ValueError, match="on x, y, z only"):
+        admittance_stiffness([500, 500, 500, "height", 20, 20], x, q, w, default, 0.03)
+    with pytest.raises(ValueError, match="must be > 0"):
+        height_stiffness(x, q, w, 0.0)
