@@ -10,7 +10,8 @@
    translational stiffness from the demos' spreads (cutpipe.sim.demo_stiffness, eq. S), and the
    same rows on a second, generated demo set (synthetic demos of seed 11 cutting 30 mm deep,
    their mean as the reference; its feed-forward is the paper's ~30 N), there also with the
-   K_z = 90 N/m the paper's x1.18 implies; each with the prediction F(+30) = max|F_ff| + K_z 0.03.
+   K_z = 90 N/m the paper's x1.18 implies; and with eq. H (the fit's K = "height", Delta h 30 mm)
+   on z; each with the prediction F(+30) = max|F_ff| + K_z 0.03.
 3. The board's stiffness against the explicit update's bound (cutpipe.sim.stability, eq. 1):
    a 1 s press held on the board, explicit (unguarded) and implicit, the 25 Hz swing of the
    board force over the last 0.4 s (ringing) against the prediction.
@@ -19,6 +20,9 @@
 5. The energy balance of every controller and plate offset (the simulate stage's runs table):
    the residual (knife work - fracture - friction - board - stored) / knife work, % (target
    within 2 %).
+6. IVAC's stiffness along the cut's normal, K_z: a grid and the fit's rules "height" (eq. H)
+   and "demos" (eq. S), on the sample skill and three generated sets: the growth +30/-30 mm
+   against what compliance costs at 0 and -30 mm (bench/mechanics_stiffness.py).
 """
 
 from __future__ import annotations
@@ -33,10 +37,12 @@ import numpy as np
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
+from mechanics_stiffness import generated_set, reference_from_demos, tradeoff  # noqa: E402
+
 from cutpipe.core.artifacts import open_artifact  # noqa: E402
 from cutpipe.sim.contact import ContactModel, TissueBox, atkins_forces  # noqa: E402
 from cutpipe.sim.controller import Admittance, run_controller  # noqa: E402
-from cutpipe.sim.demo_stiffness import demo_stiffness  # noqa: E402
+from cutpipe.sim.demo_stiffness import demo_stiffness, height_stiffness  # noqa: E402
 from cutpipe.sim.params import SimParams  # noqa: E402
 from cutpipe.sim.registry import RunContext, runner  # noqa: E402
 from cutpipe.sim.robot import Robot  # noqa: E402
@@ -175,6 +181,7 @@ def table2(art, ref, box0, robot, q0, adm, p) -> None:  # type: ignore[no-untype
     aligned = open_artifact(Path(art.manifest["inputs"]["aligned_set"]["path"]), "aligned_set")
     d = demo_set_from_table(aligned.table("aligned"), "aligned")
     k_demo = demo_stiffness(d.x_world, d.quat_wxyz, d.wrench_flange)
+    h = height_stiffness(d.x_world, d.quat_wxyz, d.wrench_flange, 0.03)
     print("\n2. Table 2 on the rigid board (1e5 N/m): peak |F| per plate offset, N")
     print("   offset mm          " + "".join(f"{o * 1e3:+7.0f}" for o in OFFS) + "  +30/-30")
     print(f"   sample skill: max|F_ff,z| {np.abs(ref.wrench_ff[:, 2]).max():.1f} N")
@@ -183,6 +190,7 @@ def table2(art, ref, box0, robot, q0, adm, p) -> None:  # type: ignore[no-untype
         ("position", None),
         ("ivac G_z=0.2", adm_soft),
         ("ivac K from demos", _with_k(a, k_demo)),
+        ("ivac K_z height", _with_k(a, [*a["admittance_K"][:2], h.K])),
     )
     _rows(ref, box0, robot, q0, p, rows)
     x, q, w, dur = generated_set(11, depth_m=0.03)
@@ -190,6 +198,7 @@ def table2(art, ref, box0, robot, q0, adm, p) -> None:  # type: ignore[no-untype
     box2 = nominal_box(ref2, p)
     robot2, q02 = place_robot(ref2, p, "generated demos")
     k2 = demo_stiffness(x, q, w)
+    h2 = height_stiffness(x, q, w, 0.03)
     print(
         f"   generated set (seed 11, 6 demos, 30 mm deep): max|F_ff,z| "
         f"{np.abs(ref2.wrench_ff[:, 2]).max():.1f} N, K from demos {np.round(k2).tolist()} N/m"
@@ -201,66 +210,10 @@ def table2(art, ref, box0, robot, q0, adm, p) -> None:  # type: ignore[no-untype
         ("position", None),
         ("ivac K from demos", _with_k(a, k2)),
         ("ivac K_z=90 (paper)", _with_k(a, k90)),
+        ("ivac K_z height", _with_k(a, [*a["admittance_K"][:2], h2.K])),
     )
     _rows(ref2, box2, robot2, q02, p, rows2)
     print("   (paper, IVAC F_y: 29.1 N at -30 mm, 34.4 N at +30 mm: x1.18)")
-
-
-def generated_set(seed: int, n_demos: int = 6, n: int = 400, **kw):  # type: ignore[no-untyped-def]
-    """Aligned arrays of synthetic demos (cutpipe.synth.demos' true poses and forces).
-
-    Each demo is sampled where its template phase takes the same values (a perfect alignment).
-    Returns x (L, M, 3), quat (L, M, 4), wrench in E (L, M, 6) and the mean duration, s.
-    """
-    from cutpipe.core.frames import quat_from_matrix
-    from cutpipe.synth.demos import DemoParams, demo_motion
-    from cutpipe.synth.scene import make_scene
-
-    scene, dp = make_scene(seed), DemoParams(**kw)
-    xs, qs, ws, durs = [], [], [], []
-    for i in range(n_demos):
-        m = demo_motion(scene, dp, seed, i)
-        dense = np.linspace(0.0, m.duration_s, 20 * n)
-        ph = m.phase(dense)
-        keep = np.concatenate([[True], np.diff(ph) > 0])
-        t = np.interp(np.linspace(0.0, 1.0, n), ph[keep], dense[keep])
-        p, R = m.pose(t)
-        f_w = m.contact_force_world(t)
-        f_e = np.einsum("nji,nj->ni", R, f_w)
-        tau = np.cross(scene.p_blade_flange, f_e)
-        xs.append(p)
-        qs.append(quat_from_matrix(R))
-        ws.append(np.hstack([f_e, tau]))
-        durs.append(m.duration_s)
-    q = np.array(qs)
-    q *= np.sign(np.einsum("lmk,mk->lm", q, q[0]))[..., None]
-    return np.array(xs), q, np.array(ws), float(np.mean(durs))
-
-
-def reference_from_demos(x, q, w, duration: float) -> Reference:  # type: ignore[no-untyped-def]
-    """The demos' mean as a 50 Hz reference (what a fitted skill reproduces to ~1 mm)."""
-    from cutpipe.core.frames import (
-        matrix_from_quat,
-        quat_conj,
-        quat_mean,
-        quat_mul,
-        rotvec_from_quat,
-    )
-
-    n = int(round(duration / DT)) + 1
-    u = np.linspace(0.0, 1.0, x.shape[1])
-    uu = np.linspace(0.0, 1.0, n)
-    xm = np.column_stack([np.interp(uu, u, x.mean(0)[:, i]) for i in range(3)])
-    wm = np.column_stack([np.interp(uu, u, w.mean(0)[:, i]) for i in range(6)])
-    qm = quat_mean(q, axis=0)
-    qm = np.column_stack([np.interp(uu, u, qm[:, i]) for i in range(4)])
-    qm /= np.linalg.norm(qm, axis=1, keepdims=True)
-    tw = np.zeros((n, 6))
-    tw[:-1, :3] = np.diff(xm, axis=0) / DT
-    tw[:-1, 3:] = rotvec_from_quat(quat_mul(qm[1:], quat_conj(qm[:-1]))) / DT
-    return Reference(
-        np.arange(n) * DT, np.linspace(0.99, 0.01, n), xm, matrix_from_quat(qm), tw, wm
-    )
 
 
 def sweep() -> None:
@@ -307,6 +260,7 @@ def main(skill_dir: Path) -> None:
     stability()
     sweep()
     energy(skill_dir)
+    tradeoff(open_artifact(skill_dir, "skill"))
 
 
 if __name__ == "__main__":

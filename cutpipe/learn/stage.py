@@ -121,6 +121,8 @@ def fit(aligned: Artifact, params: FitParams, vic: VicParams | None = None) -> A
     ref = {"t": t_ref - t_ref[0], "s": phase(t_ref - t_ref[0], dmp.tau_), "x": x_ref}
     ref.update(q=q_ref, f=f_ref)
     adm = admittance_stiffness(demos, params)
+    if "warning" in adm:
+        warnings.append(adm.pop("warning"))
     k6 = tuple(adm["K"])
     arrays = skill_arrays(dmp, model, ref, replace(params, admittance_K=k6), scalars)
     report: dict[str, Any] = {

@@ -53,6 +53,7 @@ from cutpipe.core.frames import matrix_from_quat
 
 __all__ = [
     "K_MODES",
+    "NO_CONTACT",
     "admittance_stiffness",
     "NormalStiffness",
     "demo_stiffness",
@@ -117,6 +118,11 @@ def demo_stiffness(
 
 #: The words ``[fit.admittance] K`` takes besides numbers (docs/fit.md).
 K_MODES = ("demos", "height")
+#: Why a word fell back to the default stiffness.
+NO_CONTACT = (
+    "[fit.admittance] K: no sample where two or more demos are all in contact (> 1 N): "
+    "the stiffness words kept the default numbers"
+)
 
 
 def normal_axis(quat_wxyz: Array, wrench_flange: Array, contact_n: float = 1.0) -> int:
@@ -196,7 +202,9 @@ def admittance_stiffness(
     -------
     K : (6,) N/m, N·m/rad
     info : dict
-        ``spec`` and ``K``; with (H) also ``normal_axis``, ``sigma_f_n``, ``height_uncertainty_m``.
+        ``spec`` and ``K``; with (H) also ``normal_axis``, ``sigma_f_n``, ``height_uncertainty_m``;
+        ``warning`` (:data:`NO_CONTACT`) when the demos give no contact sample (fewer than two
+        demos, or none pressing at once): the words then keep ``default``.
 
     Raises
     ------
@@ -214,6 +222,11 @@ def admittance_stiffness(
         raise ValueError(f"expected 6 stiffnesses, words {K_MODES} on x, y, z only: {list(spec)}")
     K = np.array([d if isinstance(v, str) else v for v, d in zip(spec, default, strict=True)])
     K = K.astype(np.float64)
+    if any(isinstance(v, str) for v in spec) and not len(
+        spreads(x_world, quat_wxyz, wrench_flange)[0]
+    ):
+        info.update(K=K.tolist(), warning=NO_CONTACT)
+        return K, info
     if "demos" in spec:
         k_demo = demo_stiffness(x_world, quat_wxyz, wrench_flange)
         K[:3] = np.where([v == "demos" for v in spec[:3]], k_demo, K[:3])

@@ -225,3 +225,14 @@ def test_fit_with_the_height_rule_writes_the_demos_stiffness(
     skill, _ = run_fit(Store(tmp_path / "d"), aligned4.path, cfg)
     k_s = demo_stiffness(d.x_world, d.quat_wxyz, d.wrench_flange)
     assert np.allclose(skill.arrays("skill")["admittance_K"], [*k_s, 20.0, 20.0, 20.0])
+
+
+def test_the_height_rule_on_a_single_demo_keeps_the_default_with_a_warning(
+    tmp_path: Path, arrays4: dict
+) -> None:
+    keep = arrays4["demo"] == "demo_02"
+    art = write_aligned(tmp_path / "one", {k: v[keep] for k, v in arrays4.items()})
+    cfg = config_from_dict({"fit": {"admittance": {"K": "height"}}})
+    skill, _ = run_fit(Store(tmp_path / "s"), art.path, cfg)
+    assert np.allclose(skill.arrays("skill")["admittance_K"], [500.0] * 3 + [20.0] * 3)
+    assert any("kept the default numbers" in w for w in summarize(skill)["warnings"])

@@ -9,6 +9,7 @@ from hypothesis import strategies as st
 
 from cutpipe.core.frames import matrix_from_quat, quat_from_matrix
 from cutpipe.sim.demo_stiffness import (
+    NO_CONTACT,
     admittance_stiffness,
     demo_stiffness,
     height_stiffness,
@@ -126,3 +127,11 @@ def test_admittance_stiffness_resolves_words_and_keeps_numbers() -> None:
         admittance_stiffness([500, 500, 500, "height", 20, 20], x, q, w, default, 0.03)
     with pytest.raises(ValueError, match="must be > 0"):
         height_stiffness(x, q, w, 0.0)
+
+
+def test_words_keep_the_defaults_without_contact_samples() -> None:
+    x, q, w = _force_led(0.6, 0.002)
+    default = [500.0, 500.0, 500.0, 20.0, 20.0, 20.0]
+    for x1, q1, w1 in ((x[:1], q[:1], w[:1]), (x, q, 0.0 * w)):  # one demo; no contact
+        K, info = admittance_stiffness(["height"] * 6, x1, q1, w1, default, 0.03)
+        assert np.allclose(K, default) and info["warning"] == NO_CONTACT
