@@ -13,7 +13,8 @@ against the reference's own (the demos' mean followed exactly, offset 0: max |Δ
 normal force's tracking error mean |F_z − F_ff,z| in contact, the flange's largest and final
 distance from the reference (pos err, end), the share of the force's power above 12.5 Hz
 (ringing) and the energy residual. Then the fit's rules (cutpipe.sim.demo_stiffness):
-``K = "height"`` (eq. H, Δh = 30 mm) and ``K = "demos"`` (eq. S, on x, y, z).
+``K = "height"`` (eq. H) with Δh = 30 mm (the span of the test) and, to show what the stated
+uncertainty does, 20 and 10 mm; and ``K = "demos"`` (eq. S, on x, y, z).
 """
 
 from __future__ import annotations
@@ -148,7 +149,7 @@ class _Scene:
 def _row(scene: _Scene, label: str, ad: Admittance) -> None:
     lo, mid, hi = (scene.run(ad, off) for off in (-DH, 0.0, DH))
     print(
-        f"   {label:>12s} {ad.K[2]:6.1f} x{hi['peak'] / lo['peak']:5.3f}"
+        f"   {label:>16s} {ad.K[2]:6.1f} x{hi['peak'] / lo['peak']:5.3f}"
         f" {lo['peak']:5.1f}>{hi['peak']:5.1f} |"
         f" {mid['len']:5.1f} {mid['ok']:2.0f} {mid['ddepth']:5.1f} {mid['ferr']:5.2f}"
         f" {mid['pos']:5.1f} {mid['end']:5.1f} {mid['ring']:5.3f} {mid['energy']:+5.2f} |"
@@ -194,9 +195,12 @@ def tradeoff(art: Artifact) -> None:
             k = K0.copy()
             k[2] = kz
             _row(sc, "K_z", Admittance.from_skill(M, k, G))
-        for word in ("height", "demos"):
-            k6, info = admittance_stiffness([word] * 6, *sc.demos, list(K0), DH)
-            extra = f" (sigma_F {info['sigma_f_n']:.2f} N)" if word == "height" else ""
-            _row(sc, f'"{word}"', Admittance.from_skill(M, k6, G))
-            if extra:
-                print(f"   {'':>12s} eq. H on axis {info['normal_axis']}{extra}, dh {DH} m")
+        for word, dh in (("height", DH), ("height", 0.02), ("height", 0.01), ("demos", DH)):
+            k6, info = admittance_stiffness([word] * 6, *sc.demos, list(K0), dh)
+            label = f'"{word}"' + (f" {dh * 1e3:.0f}mm" if word == "height" else "")
+            _row(sc, label, Admittance.from_skill(M, k6, G))
+            if word == "height" and dh == DH:
+                print(
+                    f"   {'':>16s} eq. H on axis {info['normal_axis']} (sigma_F"
+                    f" {info['sigma_f_n']:.2f} N); the rows below state dh 20 and 10 mm"
+                )
