@@ -36,8 +36,10 @@ normal force at rest by no more than the demos' own force spread gives
 i.e. (S) scaled by σ_x/Δh. Its other side: a board Δh lower is still reached,
 the feed-forward driving the knife down by ``F_ff/K_n ≥ Δh``, as long as
 σ_F,n ≤ F_ff (demos whose force varied less than its mean). The peak force
-over ±Δh then grows by about ``(F_0 + σ_F)/F_ff``, F_0 the peak at offset 0.
-What the compliance costs is measured in bench/bench_mechanics.py §6.
+over ±Δh then grows by about ``(F_0 + σ_F)/F(−Δh)``, F_0 the peak at offset 0
+and F(−Δh) ≈ F_ff. What the compliance costs (a flange that lags the reference
+more and ends 1–5 mm off it: the deviation settles with D/K = 2√(M/K)) is
+measured in bench/bench_mechanics.py §6 and docs/simulation.md.
 """
 
 from __future__ import annotations
