@@ -7,7 +7,7 @@
 2. The paper's Table 2 on the rigid board: peak |F| per plate offset -30..+30 mm for IVAC
    and the position baseline, and the ratio +30 / -30 (targets: IVAC <= 1.3, position >= 2);
    also IVAC with the z stiffness scaled by Gamma_z = 0.2 (K_z = 100 N/m), IVAC with the
-   translational stiffness from the demos' spreads (cutpipe.sim.demo_stiffness, eq. S), and the
+   translational stiffness from the demos' spreads (cutpipe.learn.demo_stiffness, eq. S), and the
    same rows on a second, generated demo set (synthetic demos of seed 11 cutting 30 mm deep,
    their mean as the reference; its feed-forward is the paper's ~30 N), there also with the
    K_z = 90 N/m the paper's x1.18 implies; and with eq. H (the fit's K = "height", Delta h 30 mm)
@@ -40,9 +40,9 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 from mechanics_stiffness import generated_set, reference_from_demos, tradeoff  # noqa: E402
 
 from cutpipe.core.artifacts import open_artifact  # noqa: E402
+from cutpipe.learn.demo_stiffness import demo_stiffness, height_stiffness  # noqa: E402
 from cutpipe.sim.contact import ContactModel, TissueBox, atkins_forces  # noqa: E402
 from cutpipe.sim.controller import Admittance, run_controller  # noqa: E402
-from cutpipe.sim.demo_stiffness import demo_stiffness, height_stiffness  # noqa: E402
 from cutpipe.sim.params import SimParams  # noqa: E402
 from cutpipe.sim.registry import RunContext, runner  # noqa: E402
 from cutpipe.sim.robot import Robot  # noqa: E402

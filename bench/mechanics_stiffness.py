@@ -12,7 +12,7 @@ figures: the cut through the bins the reference cuts (cut length %, success), th
 against the reference's own (the demos' mean followed exactly, offset 0: max |Δ|, mm), the
 normal force's tracking error mean |F_z − F_ff,z| in contact, the flange's largest and final
 distance from the reference (pos err, end), the share of the force's power above 12.5 Hz
-(ringing) and the energy residual. Then the fit's rules (cutpipe.sim.demo_stiffness):
+(ringing) and the energy residual. Then the fit's rules (cutpipe.learn.demo_stiffness):
 ``K = "height"`` (eq. H) with Δh = 30 mm (the span of the test) and, to show what the stated
 uncertainty does, 20 and 10 mm; and ``K = "demos"`` (eq. S, on x, y, z).
 """
@@ -24,8 +24,8 @@ from pathlib import Path
 import numpy as np
 
 from cutpipe.core.artifacts import Artifact, open_artifact
+from cutpipe.learn.demo_stiffness import admittance_stiffness
 from cutpipe.sim.controller import Admittance, run_controller
-from cutpipe.sim.demo_stiffness import admittance_stiffness
 from cutpipe.sim.metrics import ringing_fraction, run_figures
 from cutpipe.sim.params import SimParams
 from cutpipe.sim.setup import Reference, nominal_box, place_robot, reference_from_skill

@@ -10,9 +10,9 @@ ry, rz) live in the nested table ``[fit.admittance]``::
     gmm = "slices_em"        # or "slices", "kmeans_em" (the paper's)
     [fit.admittance]
     M = [2.0, 2.0, 2.0, 0.05, 0.05, 0.05]
-    K = 500.0                # a scalar applies to all six axes
-    # or a rule on the aligned demos (docs/fit.md, cutpipe.sim.demo_stiffness):
-    # K = "height"            # along the cut's normal K_n = sigma_F,n / height_uncertainty_m
+    K = "height"             # the default: on the cut's normal sigma_F,n / height_uncertainty_m,
+                             # the other axes 500 N/m, 20 N·m/rad (docs/fit.md)
+    # K = 500.0               # a scalar number applies to all six axes
     # K = "demos"             # x, y, z from the demos' force/position spreads (eq. S)
     # K = [500, 500, "height", 20, 20, 20]   # words on x, y, z, numbers elsewhere
     height_uncertainty_m = 0.03   # the rigid medium's height uncertainty of "height", m
@@ -30,6 +30,7 @@ from cutpipe.core.errors import ConfigError
 __all__ = [
     "COMPONENT_WORDS",
     "GMM_METHODS",
+    "K_NUMBERS",
     "K_WORDS",
     "PAPER_COMPONENTS",
     "FitParams",
@@ -46,8 +47,11 @@ PAPER_COMPONENTS = 10
 Six = tuple[float, float, float, float, float, float]
 #: Six stiffnesses: numbers, or on x, y, z the words of :data:`K_WORDS`.
 SixK = tuple[float | str, float | str, float | str, float | str, float | str, float | str]
-#: The rules ``[fit.admittance] K`` takes besides numbers (cutpipe.sim.demo_stiffness.K_MODES).
+#: The rules ``[fit.admittance] K`` takes besides numbers (cutpipe.learn.demo_stiffness.K_MODES).
 K_WORDS = ("demos", "height")
+#: The stiffness of every axis a word does not set (N/m, N·m/rad), and of all six when
+#: the demos give no contact sample for the word to be resolved on.
+K_NUMBERS: Six = (500.0, 500.0, 500.0, 20.0, 20.0, 20.0)
 
 
 @dataclass(frozen=True)
@@ -93,11 +97,13 @@ class FitParams:
         Virtual inertia (kg, kg·m²), stiffness (N/m, N·m/rad) and stiffness
         factors (1) per end-effector axis, copied into the skill. ``admittance_K``
         may hold, on x, y, z, the words ``"demos"`` (eq. S of
-        :mod:`cutpipe.sim.demo_stiffness`: the demos' force spread over their
+        :mod:`cutpipe.learn.demo_stiffness`: the demos' force spread over their
         position spread) or ``"height"`` (eq. H: the demos' force spread over
         ``admittance_height_uncertainty_m``), resolved on the aligned demos by
         the fit; six times one word is the config's scalar word (``"demos"`` on
-        x, y, z; ``"height"`` on the cut's normal only; the other axes the defaults).
+        x, y, z; ``"height"`` on the cut's normal only; the other axes :data:`K_NUMBERS`).
+        Default ``"height"``: IVAC's force grows by one demonstrated force spread when
+        the rigid medium lies Δh off its demonstrated height (docs/fit.md).
     admittance_height_uncertainty_m : float, m
         Δh of ``"height"``: how far the rigid medium may lie from its demonstrated height.
     """
@@ -118,7 +124,7 @@ class FitParams:
     stiffness: float = 400.0
     damping: float = 40.0
     admittance_M: Six = (2.0, 2.0, 2.0, 0.05, 0.05, 0.05)
-    admittance_K: SixK = (500.0, 500.0, 500.0, 20.0, 20.0, 20.0)
+    admittance_K: SixK = ("height",) * 6
     admittance_Gamma: Six = (1.0, 1.0, 1.0, 1.0, 1.0, 1.0)
     admittance_height_uncertainty_m: float = 0.03
 

@@ -17,7 +17,7 @@ from cutpipe.core.frames import quat_angle
 from cutpipe.learn.demos import DemoSet, demo_set_from_table
 from cutpipe.learn.dmp import PhaseDMP, phase
 from cutpipe.learn.model import fit_latent_reference
-from cutpipe.learn.params import FitParams
+from cutpipe.learn.params import K_NUMBERS, FitParams
 from cutpipe.learn.quality import QUALITY_SCALARS, latent_quality
 from cutpipe.learn.skill import skill_arrays
 from cutpipe.vic.errors import VicError
@@ -36,14 +36,14 @@ def calibration_hash(aligned: Artifact) -> str | None:
 
 
 def admittance_stiffness(demos: DemoSet, params: FitParams) -> dict[str, Any]:
-    """``[fit.admittance] K`` with its words resolved on the demos (cutpipe.sim.demo_stiffness).
+    """``[fit.admittance] K`` with its words resolved on the demos (cutpipe.learn.demo_stiffness).
 
     Returns the report's ``admittance``: ``K`` (six numbers), ``spec`` (as configured) and,
     for ``"height"``, ``normal_axis``, ``sigma_f_n``, ``height_uncertainty_m``.
     """
-    from cutpipe.sim.demo_stiffness import admittance_stiffness as resolve  # numpy only
+    from cutpipe.learn.demo_stiffness import admittance_stiffness as resolve  # numpy only
 
-    default = FitParams().admittance_K
+    default = K_NUMBERS
     _, info = resolve(
         params.admittance_K,
         demos.x_world,

@@ -207,8 +207,8 @@ def test_fit_admittance_stiffness_words_are_parsed_and_refused_in_one_line() -> 
 def test_fit_with_the_height_rule_writes_the_demos_stiffness(
     tmp_path: Path, aligned4: Artifact
 ) -> None:
+    from cutpipe.learn.demo_stiffness import demo_stiffness, height_stiffness
     from cutpipe.learn.demos import demo_set_from_table
-    from cutpipe.sim.demo_stiffness import demo_stiffness, height_stiffness
 
     d = demo_set_from_table(aligned4.table("aligned"), "aligned4")
     h = height_stiffness(d.x_world, d.quat_wxyz, d.wrench_flange, 0.03)

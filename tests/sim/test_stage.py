@@ -68,15 +68,17 @@ def test_ivac_bounds_the_peak_force_where_the_position_baseline_grows(sim: Artif
 def test_ivac_does_not_chatter_on_the_default_tissue_and_plate(sim: Artifact) -> None:
     """Sign changes of delta-fz per second of contact: up to 49 for a loop ringing at 25 Hz.
 
-    On the 1e5 N/m board they reach 3.2 per second at -10 mm (the kerf's bins engaging one
-    by one make the cutting force rough, not ringing: the spectrum below). The spectrum
-    decides: a loop ringing at 25 Hz puts over half the contact force's power above 12.5 Hz
-    (test_controller: the explicit update above its bound), white roughness half.
+    On the 1e5 N/m board they reach 3.2 per second at -10 mm with K_z = 500 N/m, 4.1 with
+    the default height rule (K_z 44 N/m here: a compliant axis lets the knife follow the
+    cutting force's roughness, the kerf's bins engaging one by one; its spectrum has 0.8 %
+    above 12.5 Hz). The spectrum decides: a loop ringing at 25 Hz puts over half the contact
+    force's power above 12.5 Hz (test_controller: the explicit update above its bound), white
+    roughness half; the count only has to stay far below a ringing loop's.
     """
     ivac = [r for r in summarize(sim)["runs"] if r["controller"] == "ivac"]
     assert any(r["plate_chatter_per_s"] > 0.0 for r in ivac)  # the plate is met
     for r in ivac:
-        assert r["chatter_per_s"] < 4.0, r  # a loop ringing at 25 Hz: up to 49
+        assert r["chatter_per_s"] < 5.0, r  # a loop ringing at 25 Hz: up to 49
         assert r["plate_chatter_per_s"] < 3.0, r
         assert r["stability_index_max"] < 1.5, r
     traces = sim.table("traces").to_pydict()

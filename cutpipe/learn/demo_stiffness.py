@@ -18,7 +18,7 @@ pressing a board whose height differed from demo to demo), it is compliant.
 A limit of (S): from poses and forces alone the demonstrator's impedance and
 the environment's are confounded. A position-led demonstrator on a spring
 tissue ``F = k d`` gives ``σ_F = k σ_d``: (S) measures the tissue's stiffness
-k (the closed form of ``tests/sim/test_demo_stiffness.py``). On a rigid board
+k (the closed form of ``tests/learn/test_demo_stiffness.py``). On a rigid board
 IVAC then adds ``K o`` to the force over a board ``o`` too high, against the
 feed-forward F_ff of the demos: the ratio of the peak forces at ``±o`` is
 about ``(F_ff + K o) / (F_ff − K o)`` when the knife meets the board at both

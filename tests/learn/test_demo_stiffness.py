@@ -1,4 +1,4 @@
-"""The admittance stiffness from the demos' spreads (cutpipe.sim.demo_stiffness, eq. S)."""
+"""The admittance stiffness from the demos' spreads (cutpipe.learn.demo_stiffness, eq. S)."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from cutpipe.core.frames import matrix_from_quat, quat_from_matrix
-from cutpipe.sim.demo_stiffness import (
+from cutpipe.learn.demo_stiffness import (
     NO_CONTACT,
     admittance_stiffness,
     demo_stiffness,
