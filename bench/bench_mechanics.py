@@ -6,7 +6,8 @@
    multiple of real time at 50 Hz (target >= 20x).
 2. The paper's Table 2 on the rigid board: peak |F| per plate offset -30..+30 mm for IVAC
    and the position baseline, and the ratio +30 / -30 (targets: IVAC <= 1.3, position >= 2);
-   also IVAC with the z stiffness scaled by Gamma_z = 0.2 (K_z = 100 N/m), IVAC with the
+   IVAC with the skill's K (the fit's default: eq. H on the cut's normal), with the fit's old
+   default 500 N/m and that scaled by Gamma_z = 0.2 (K_z = 100 N/m), IVAC with the
    translational stiffness from the demos' spreads (cutpipe.learn.demo_stiffness, eq. S), and the
    same rows on a second, generated demo set (synthetic demos of seed 11 cutting 30 mm deep,
    their mean as the reference; its feed-forward is the paper's ~30 N), there also with the
@@ -41,6 +42,7 @@ from mechanics_stiffness import generated_set, reference_from_demos, tradeoff  #
 
 from cutpipe.core.artifacts import open_artifact  # noqa: E402
 from cutpipe.learn.demo_stiffness import demo_stiffness, height_stiffness  # noqa: E402
+from cutpipe.learn.params import K_NUMBERS  # noqa: E402
 from cutpipe.sim.contact import ContactModel, TissueBox, atkins_forces  # noqa: E402
 from cutpipe.sim.controller import Admittance, run_controller  # noqa: E402
 from cutpipe.sim.params import SimParams  # noqa: E402
@@ -175,9 +177,11 @@ def table2(art, ref, box0, robot, q0, adm, p) -> None:  # type: ignore[no-untype
     from cutpipe.learn.demos import demo_set_from_table
 
     a = art.arrays("skill")
+    old = np.array(K_NUMBERS, dtype=np.float64)  # the fit's default before the height rule
+    adm_old = Admittance.from_skill(a["admittance_M"], old, a["admittance_Gamma"])
     g = np.array(a["admittance_Gamma"], dtype=np.float64)
     g[2] *= 0.2
-    adm_soft = Admittance.from_skill(a["admittance_M"], a["admittance_K"], g)
+    adm_soft = Admittance.from_skill(a["admittance_M"], old, g)
     aligned = open_artifact(Path(art.manifest["inputs"]["aligned_set"]["path"]), "aligned_set")
     d = demo_set_from_table(aligned.table("aligned"), "aligned")
     k_demo = demo_stiffness(d.x_world, d.quat_wxyz, d.wrench_flange)
@@ -188,7 +192,8 @@ def table2(art, ref, box0, robot, q0, adm, p) -> None:  # type: ignore[no-untype
     rows = (
         ("ivac (skill K)", adm),
         ("position", None),
-        ("ivac G_z=0.2", adm_soft),
+        ("ivac K 500 (old)", adm_old),
+        ("ivac 500, G_z=0.2", adm_soft),
         ("ivac K from demos", _with_k(a, k_demo)),
         ("ivac K_z height", _with_k(a, [*a["admittance_K"][:2], h.K])),
     )
@@ -206,7 +211,7 @@ def table2(art, ref, box0, robot, q0, adm, p) -> None:  # type: ignore[no-untype
     k90 = np.array(a["admittance_K"][:3], dtype=np.float64)
     k90[2] = 90.0  # what the paper's x1.18 on 29 N implies (the paper gives no K)
     rows2 = (
-        ("ivac (skill K)", adm),
+        ("ivac K 500 (old)", adm_old),
         ("position", None),
         ("ivac K from demos", _with_k(a, k2)),
         ("ivac K_z=90 (paper)", _with_k(a, k90)),
