@@ -79,17 +79,24 @@ def _print_fit(rep, dmp, t_dmp, t_vic) -> None:  # type: ignore[no-untyped-def]
     pe = dmp.report["quality"]["pe_avg_m"]
     print(f"fit: DMP skill {t_dmp:.2f} s, PE_avg {pe * 1e3:.2f} mm (the DMP's path error)")
     print(f"fit: VIC skill {t_vic:.2f} s (3 SEDS + IO models); damping: {rep['damping_source']}")
-    print("  DS   phase  fit s   pos RMSE mm  path mm  vel RMSE mm/s  DTW mm  converged mm")
+    print(
+        "  DS   phase  fit s   pos RMSE mm  path mm  aligned mean/RMSE mm  vel RMSE mm/s  "
+        "DTW mm  converged mm"
+    )
     for ds, ph in (("ds2", 1), ("ds1", 2), ("ds3", 3)):
         a = rep["ds_accuracy"][ds]
         print(
             f"  {ds}  {ph}      {a['fit_s']:5.2f}  {a['pos_rmse_m'] * 1e3:10.2f}  "
-            f"{a['path_m'] * 1e3:7.2f}  {a['vel_rmse_m_s'] * 1e3:12.2f}  "
+            f"{a['path_m'] * 1e3:7.2f}  {a['aligned_mean_m'] * 1e3:10.2f} / "
+            f"{a['aligned_rmse_m'] * 1e3:6.2f}  {a['vel_rmse_m_s'] * 1e3:12.2f}  "
             f"{a['dtw_m'] * 1e3:6.1f}  {a['converged_max_m'] * 1e3:10.4f}"
         )
     worst = max(a["pos_rmse_m"] for a in rep["ds_accuracy"].values())
+    worst_al = max(a["aligned_mean_m"] for a in rep["ds_accuracy"].values())
     print(
         f"  target: every pos RMSE <= DMP PE_avg: worst {worst * 1e3:.2f} mm vs {pe * 1e3:.2f} mm"
+        f" ({'met' if worst <= pe else 'missed'}); measured as PE_avg (DTW-aligned mean): "
+        f"worst {worst_al * 1e3:.2f} mm ({'met' if worst_al <= pe else 'missed'})"
     )
     print(f"  IO models held-out RMSE: {rep['io_test_rmse']}")
 
@@ -104,20 +111,36 @@ def _rows(sim: VicSim, experiment: str, n: int, loop: LoopParams) -> list[dict]:
     return [trial_row(pl, r) for pl, r in run_plan(trials, run)]
 
 
-def _like_for_like(aligned, arrays) -> None:  # type: ignore[no-untyped-def]
-    """Per phase, on the same samples: the DMP's reference and the SEDS rollouts, both ways.
+def _raw_demos(aligned):  # type: ignore[no-untyped-def]
+    """The aligned set's input demos as recorded, with their phases on their own axis."""
+    from cutpipe.vic.like_for_like import RawDemo
+    from cutpipe.vic.phases import PhaseParams, segment_phases
 
-    Time-indexed: ``|x_ref(t_k) - x_k|`` (the DMP's PE_avg restricted to the phase) and
-    ``|rollout(t_k) - x_k|`` (the rollout from the demo's start on its time steps, to the
-    demo's own end, or to the model's one attractor as the DMP has one reference).
-    Time-free: the distance of each demo sample to the nearest point of the reference /
-    of the rollout run to convergence. Mean and RMS of the distances.
+    out = []
+    for ref in aligned.manifest["inputs"].values():
+        demo = open_artifact(Path(ref["path"]))
+        table = demo.table("demo")
+        col = {c: table.column(c).to_numpy() for c in ("t", "x", "y", "z", "fx", "fy", "fz")}
+        name = str(demo.report.get("name", demo.path.name))
+        x = np.column_stack([col["x"], col["y"], col["z"]])
+        f = np.column_stack([col["fx"], col["fy"], col["fz"]])
+        out.append(RawDemo(name, col["t"], x, segment_phases(col["t"], x, f, PhaseParams(), name)))
+    return tuple(out)
+
+
+def _like_for_like(aligned, arrays) -> None:  # type: ignore[no-untyped-def]
+    """Per phase, on the same samples: the DMP's reference and the SEDS rollouts, four ways.
+
+    See :mod:`cutpipe.vic.like_for_like`: time-indexed and DTW-aligned, against the
+    aligned demos and against the demos as recorded. Then the time-free error (nearest
+    point) and the SEDS to the model's one attractor, as the DMP has one reference.
     """
     from scipy.spatial import cKDTree
 
     from cutpipe.learn.demos import demo_set_from_table
     from cutpipe.learn.model import fit_latent_reference
     from cutpipe.vic.demos import phased_demos
+    from cutpipe.vic.like_for_like import MEASURES, like_for_like
     from cutpipe.vic.motion import DS_OF_PHASE, PhaseDS, moving_part
 
     where = str(aligned.path)
@@ -125,25 +148,37 @@ def _like_for_like(aligned, arrays) -> None:  # type: ignore[no-untyped-def]
     x_ref = fit_latent_reference(demos, FitParams(), where).reference(demos.t_common)[0]
     ref_tree = cKDTree(x_ref)
     pd = phased_demos(aligned, VicParams().phase_params())
-    print("  like for like, per phase on the same samples (mm; mean / RMS of the distances):")
-    print("  DS   time-indexed: DMP ref   SEDS own end  SEDS one att | time-free: DMP ref  SEDS")
+    models = {}
     for phase, name in DS_OF_PHASE.items():
         a = {k: arrays[f"{name}_{k}"] for k in ("priors", "means", "covariances", "attractor")}
-        m = PhaseDS(a["priors"], a["means"], a["covariances"], a["attractor"], np.zeros(0), 0.0)
-        e: dict[str, list[np.ndarray]] = {k: [] for k in ("dmp", "own", "one", "dmp_s", "ds_s")}
+        models[phase] = PhaseDS(
+            a["priors"], a["means"], a["covariances"], a["attractor"], np.zeros(0), 0.0
+        )
+    lfl = like_for_like(pd, models, x_ref, _raw_demos(aligned))
+    print("  like for like, per phase on the same samples (mm; mean / RMS of the distances):")
+    print("  (time: sample for sample from the phase's motion onset; dtw: each demo sample")
+    print("   against the model point DTW matches it to, PE_avg's construction;")
+    print("   aligned: the demos warped onto the common axis; raw: the demos as recorded)")
+    print("  DS   way           DMP ref          SEDS")
+    for name, f in lfl.items():
+        for way in MEASURES:
+            cells = [
+                f"{f[f'{w}_{way}_mean_m'] * 1e3:5.1f} / {f[f'{w}_{way}_rmse_m'] * 1e3:5.1f}"
+                for w in ("ref", "seds")
+            ]
+            print(f"  {name}  {way:12s}  {cells[0]:>13s}  {cells[1]:>13s}")
+    print("  DS   time-free (nearest point): DMP ref  SEDS | SEDS to one attractor, time")
+    for phase, name in DS_OF_PHASE.items():
+        m = models[phase]
+        e: dict[str, list[np.ndarray]] = {k: [] for k in ("one", "dmp_s", "ds_s")}
         for t, x, _v in moving_part(pd, phase):
             dt = float(np.median(np.diff(t)))
-            e["dmp"].append(np.linalg.norm(x_ref[np.searchsorted(demos.t_common, t)] - x, axis=1))
-            e["own"].append(np.linalg.norm(m.rollout(x[0], dt, len(t) - 1, x[-1]) - x, axis=1))
             e["one"].append(np.linalg.norm(m.rollout(x[0], dt, len(t) - 1) - x, axis=1))
             e["dmp_s"].append(ref_tree.query(x)[0])
             e["ds_s"].append(cKDTree(m.rollout(x[0], dt, 20 * len(t), x[-1])).query(x)[0])
         c = {k: np.concatenate(v) * 1e3 for k, v in e.items()}
         cell = {k: f"{v.mean():5.1f} / {np.sqrt(np.mean(v**2)):5.1f}" for k, v in c.items()}
-        print(
-            f"  {name}  {cell['dmp']:>24s}  {cell['own']:>12s}  {cell['one']:>12s} | "
-            f"{cell['dmp_s']:>18s}  {cell['ds_s']}"
-        )
+        print(f"  {name}  {cell['dmp_s']:>32s}  {cell['ds_s']} | {cell['one']}")
 
 
 def bench_table1(sim: VicSim, n: int, loop: LoopParams) -> None:

@@ -21,8 +21,16 @@ from scipy.signal import savgol_filter
 from cutpipe.vic.demos import PhasedDemos
 from cutpipe.vic.errors import VicError
 from cutpipe.vic.seds import SEDS, seds_velocity
+from cutpipe.vic.trajectory_error import dtw_aligned_error, summary
 
-__all__ = ["DS_OF_PHASE", "PhaseDS", "ds_accuracy", "fit_motion_model", "moving_part"]
+__all__ = [
+    "DS_OF_PHASE",
+    "PhaseDS",
+    "ds_accuracy",
+    "fit_motion_model",
+    "moving_part",
+    "moving_start",
+]
 
 Array = NDArray[np.float64]
 
@@ -89,29 +97,35 @@ def velocity(t: Array, x: Array, smooth_s: float = 0.0) -> Array:
     return np.asarray(savgol_filter(x, w, 2, deriv=1, delta=dt, axis=0), dtype=np.float64)
 
 
+def moving_start(t: Array, x: Array, smooth_s: float = 0.0) -> tuple[int, Array]:
+    """The first sample of the motion of a phase ``(t (n,), x (n, 3))`` and ``ẋ`` (n, 3).
+
+    With ``smooth_s`` = 0 it is the first sample of speed ≥ 5 % of the peak. With
+    ``smooth_s`` > 0 (a smoothed velocity, see :func:`velocity`) it is where the motion
+    to the phase's fastest sample starts: the run of speed ≥ 5 % of the peak that holds
+    the peak (a first-order DS cannot wait in place).
+    """
+    v = velocity(t, x, smooth_s)
+    speed = np.linalg.norm(v, axis=1)
+    peak = int(np.argmax(speed))
+    if smooth_s > 0.0:
+        a = peak
+        while a > 0 and speed[a - 1] >= 0.05 * speed[peak]:
+            a -= 1
+    else:
+        a = int(np.argmax(speed >= 0.05 * speed[peak]))
+    return a, v
+
+
 def moving_part(
     pd: PhasedDemos, phase: int, smooth_s: float = 0.0
 ) -> list[tuple[Array, Array, Array]]:
-    """Per demo ``(t, x, v)`` of a phase without its idle head.
-
-    With ``smooth_s`` = 0 the head is the samples before the first of speed ≥ 5 % of
-    the peak. With ``smooth_s`` > 0 (a smoothed velocity, see :func:`velocity`) it ends
-    where the motion to the phase's fastest sample starts: the run of speed ≥ 5 % of
-    the peak that holds the peak (a first-order DS cannot wait in place).
-    """
+    """Per demo ``(t, x, v)`` of a phase without its idle head (see :func:`moving_start`)."""
     out = []
     for t, x, _w in pd.segment(phase):
         if len(t) < 3:
             continue
-        v = velocity(t, x, smooth_s)
-        speed = np.linalg.norm(v, axis=1)
-        peak = int(np.argmax(speed))
-        if smooth_s > 0.0:
-            a = peak
-            while a > 0 and speed[a - 1] >= 0.05 * speed[peak]:
-                a -= 1
-        else:
-            a = int(np.argmax(speed >= 0.05 * speed[peak]))
+        a, v = moving_start(t, x, smooth_s)
         if len(t) - a >= 3:
             out.append((t[a:], x[a:], v[a:]))
     return out
@@ -172,13 +186,17 @@ def ds_accuracy(
     ``fit_s``; and ``path_m``, the time-free counterpart of ``pos_rmse_m``: the mean
     distance of each demo sample to the nearest point of the rollout from the demo's
     start run to convergence (20 phase durations; a SEDS is time-invariant, and a
-    time-indexed error also counts how far the rollout runs ahead of or behind the demo).
+    time-indexed error also counts how far the rollout runs ahead of or behind the demo);
+    ``aligned_mean_m`` and ``aligned_rmse_m``, the DTW-aligned counterparts (mean and RMS
+    over the demo samples of the distance to the point of that converged rollout DTW
+    matches them to, :func:`cutpipe.vic.trajectory_error.dtw_aligned_error`), measured as
+    the DMP's PE_avg is (with the timing taken out, the path's order kept).
     """
     from scipy.spatial import cKDTree
 
     res = {}
     for phase, m in models.items():
-        pos, vel, dtw, starts, ends, path = [], [], [], [], [], []
+        pos, vel, dtw, starts, ends, path, aligned = [], [], [], [], [], [], []
         steps, step_dt = 0, 0.0
         for t, x, v in moving_part(pd, phase, smooth_s):
             dt = float(np.median(np.diff(t)))
@@ -189,18 +207,22 @@ def ds_accuracy(
             dtw.append(dtw_ndim.distance(np.ascontiguousarray(roll), np.ascontiguousarray(x)))
             full = m.rollout(x[0], dt, 20 * len(t), attractor=end)
             path.append(cKDTree(full).query(x)[0])
+            aligned.append(dtw_aligned_error(x, full))
             starts.append(x[0])
             ends.append(end)
             steps = max(steps, 20 * len(t))
             step_dt = dt
         far = m.rollout(np.array(starts), step_dt, steps, attractor=np.array(ends))[-1]
         conv = np.linalg.norm(far - np.array(ends), axis=1)
+        aligned_mean, aligned_rmse = summary(aligned)
         res[DS_OF_PHASE[phase]] = {
             "pos_rmse_m": float(np.sqrt(np.mean(pos))),
             "vel_rmse_m_s": float(np.sqrt(np.mean(vel))),
             "dtw_m": float(np.mean(dtw)),
             "converged_max_m": float(np.max(conv)),
             "path_m": float(np.mean(np.concatenate(path))),
+            "aligned_mean_m": aligned_mean,
+            "aligned_rmse_m": aligned_rmse,
             "fit_s": m.fit_s,
         }
     return res

@@ -86,6 +86,9 @@ def test_rollouts_from_the_demos_starts_converge_within_1mm(models) -> None:
         # the rollout on the demo's steps is the head of the converged one: pointwise the
         # nearest point is no farther than the same-time point, and mean <= RMS
         assert 0 < a["path_m"] <= a["pos_rmse_m"]
+        # DTW-aligned: the timing out, the order kept (no better than the nearest point
+        # by more than the interpolation between rollout steps)
+        assert 0.9 * a["path_m"] <= a["aligned_mean_m"] <= a["aligned_rmse_m"]
 
 
 def test_seds_refuses_too_few_samples() -> None:
