@@ -91,6 +91,11 @@ def _print_fit(rep, dmp, t_dmp, t_vic) -> None:  # type: ignore[no-untyped-def]
             f"{a['aligned_rmse_m'] * 1e3:6.2f}  {a['vel_rmse_m_s'] * 1e3:12.2f}  "
             f"{a['dtw_m'] * 1e3:6.1f}  {a['converged_max_m'] * 1e3:10.4f}"
         )
+    va = rep["ds_accuracy"]["ds2"]["va_pos_rmse_m"]
+    print(
+        f"  ds2 as ffbvi+dsmod+va runs it (DS2's direction at the force -> speed GMR's v_d, "
+        f"eqs. (9)-(10)): pos RMSE {va * 1e3:.2f} mm"
+    )
     worst = max(a["pos_rmse_m"] for a in rep["ds_accuracy"].values())
     worst_al = max(a["aligned_mean_m"] for a in rep["ds_accuracy"].values())
     print(

@@ -15,6 +15,7 @@ from cutpipe.core.artifacts import Artifact
 from cutpipe.vic.demos import PhasedDemos, aligned_damping, phased_demos
 from cutpipe.vic.gmr_nd import GMRModel
 from cutpipe.vic.io_models import fit_io_models
+from cutpipe.vic.like_for_like import va_pos_rmse
 from cutpipe.vic.motion import DS_OF_PHASE, ds_accuracy, fit_motion_model
 from cutpipe.vic.params import VicParams
 
@@ -113,6 +114,9 @@ def fit_vic(aligned: Artifact, params: VicParams) -> tuple[dict[str, Array], dic
         }
     )
     accuracy = ds_accuracy(pd, models, params.seds_smooth_s)
+    accuracy["ds2"]["va_pos_rmse_m"] = va_pos_rmse(
+        pd, models[1], io.speed, params.reach_m, params.v_max_m_s, params.seds_smooth_s
+    )
     report = {
         "phases_source": pd.source,
         "phases": {

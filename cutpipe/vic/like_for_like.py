@@ -24,6 +24,10 @@ per phase and on the same samples, four ways:
 
 Every SEDS rollout starts at its demo's start and ends at its demo's end
 (``pos_rmse_m``'s convention); the reference is one trajectory for all demos.
+
+:func:`va_pos_rmse` measures the approach as ``ffbvi+dsmod+va`` moves it: with the
+VA (eqs. (9)–(10)) the approach's speed is not DS2's but the force → speed GMR's
+``v_d = f_gmrV(F_r)``, along DS2's direction.
 """
 
 from __future__ import annotations
@@ -34,11 +38,13 @@ import numpy as np
 from numpy.typing import NDArray
 
 from cutpipe.vic.demos import PhasedDemos
+from cutpipe.vic.gmr_nd import GMRModel
+from cutpipe.vic.io_models import force_world
 from cutpipe.vic.motion import DS_OF_PHASE, PhaseDS, moving_start
 from cutpipe.vic.phases import Phases
 from cutpipe.vic.trajectory_error import dtw_aligned_error, summary, time_indexed_error
 
-__all__ = ["MEASURES", "RawDemo", "like_for_like"]
+__all__ = ["MEASURES", "RawDemo", "like_for_like", "va_pos_rmse", "va_rollout"]
 
 Array = NDArray[np.float64]
 
@@ -151,3 +157,57 @@ def like_for_like(
             out[f"{key}_mean_m"], out[f"{key}_rmse_m"] = mean, rmse
         res[DS_OF_PHASE[phase]] = out
     return res
+
+
+def va_rollout(
+    ds2: PhaseDS,
+    speed: GMRModel,
+    x0: Array,
+    end: Array,
+    force: Array,
+    dt: float,
+    reach_m: float,
+    v_max: float,
+) -> Array:
+    """The approach under the VA (eq. (10), ``γ < 0``): DS2's direction at ``v_d(F_k)``.
+
+    ``force (n, 3)`` N, W, is the force felt at each step (the demo's, on its clock);
+    the knife holds once within ``reach_m`` of ``end`` (where the cut begins).
+
+    Returns
+    -------
+    x : array, shape (n, 3), m
+    """
+    v_d = np.clip(speed.predict(force)[:, 0], 0.0, v_max)
+    out = np.empty((len(force), 3))
+    out[0] = x0
+    for k in range(len(force) - 1):
+        f = ds2.velocity(out[k], end)[0]
+        nf = float(np.linalg.norm(f))
+        near = np.linalg.norm(out[k] - end) < reach_m
+        out[k + 1] = out[k] if near or nf < 1e-12 else out[k] + dt * v_d[k] * f / nf
+    return out
+
+
+def va_pos_rmse(
+    pd: PhasedDemos,
+    ds2: PhaseDS,
+    speed: GMRModel,
+    reach_m: float,
+    v_max: float,
+    smooth_s: float = 0.0,
+) -> float:
+    """``pos_rmse_m`` of the approach (phase 1) as the VA runs it (:func:`va_rollout`), m:
+    from each demo's motion onset, on its steps and with its force, against the demo."""
+    f = force_world(pd)
+    d = pd.demos
+    err = []
+    for i, ph in enumerate(pd.phases):
+        ka, kb = _moving(d.t[i], d.x_world[i], 1, ph, smooth_s)
+        if kb - ka < 3:
+            continue
+        tt, xx = d.t[i, ka:kb], d.x_world[i, ka:kb]
+        dt = float(np.median(np.diff(tt)))
+        roll = va_rollout(ds2, speed, xx[0], xx[-1], f[i, ka:kb], dt, reach_m, v_max)
+        err.append(time_indexed_error(roll, xx))
+    return summary(err)[1]

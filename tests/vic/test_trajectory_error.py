@@ -95,3 +95,37 @@ def test_like_for_like_measures_the_reference_and_the_rollout_on_the_same_sample
         assert late[f"ref_{way}_mean_m"] < 0.02 * speed * shift
     # the rollouts do not depend on the reference
     assert late["seds_raw_dtw_rmse_m"] == exact["seds_raw_dtw_rmse_m"]
+
+
+def test_the_va_approach_runs_along_ds2_at_the_learned_speed_and_holds_at_the_target() -> None:
+    from cutpipe.vic.gmr_nd import GMRModel
+    from cutpipe.vic.like_for_like import va_pos_rmse, va_rollout
+
+    # a speed GMR of one component whose speed does not depend on the force: 0.04 m/s
+    cov = np.diag([1.0, 1.0, 1.0, 1e-6])
+    speed = GMRModel(np.ones(1), np.array([[0.0, 0.0, 0.0, 0.04]]), cov[None], 3, {})
+    ds2 = _linear_ds(2.0)  # slow near its target: no VA would crawl there
+    x0, end = np.array([0.096, 0.0, 0.072]), np.zeros(3)  # 0.12 m: 300 steps of 0.4 mm
+    n = 400
+    roll = va_rollout(ds2, speed, x0, end, np.zeros((n, 3)), DT, 0.0021, 0.2)
+    # straight to the target at 0.04 m/s, then held within reach
+    want = np.maximum(0.12 - 0.04 * DT * np.arange(n), 0.0)[:, None] * x0 / 0.12
+    arrive = int(np.argmax(np.linalg.norm(want, axis=1) < 0.0021))
+    assert arrive == 295
+    np.testing.assert_allclose(roll[: arrive + 1], want[: arrive + 1], atol=1e-12)
+    assert np.all(roll[arrive:] == roll[arrive])
+    # capped at v_max
+    slow = va_rollout(ds2, speed, x0, end, np.zeros((n, 3)), DT, 0.002, 0.01)
+    assert np.linalg.norm(slow[1] - slow[0]) == pytest.approx(0.01 * DT, rel=1e-12)
+    # a demo that moves so, to its phase-1 end at the target, is reproduced
+    t = np.arange(0.0, 6.0, DT)
+    x = np.zeros((len(t), 3))
+    x[:n] = want
+    quat = np.tile([1.0, 0.0, 0.0, 0.0], (1, len(t), 1))
+    demos = DemoSet(("d",), t[None], x[None], quat, np.zeros((1, len(t), 6)))
+    pd = PhasedDemos(demos, (Phases(350, 500, len(t), np.eye(3)[0]),), "table")
+    assert va_pos_rmse(pd, ds2, speed, 1e-9, 0.2) < 1e-9
+    # ... and DS2 at its own speed is not (it slows down towards the target)
+    assert va_pos_rmse(pd, ds2, speed, 1e-9, 0.2) < 1e-3 * np.sqrt(
+        np.mean(np.sum((ds2.rollout(x0, DT, 349) - x[:350]) ** 2, axis=1))
+    )
