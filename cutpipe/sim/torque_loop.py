@@ -110,12 +110,14 @@ class LoopParams:
 @dataclass(frozen=True)
 class Push:
     """A push of ``force_world`` (3,) N from ``t_s`` for ``duration_s``, once the knife is in
-    ``mode`` (the push starts at the first step in that mode after ``t_s``)."""
+    ``mode`` (the push starts at the first step in that mode after ``t_s`` and at least
+    ``in_mode_s`` after the knife first entered that mode)."""
 
     mode: str
     t_s: float
     duration_s: float
     force_world: Array
+    in_mode_s: float = 0.0
 
 
 @dataclass
@@ -165,6 +167,7 @@ def run_torque_loop(
     injected, inj_max, s_min, s_max = 0.0, 0.0, np.inf, -np.inf
     peak_approach, cut_fz, stop = 0.0, [], ""
     push_from: float | None = None
+    entered: dict[str, float] = {}  # when the knife first entered each mode, s
     rot = _Rotation(robot.fk(q0).rotation.copy(), R_d, min(1.0, dt / params.rot_tau_s))
     il = np.tril_indices(robot.nq, -1)
     B_joint = params.d_joint * np.eye(robot.nq)
@@ -192,7 +195,13 @@ def run_torque_loop(
         s_min, s_max = min(s_min, s), max(s_max, s)
         F = F_c
         if push is not None:
-            if push_from is None and t >= push.t_s and ctrl.ds.mode == push.mode:
+            entered.setdefault(ctrl.ds.mode, t)
+            if (
+                push_from is None
+                and t >= push.t_s
+                and ctrl.ds.mode == push.mode
+                and t - entered[push.mode] >= push.in_mode_s
+            ):
                 push_from = t
             if push_from is not None and t - push_from < push.duration_s:
                 F = F + push.force_world

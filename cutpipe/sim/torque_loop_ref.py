@@ -48,6 +48,7 @@ def run_torque_loop_reference(
     injected, inj_max, s_min, s_max = 0.0, 0.0, np.inf, -np.inf
     peak_approach, cut_fz, stop = 0.0, [], ""
     push_from: float | None = None
+    entered: dict[str, float] = {}  # when the knife first entered each mode, s
     R_t = robot.fk(q0).rotation.copy()  # the target turns to R_d with rot_tau_s
     t0 = time.perf_counter()
     k = 0
@@ -70,7 +71,13 @@ def run_torque_loop_reference(
         s_min, s_max = min(s_min, s), max(s_max, s)
         F = F_c.copy()
         if push is not None:
-            if push_from is None and t >= push.t_s and ctrl.ds.mode == push.mode:
+            entered.setdefault(ctrl.ds.mode, t)
+            if (
+                push_from is None
+                and t >= push.t_s
+                and ctrl.ds.mode == push.mode
+                and t - entered[push.mode] >= push.in_mode_s
+            ):
                 push_from = t
             if push_from is not None and t - push_from < push.duration_s:
                 F = F + push.force_world

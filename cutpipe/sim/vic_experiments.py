@@ -29,13 +29,15 @@ from cutpipe.sim.vic_params import VicSimParams
 from cutpipe.sim.vic_setup import Trial
 from cutpipe.sim.vic_tables import TABLE3_CONTROLLERS, TABLE3_OFFSETS_M
 
-__all__ = ["FIG12_PUSHES", "Planned", "plan", "run_plan", "trial_row"]
+__all__ = ["FIG12_MID_CUT", "FIG12_PUSHES", "Planned", "plan", "run_plan", "trial_row"]
 
 #: Fig. 12: a push of 25 N up for 0.3 s, at the first step in the given mode from the given
-#: time of the run (s): in the approach from 0.5 s, in the cut from 0.3 s (as it begins) and
-#: from 3.3 s (mid-cut on the sample skill, whose cut runs from about 2 to 9 s; the times are
-#: fixed, not scaled to a skill's cut).
-FIG12_PUSHES = (("approach", 0.5), ("cut", 0.3), ("cut", 3.3))
+#: time of the run (s) and once the given share of the skill's own cut phase
+#: (``VicSim.cut_s``, its demos' mean cut) has passed in that mode: in the approach from
+#: 0.5 s, in the cut as it begins (from 0.3 s) and mid-cut, FIG12_MID_CUT of the skill's cut
+#: after the cut began.
+FIG12_MID_CUT = 0.3
+FIG12_PUSHES = (("approach", 0.5, 0.0), ("cut", 0.3, 0.0), ("cut", 0.0, FIG12_MID_CUT))
 PUSH_N, PUSH_S = 25.0, 0.3
 
 
@@ -81,9 +83,9 @@ def plan(p: VicSimParams) -> list[Planned]:
                 out += _randomised("table3", ctrl, g, off, p.trials, rng)
     if "vic-fig12" in p.experiments:
         up = np.array([0.0, 0.0, PUSH_N])
-        for i, (mode, t) in enumerate(FIG12_PUSHES):
+        for i, (mode, t, share) in enumerate(FIG12_PUSHES):
             push = Push(mode, t, PUSH_S, up)
-            trial = Trial("ffbvi+dsmod+va", p.hardness_n_m[0], push=push)
+            trial = Trial("ffbvi+dsmod+va", p.hardness_n_m[0], push=push, push_cut_fraction=share)
             out.append(Planned("fig12", p.hardness_n_m[0], 0.0, i + 1, trial))
     return out
 
@@ -108,11 +110,17 @@ def run_plan(
 
 
 def _push_start(pl: Planned, r: TorqueRun) -> float | None:
-    """When the push began, s (as the loop decides it: the first step in its mode from ``t_s``)."""
+    """When the push began, s (as the loop decides it: the first step in its mode from ``t_s``
+    and ``in_mode_s`` after the knife first entered that mode; ``run_trial`` records it)."""
     push = pl.trial.push
     if push is None:
         return None
-    hit = np.flatnonzero((r.t >= push.t_s) & (r.mode == MODES.index(push.mode)))
+    in_mode = r.mode == MODES.index(push.mode)
+    if not in_mode.any():
+        return None
+    entered = float(r.t[np.argmax(in_mode)])
+    after = float(r.figures.get("push_in_mode_s", push.in_mode_s))
+    hit = np.flatnonzero((r.t >= push.t_s) & in_mode & (r.t - entered >= after - 1e-12))
     return float(r.t[hit[0]]) if hit.size else None
 
 

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -17,20 +17,28 @@ from cutpipe.sim.setup import Reference, nominal_box, place_robot, reference_fro
 from cutpipe.sim.torque_loop import LoopParams, Push, TorqueRun, run_torque_loop
 from cutpipe.sim.vic_controller import VicController
 
-__all__ = ["Trial", "VicSim", "run_trial", "vic_sim"]
+__all__ = ["CUT_S_DEFAULT", "Trial", "VicSim", "run_trial", "skill_cut_s", "vic_sim"]
 
 Array = NDArray[np.float64]
+
+#: The cut phase of a skill whose report gives none, s.
+CUT_S_DEFAULT = 3.0
 
 
 @dataclass(frozen=True)
 class Trial:
-    """One run: controller, tissue toughness G (its hardness, N/m), surface offset (m), push."""
+    """One run: controller, tissue toughness G (its hardness, N/m), surface offset (m), push.
+
+    ``push_cut_fraction`` > 0 delays the push until that share of the skill's own cut
+    phase (:attr:`VicSim.cut_s`) has passed in its mode (added to ``push.in_mode_s``).
+    """
 
     controller: str
     toughness_n_m: float
     surface_offset_m: float = 0.0
     push: Push | None = None
     tank: bool = True
+    push_cut_fraction: float = 0.0
 
 
 @dataclass(frozen=True, eq=False)
@@ -44,6 +52,19 @@ class VicSim:
     box0: TissueBox
     expected: NDArray[np.bool_]
     params: SimParams
+    cut_s: float = CUT_S_DEFAULT
+
+
+def skill_cut_s(skill: Artifact, ref: Reference) -> float:
+    """The skill's own cut phase, s: the mean phase-2 length of its demos (the fit report's
+    ``vic.phases``, samples on the common axis, as long as the reference), or
+    :data:`CUT_S_DEFAULT` when the report has no phases."""
+    phases = (skill.report.get("vic") or {}).get("phases") or {}
+    if not phases:
+        return CUT_S_DEFAULT
+    dt = [(ref.t[-1] - ref.t[0]) / max(int(p["n"]) - 1, 1) for p in phases.values()]
+    n = [int(p["cut_end"]) - int(p["cut_start"]) for p in phases.values()]
+    return float(np.mean(np.multiply(n, dt)))
 
 
 def _contact(p: SimParams, box0: TissueBox, offset: float, toughness: float) -> ContactModel:
@@ -94,7 +115,8 @@ def vic_sim(skill: Artifact, params: SimParams) -> VicSim:
     for k in range(len(ref.t)):
         cm.step(ref.R_world_flange[k], ref.p_world[k], ref.dt)
     expected = cm.through_cut(0.5 * params.through_tol_m)
-    return VicSim(vic, robot, q0, ref.R_world_flange[low], box0, expected, params)
+    cut_s = skill_cut_s(skill, ref)
+    return VicSim(vic, robot, q0, ref.R_world_flange[low], box0, expected, params, cut_s)
 
 
 def run_trial(sim: VicSim, trial: Trial, loop: LoopParams | None = None) -> TorqueRun:
@@ -103,7 +125,11 @@ def run_trial(sim: VicSim, trial: Trial, loop: LoopParams | None = None) -> Torq
     p = sim.params
     cm = _contact(p, sim.box0, trial.surface_offset_m, trial.toughness_n_m)
     ctrl = VicController(sim.vic, trial.controller, trial.tank)
-    run = run_torque_loop(sim.robot, sim.q0, sim.R_d, cm, ctrl, loop or LoopParams(), trial.push)
+    push = trial.push
+    if push is not None and trial.push_cut_fraction > 0:
+        push = replace(push, in_mode_s=push.in_mode_s + trial.push_cut_fraction * sim.cut_s)
+    run = run_torque_loop(sim.robot, sim.q0, sim.R_d, cm, ctrl, loop or LoopParams(), push)
+    run.figures["push_in_mode_s"] = push.in_mode_s if push is not None else 0.0
     run.figures["disturbance_points_m"] = [p.tolist() for p in ctrl.ds.disturbances]
     # the trials' tissue is as thick as the demos' contact was deep (a few mm, near δ_y + tol):
     # a bin counts as cut through only once the crack has entered it

@@ -160,3 +160,39 @@ def test_the_modulation_presses_only_in_contact(sim) -> None:
     e2 = p.f_n / np.linalg.norm(p.f_n)
     assert np.linalg.norm(p.f_n) > 1e-3 and abs(e2 @ p.e1) < 1e-9
     np.testing.assert_array_equal(plans["free"].f_n, np.zeros(3))
+
+
+def test_the_mid_cut_push_comes_at_a_share_of_the_skills_own_cut(sim) -> None:
+    """Fig. 12's mid-cut push: FIG12_MID_CUT of the skill's cut phase after the cut began,
+    so a skill with a longer cut is pushed later in it; the loop's push lifts the knife out
+    (a return) right after it."""
+    from dataclasses import replace
+    from types import SimpleNamespace
+
+    from cutpipe.sim.vic_experiments import FIG12_MID_CUT, FIG12_PUSHES, Planned, trial_row
+    from cutpipe.sim.vic_setup import CUT_S_DEFAULT, Trial, run_trial, skill_cut_s
+
+    assert FIG12_PUSHES[-1] == ("cut", 0.0, FIG12_MID_CUT)
+    # the skill's own cut: its demos' mean phase 2 on the common axis (8 s over 401 samples)
+    phases = {"a": {"cut_start": 100, "cut_end": 200, "n": 401}}
+    phases["b"] = {"cut_start": 120, "cut_end": 260, "n": 401}
+    skill = SimpleNamespace(report={"vic": {"phases": phases}})
+    ref = SimpleNamespace(t=np.linspace(0.0, 8.0, 801))
+    assert skill_cut_s(skill, ref) == pytest.approx(120 * 0.02)  # type: ignore[arg-type]
+    assert skill_cut_s(SimpleNamespace(report={}), ref) == CUT_S_DEFAULT  # type: ignore[arg-type]
+    assert sim.cut_s > 0.5
+    up = np.array([0.0, 0.0, 25.0])
+    starts = []
+    for cut_s in (1.0, 2.0):
+        s = replace(sim, cut_s=cut_s)
+        push = Push("cut", 0.0, 0.3, up)
+        trial = Trial("ffbvi+dsmod+va", 100.0, push=push, push_cut_fraction=0.3)
+        r = run_trial(s, trial, LoopParams(trace_every=1, t_max_s=12.0))
+        cut = np.flatnonzero(r.mode == 1)
+        entered = float(r.t[cut[0]])
+        start = trial_row(Planned("fig12", 100.0, 0.0, 1, trial), r)["push_start_s"]
+        assert start == pytest.approx(entered + 0.3 * cut_s, abs=2.0 / LoopParams().rate_hz)
+        ret = np.flatnonzero(r.mode == 2)
+        assert ret.size and start < r.t[ret[0]] < start + 0.6
+        starts.append(start - entered)
+    assert starts[1] == pytest.approx(2 * starts[0], abs=0.02)
