@@ -1,7 +1,7 @@
 """Benchmark of the variable-impedance skill (Wu & Billard): fit, Tables I-III, Fig. 12, loop rate.
 
     .venv/bin/python bench/bench_vic.py [SKILL_DIR] [--trials N] [--rate HZ] [--control HZ]
-        [--only PARTS] [--seds-smooth S]
+        [--only PARTS] [--also KEY=VALUE,...]
 
 The experiments are those of ``cutpipe simulate --experiments vic``
 (:mod:`cutpipe.sim.vic_experiments`), run here with their timings.
@@ -11,7 +11,8 @@ comma list of fit, table1, table3, fig12, rate (default all). Prints
 * fit: the SEDS fit time and accuracy per phase (position RMSE, time-free path
   error, velocity RMSE, DTW, convergence) against the DMP fit on the same aligned
   set (time, PE_avg), and both per phase on the same samples, time-indexed and
-  time-free; then the same for a fit with ``[vic] seds_smooth_s = S`` (0.2 s);
+  time-free; then the same for a fit with the ``[vic]`` keys of ``--also`` (default
+  ``seds_smooth_s=0.2``; ``--also ""``: none), e.g. ``seds_components=3,seds_onset_s=0.2``;
 * table1: the five controllers on two tissue hardnesses (toughness G = 100
   and 200 N/m), N randomised trials each (G ± 10 %, surface ± 1 mm): cut depth
   %, cut length %, peak approach force, success rate; Table II: per-trial peak
@@ -57,7 +58,19 @@ from cutpipe.vic.params import VicParams  # noqa: E402
 HARDNESS = (100.0, 200.0)
 
 
-def bench_fit(skill, smooth_s: float) -> None:  # type: ignore[no-untyped-def]
+def _vic_keys(text: str) -> dict[str, float | int | str]:
+    """``KEY=VALUE,...`` as ``[vic]`` keys of their own types."""
+    from dataclasses import fields
+
+    types = {f.name: type(getattr(VicParams(), f.name)) for f in fields(VicParams)}
+    out: dict[str, float | int | str] = {}
+    for item in filter(None, (p.strip() for p in text.split(","))):
+        key, _, value = item.partition("=")
+        out[key.strip()] = types[key.strip()](value.strip())
+    return out
+
+
+def bench_fit(skill, also: dict) -> None:  # type: ignore[no-untyped-def, type-arg]
     aligned = open_artifact(Path(skill.manifest["inputs"]["aligned_set"]["path"]))
     t0 = time.perf_counter()
     dmp = fit(aligned, FitParams())
@@ -67,9 +80,9 @@ def bench_fit(skill, smooth_s: float) -> None:  # type: ignore[no-untyped-def]
     t_vic = time.perf_counter() - t0
     _print_fit(rep, dmp, t_dmp, t_vic)
     _like_for_like(aligned, _arrays)
-    if smooth_s > 0:
-        print(f"fit with [vic] seds_smooth_s = {smooth_s:g} (Savitzky-Golay velocities):")
-        arrays, rep = fit_vic(aligned, VicParams(seds_smooth_s=smooth_s))
+    if also:
+        print("fit with [vic] " + ", ".join(f"{k} = {v}" for k, v in also.items()) + ":")
+        arrays, rep = fit_vic(aligned, VicParams(**also))  # type: ignore[arg-type]
         _print_fit(rep, dmp, t_dmp, t_vic)
         print("  (its own samples above; below on the same samples as the default fit)")
         _like_for_like(aligned, arrays)
@@ -313,14 +326,14 @@ def main() -> None:
     ap.add_argument("--rate", type=float, default=LoopParams().rate_hz)
     ap.add_argument("--control", type=float, default=LoopParams().control_hz)
     ap.add_argument("--only", default="fit,table1,table3,fig12,rate")
-    ap.add_argument("--seds-smooth", type=float, default=0.2, help="also fit with it (0: not)")
+    ap.add_argument("--also", default="seds_smooth_s=0.2", help="[vic] keys of a second fit")
     a = ap.parse_args()
     skill_dir = a.skill or max(Path("out/store").glob("skill-*"), key=lambda p: p.stat().st_mtime)
     skill = open_artifact(skill_dir, "skill")
     parts = set(a.only.split(","))
     loop = LoopParams(rate_hz=a.rate, control_hz=a.control, t_max_s=25.0)
     if "fit" in parts:
-        bench_fit(skill, a.seds_smooth)
+        bench_fit(skill, _vic_keys(a.also))
     sim = vic_sim(skill, SimParams())
     if "table1" in parts:
         bench_table1(sim, a.trials, loop)

@@ -59,7 +59,7 @@ def fit_vic(aligned: Artifact, params: VicParams) -> tuple[dict[str, Array], dic
     damping = aligned_damping(aligned, pd.demos)
     models = fit_motion_model(
         pd, params.seds_components, params.seds_objective, params.random_state,
-        params.seds_smooth_s,
+        params.seds_smooth_s, params.seds_onset_s,
     )  # fmt: skip
     io = fit_io_models(
         pd,
@@ -113,9 +113,10 @@ def fit_vic(aligned: Artifact, params: VicParams) -> tuple[dict[str, Array], dic
             "tank_s0_j": _f(params.tank_s0_j),
         }
     )
-    accuracy = ds_accuracy(pd, models, params.seds_smooth_s)
+    onset = (params.seds_smooth_s, params.seds_onset_s)
+    accuracy = ds_accuracy(pd, models, *onset)
     accuracy["ds2"]["va_pos_rmse_m"] = va_pos_rmse(
-        pd, models[1], io.speed, params.reach_m, params.v_max_m_s, params.seds_smooth_s
+        pd, models[1], io.speed, params.reach_m, params.v_max_m_s, *onset
     )
     report = {
         "phases_source": pd.source,

@@ -75,10 +75,12 @@ def _span(ph: Phases, phase: int) -> tuple[int, int]:
     return {1: (0, ph.cut_start), 2: (ph.cut_start, ph.cut_end), 3: (ph.cut_end, ph.n)}[phase]
 
 
-def _moving(t: Array, x: Array, phase: int, ph: Phases, smooth_s: float) -> tuple[int, int]:
+def _moving(
+    t: Array, x: Array, phase: int, ph: Phases, smooth_s: float, onset_s: float
+) -> tuple[int, int]:
     """``[k_a, k_b)``: the phase's samples from its motion onset (``moving_part``'s rule)."""
     k0, k1 = _span(ph, phase)
-    a, _v = moving_start(t[k0:k1], x[k0:k1], smooth_s)
+    a, _v = moving_start(t[k0:k1], x[k0:k1], smooth_s, onset_s)
     return k0 + a, k1
 
 
@@ -98,6 +100,7 @@ def like_for_like(
     x_ref: Array,
     raw: tuple[RawDemo, ...] = (),
     smooth_s: float = 0.0,
+    onset_s: float = 0.0,
 ) -> dict[str, dict[str, float]]:
     """Per DS (``ds2``, ``ds1``, ``ds3``): ``{ref|seds}_{way}_{mean|rmse}_m`` for each way of
     :data:`MEASURES` (the ``raw_`` ones only with ``raw``), m.
@@ -111,8 +114,8 @@ def like_for_like(
         The DMP's (GMR) reference at ``pd.demos.t_common``.
     raw : tuple of RawDemo
         The same demos as recorded (matched by name; a name not in ``pd`` is skipped).
-    smooth_s : float, s
-        The velocity smoothing of the motion onset (``[vic] seds_smooth_s``).
+    smooth_s, onset_s : float, s
+        The motion onset's windows (``[vic] seds_smooth_s``, ``seds_onset_s``).
     """
     d = pd.demos
     tc = d.t_common
@@ -126,7 +129,7 @@ def like_for_like(
 
         for i, ph in enumerate(pd.phases):
             t, x = d.t[i], d.x_world[i]
-            ka, kb = _moving(t, x, phase, ph, smooth_s)
+            ka, kb = _moving(t, x, phase, ph, smooth_s, onset_s)
             if kb - ka < 3:
                 continue
             tt, xx = t[ka:kb], x[ka:kb]
@@ -140,8 +143,8 @@ def like_for_like(
             if r.name not in index:
                 continue
             i = index[r.name]
-            ka, kb = _moving(r.t, r.x, phase, r.phases, smooth_s)
-            ca, cb = _moving(d.t[i], d.x_world[i], phase, pd.phases[i], smooth_s)
+            ka, kb = _moving(r.t, r.x, phase, r.phases, smooth_s, onset_s)
+            ca, cb = _moving(d.t[i], d.x_world[i], phase, pd.phases[i], smooth_s, onset_s)
             if kb - ka < 3 or cb - ca < 3:
                 continue
             tt, xx = r.t[ka:kb], r.x[ka:kb]
@@ -196,6 +199,7 @@ def va_pos_rmse(
     reach_m: float,
     v_max: float,
     smooth_s: float = 0.0,
+    onset_s: float = 0.0,
 ) -> float:
     """``pos_rmse_m`` of the approach (phase 1) as the VA runs it (:func:`va_rollout`), m:
     from each demo's motion onset, on its steps and with its force, against the demo."""
@@ -203,7 +207,7 @@ def va_pos_rmse(
     d = pd.demos
     err = []
     for i, ph in enumerate(pd.phases):
-        ka, kb = _moving(d.t[i], d.x_world[i], 1, ph, smooth_s)
+        ka, kb = _moving(d.t[i], d.x_world[i], 1, ph, smooth_s, onset_s)
         if kb - ka < 3:
             continue
         tt, xx = d.t[i, ka:kb], d.x_world[i, ka:kb]

@@ -97,18 +97,23 @@ def velocity(t: Array, x: Array, smooth_s: float = 0.0) -> Array:
     return np.asarray(savgol_filter(x, w, 2, deriv=1, delta=dt, axis=0), dtype=np.float64)
 
 
-def moving_start(t: Array, x: Array, smooth_s: float = 0.0) -> tuple[int, Array]:
+def moving_start(
+    t: Array, x: Array, smooth_s: float = 0.0, onset_s: float = 0.0
+) -> tuple[int, Array]:
     """The first sample of the motion of a phase ``(t (n,), x (n, 3))`` and ``ẋ`` (n, 3).
 
-    With ``smooth_s`` = 0 it is the first sample of speed ≥ 5 % of the peak. With
-    ``smooth_s`` > 0 (a smoothed velocity, see :func:`velocity`) it is where the motion
-    to the phase's fastest sample starts: the run of speed ≥ 5 % of the peak that holds
-    the peak (a first-order DS cannot wait in place).
+    ``ẋ`` is :func:`velocity` with ``smooth_s``. The onset: with ``onset_s`` > 0 or
+    ``smooth_s`` > 0, where the motion to the phase's fastest sample starts, the run of
+    speed ≥ 5 % of the peak that holds the peak (a first-order DS cannot wait in place),
+    on the speed of :func:`velocity` with ``onset_s`` (or ``smooth_s`` when ``onset_s`` is
+    0). With both 0, the first sample of speed ≥ 5 % of the peak of the plain gradient,
+    which a tremor of a few mm/s passes at once (the demo's idle head is kept).
     """
     v = velocity(t, x, smooth_s)
-    speed = np.linalg.norm(v, axis=1)
+    window = onset_s if onset_s > 0.0 else smooth_s
+    speed = np.linalg.norm(v if window == smooth_s else velocity(t, x, window), axis=1)
     peak = int(np.argmax(speed))
-    if smooth_s > 0.0:
+    if window > 0.0:
         a = peak
         while a > 0 and speed[a - 1] >= 0.05 * speed[peak]:
             a -= 1
@@ -118,24 +123,24 @@ def moving_start(t: Array, x: Array, smooth_s: float = 0.0) -> tuple[int, Array]
 
 
 def moving_part(
-    pd: PhasedDemos, phase: int, smooth_s: float = 0.0
+    pd: PhasedDemos, phase: int, smooth_s: float = 0.0, onset_s: float = 0.0
 ) -> list[tuple[Array, Array, Array]]:
     """Per demo ``(t, x, v)`` of a phase without its idle head (see :func:`moving_start`)."""
     out = []
     for t, x, _w in pd.segment(phase):
         if len(t) < 3:
             continue
-        a, v = moving_start(t, x, smooth_s)
+        a, v = moving_start(t, x, smooth_s, onset_s)
         if len(t) - a >= 3:
             out.append((t[a:], x[a:], v[a:]))
     return out
 
 
 def _phase_samples(
-    pd: PhasedDemos, phase: int, smooth_s: float = 0.0
+    pd: PhasedDemos, phase: int, smooth_s: float = 0.0, onset_s: float = 0.0
 ) -> tuple[Array, Array, Array, list[int]]:
     xs, vs, ends, sizes = [], [], [], []
-    for t, x, v in moving_part(pd, phase, smooth_s):
+    for t, x, v in moving_part(pd, phase, smooth_s, onset_s):
         xs.append(x - x[-1])
         vs.append(v)
         ends.append(x[-1])
@@ -151,8 +156,10 @@ def fit_motion_model(
     objective: str,
     random_state: int = 0,
     smooth_s: float = 0.0,
+    onset_s: float = 0.0,
 ) -> dict[int, PhaseDS]:
-    """One SEDS per phase, keyed by phase (1, 2, 3), on :func:`moving_part` (``smooth_s``).
+    """One SEDS per phase, keyed by phase (1, 2, 3), on :func:`moving_part` (``smooth_s``,
+    ``onset_s``).
 
     Raises
     ------
@@ -161,7 +168,7 @@ def fit_motion_model(
     """
     out = {}
     for phase in (1, 2, 3):
-        xi, xi_dot, attractor, _sizes = _phase_samples(pd, phase, smooth_s)
+        xi, xi_dot, attractor, _sizes = _phase_samples(pd, phase, smooth_s, onset_s)
         t0 = time.perf_counter()
         m = SEDS(n_components, objective, random_state=random_state).fit(
             xi, xi_dot, name=f"phase {phase} ({DS_OF_PHASE[phase]})"
@@ -173,7 +180,7 @@ def fit_motion_model(
 
 
 def ds_accuracy(
-    pd: PhasedDemos, models: dict[int, PhaseDS], smooth_s: float = 0.0
+    pd: PhasedDemos, models: dict[int, PhaseDS], smooth_s: float = 0.0, onset_s: float = 0.0
 ) -> dict[str, dict[str, float]]:
     """The ds-opt toolbox's measures per phase, against every demo's :func:`moving_part`.
 
@@ -198,7 +205,7 @@ def ds_accuracy(
     for phase, m in models.items():
         pos, vel, dtw, starts, ends, path, aligned = [], [], [], [], [], [], []
         steps, step_dt = 0, 0.0
-        for t, x, v in moving_part(pd, phase, smooth_s):
+        for t, x, v in moving_part(pd, phase, smooth_s, onset_s):
             dt = float(np.median(np.diff(t)))
             end = x[-1]
             roll = m.rollout(x[0], dt, len(t) - 1, attractor=end)

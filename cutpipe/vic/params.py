@@ -8,6 +8,7 @@
     seds_components = 2
     seds_objective = "mse"  # or "likelihood"
     seds_smooth_s = 0.0     # > 0: Savitzky-Golay velocities over this window, s
+    seds_onset_s = 0.0      # > 0: the idle head cut at the onset of a speed smoothed so, s
     gain_a = 3.0            # a of eq. (14)
     v_max_m_s = 0.2         # the paper's speed limit
     damping_max_n_s_m = 160.0
@@ -44,6 +45,10 @@ class VicParams:
         derivative over this window and the idle head cut at the motion's onset
         (:func:`cutpipe.vic.motion.moving_part`). Off by default: it fits the demos
         closer, but the closed loop is not yet validated with it (docs/variable-impedance.md).
+    seds_onset_s : float, s
+        > 0: each phase's idle head is cut at the motion's onset found on a Savitzky–Golay
+        speed over this window, whatever ``seds_smooth_s`` (the SEDS toolbox trims the
+        demos' still parts too; the plain gradient's tremor hides the onset).
     gain_a : float
         ``a`` of eq. (14): controller damping = a × the learned arm damping.
     v_max_m_s : float, m/s
@@ -68,6 +73,7 @@ class VicParams:
     seds_components: int = 2
     seds_objective: str = "mse"
     seds_smooth_s: float = 0.0
+    seds_onset_s: float = 0.0
     gain_a: float = 3.0
     v_max_m_s: float = 0.2
     damping_max_n_s_m: float = 160.0

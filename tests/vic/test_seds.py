@@ -120,3 +120,9 @@ def test_the_idle_head_ends_where_the_motion_starts_despite_tremor() -> None:
     k = (tm > 0.8) & (tm < 2.0)
     v_true = 0.1 * (30 * tau**2 - 60 * tau**3 + 30 * tau**4) / 1.5
     np.testing.assert_allclose(vm[k, 0], v_true[np.isin(t, tm[k])], atol=0.01)
+    # seds_onset_s: the same onset from a smoothed speed, the velocities the plain gradient's
+    ((to, xo, vo),) = moving_part(pd, 1, 0.0, 0.2)
+    assert to[0] == tm[0]
+    a = int(np.searchsorted(t, to[0]))
+    b = int(2.2 / 0.01)
+    np.testing.assert_array_equal(vo, np.gradient(x[:b], t[:b], axis=0)[a:])
