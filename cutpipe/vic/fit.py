@@ -58,7 +58,7 @@ def fit_vic(aligned: Artifact, params: VicParams) -> tuple[dict[str, Array], dic
     pd = phased_demos(aligned, params.phase_params())
     damping = aligned_damping(aligned, pd.demos)
     models = fit_motion_model(
-        pd, params.seds_components, params.seds_objective, params.random_state,
+        pd, params.components(), params.seds_objective, params.random_state,
         params.seds_smooth_s, params.seds_onset_s,
     )  # fmt: skip
     io = fit_io_models(

@@ -152,14 +152,14 @@ def _phase_samples(
 
 def fit_motion_model(
     pd: PhasedDemos,
-    n_components: int,
+    n_components: int | tuple[int, int, int],
     objective: str,
     random_state: int = 0,
     smooth_s: float = 0.0,
     onset_s: float = 0.0,
 ) -> dict[int, PhaseDS]:
     """One SEDS per phase, keyed by phase (1, 2, 3), on :func:`moving_part` (``smooth_s``,
-    ``onset_s``).
+    ``onset_s``), of ``n_components`` each, or of ``n_components[phase - 1]``.
 
     Raises
     ------
@@ -170,7 +170,8 @@ def fit_motion_model(
     for phase in (1, 2, 3):
         xi, xi_dot, attractor, _sizes = _phase_samples(pd, phase, smooth_s, onset_s)
         t0 = time.perf_counter()
-        m = SEDS(n_components, objective, random_state=random_state).fit(
+        k = n_components if isinstance(n_components, int) else n_components[phase - 1]
+        m = SEDS(k, objective, random_state=random_state).fit(
             xi, xi_dot, name=f"phase {phase} ({DS_OF_PHASE[phase]})"
         )
         out[phase] = PhaseDS(

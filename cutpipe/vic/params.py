@@ -6,6 +6,7 @@
     enabled = true          # fit it beside the DMP skill when the demos allow
     required = false        # true: refuse (exit 1) when it cannot be fitted
     seds_components = 2
+    seds_components_per_phase = ""  # or "K1,K2,K3": phases 1, 2, 3 (DS2, DS1, DS3)
     seds_objective = "mse"  # or "likelihood"
     seds_smooth_s = 0.0     # > 0: Savitzky-Golay velocities over this window, s
     seds_onset_s = 0.0      # > 0: the idle head cut at the onset of a speed smoothed so, s
@@ -39,6 +40,9 @@ class VicParams:
     contact_force_n, min_contact_s, smooth_s, min_phase_samples, depth_fraction
         The phase segmentation (:class:`cutpipe.vic.phases.PhaseParams`).
     seds_components : int
+    seds_components_per_phase : str
+        ``"K1,K2,K3"``: the components of phases 1, 2, 3 (DS2, DS1, DS3), each ≥ 1;
+        empty: ``seds_components`` for all three. See :meth:`components`.
     seds_objective : "mse" or "likelihood"
     seds_smooth_s : float, s
         0: the DS data's velocities by ``numpy.gradient``; > 0: a Savitzky–Golay
@@ -71,6 +75,7 @@ class VicParams:
     min_phase_samples: int = 5
     depth_fraction: float = 0.75
     seds_components: int = 2
+    seds_components_per_phase: str = ""
     seds_objective: str = "mse"
     seds_smooth_s: float = 0.0
     seds_onset_s: float = 0.0
@@ -87,6 +92,13 @@ class VicParams:
     tank_threshold_j: float = 1.5
     tank_s0_j: float = 1.5
     random_state: int = 0
+
+    def components(self) -> int | tuple[int, int, int]:
+        """The SEDS components: one K for all phases, or (DS2, DS1, DS3)'s."""
+        if not self.seds_components_per_phase:
+            return self.seds_components
+        k = tuple(int(v) for v in self.seds_components_per_phase.split(","))
+        return (k[0], k[1], k[2])
 
     def phase_params(self) -> PhaseParams:
         """The segmentation's parameters."""
@@ -134,4 +146,13 @@ def vic_params(config: Config) -> VicParams:
             f"{where}: [vic] seds_objective: expected 'mse' or 'likelihood', "
             f"got {values['seds_objective']!r}"
         )
+    per = str(values.get("seds_components_per_phase", ""))
+    parts = [v.strip() for v in per.split(",")] if per else []
+    if per and (len(parts) != 3 or not all(v.isdigit() and int(v) >= 1 for v in parts)):
+        raise ConfigError(
+            f"{where}: [vic] seds_components_per_phase: expected three integers >= 1 for "
+            f'phases 1, 2, 3 (DS2, DS1, DS3) like "1,3,3", or "", got {per!r}'
+        )
+    if per:
+        values["seds_components_per_phase"] = ",".join(parts)
     return VicParams(**values)
