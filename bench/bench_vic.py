@@ -165,14 +165,16 @@ def _like_for_like(aligned, arrays) -> None:  # type: ignore[no-untyped-def]
     demos = demo_set_from_table(aligned.table("aligned"), where)
     x_ref = fit_latent_reference(demos, FitParams(), where).reference(demos.t_common)[0]
     ref_tree = cKDTree(x_ref)
-    pd = phased_demos(aligned, VicParams().phase_params())
+    vp = VicParams()  # the default fit's samples: its onset and velocities
+    onset = (vp.seds_smooth_s, vp.seds_onset_s)
+    pd = phased_demos(aligned, vp.phase_params())
     models = {}
     for phase, name in DS_OF_PHASE.items():
         a = {k: arrays[f"{name}_{k}"] for k in ("priors", "means", "covariances", "attractor")}
         models[phase] = PhaseDS(
             a["priors"], a["means"], a["covariances"], a["attractor"], np.zeros(0), 0.0
         )
-    lfl = like_for_like(pd, models, x_ref, _raw_demos(aligned))
+    lfl = like_for_like(pd, models, x_ref, _raw_demos(aligned), *onset)
     print("  like for like, per phase on the same samples (mm; mean / RMS of the distances):")
     print("  (time: sample for sample from the phase's motion onset; dtw: each demo sample")
     print("   against the model point DTW matches it to, PE_avg's construction;")
@@ -189,7 +191,7 @@ def _like_for_like(aligned, arrays) -> None:  # type: ignore[no-untyped-def]
     for phase, name in DS_OF_PHASE.items():
         m = models[phase]
         e: dict[str, list[np.ndarray]] = {k: [] for k in ("one", "dmp_s", "ds_s")}
-        for t, x, _v in moving_part(pd, phase):
+        for t, x, _v in moving_part(pd, phase, *onset):
             dt = float(np.median(np.diff(t)))
             e["one"].append(np.linalg.norm(m.rollout(x[0], dt, len(t) - 1) - x, axis=1))
             e["dmp_s"].append(ref_tree.query(x)[0])
