@@ -1,7 +1,7 @@
 """Benchmark of the variable-impedance skill (Wu & Billard): fit, Tables I-III, Fig. 12, loop rate.
 
     .venv/bin/python bench/bench_vic.py [SKILL_DIR] [--trials N] [--rate HZ] [--control HZ]
-        [--only PARTS] [--also KEY=VALUE,...]
+        [--only PARTS] [--also "KEY=VALUE;..."]
 
 The experiments are those of ``cutpipe simulate --experiments vic``
 (:mod:`cutpipe.sim.vic_experiments`), run here with their timings.
@@ -12,7 +12,8 @@ comma list of fit, table1, table3, fig12, rate (default all). Prints
   error, velocity RMSE, DTW, convergence) against the DMP fit on the same aligned
   set (time, PE_avg), and both per phase on the same samples, time-indexed and
   time-free; then the same for a fit with the ``[vic]`` keys of ``--also`` (default
-  ``seds_smooth_s=0.2``; ``--also ""``: none), e.g. ``seds_components=3,seds_onset_s=0.2``;
+  ``seds_smooth_s=0.2``; ``--also ""``: none), e.g.
+  ``"seds_components_per_phase=1,3,3;seds_onset_s=0.2"``;
 * table1: the five controllers on two tissue hardnesses (toughness G = 100
   and 200 N/m), N randomised trials each (G ± 10 %, surface ± 1 mm): cut depth
   %, cut length %, peak approach force, success rate; Table II: per-trial peak
@@ -59,12 +60,12 @@ HARDNESS = (100.0, 200.0)
 
 
 def _vic_keys(text: str) -> dict[str, float | int | str]:
-    """``KEY=VALUE,...`` as ``[vic]`` keys of their own types."""
+    """``KEY=VALUE;...`` as ``[vic]`` keys of their own types."""
     from dataclasses import fields
 
     types = {f.name: type(getattr(VicParams(), f.name)) for f in fields(VicParams)}
     out: dict[str, float | int | str] = {}
-    for item in filter(None, (p.strip() for p in text.split(","))):
+    for item in filter(None, (p.strip() for p in text.split(";"))):
         key, _, value = item.partition("=")
         out[key.strip()] = types[key.strip()](value.strip())
     return out
