@@ -15,6 +15,7 @@ from cutpipe.core.artifacts import Artifact
 from cutpipe.vic.demos import PhasedDemos, aligned_damping, phased_demos
 from cutpipe.vic.gmr_nd import GMRModel
 from cutpipe.vic.io_models import fit_io_models
+from cutpipe.vic.like_for_like import va_pos_rmse
 from cutpipe.vic.motion import DS_OF_PHASE, ds_accuracy, fit_motion_model
 from cutpipe.vic.params import VicParams
 
@@ -57,8 +58,8 @@ def fit_vic(aligned: Artifact, params: VicParams) -> tuple[dict[str, Array], dic
     pd = phased_demos(aligned, params.phase_params())
     damping = aligned_damping(aligned, pd.demos)
     models = fit_motion_model(
-        pd, params.seds_components, params.seds_objective, params.random_state,
-        params.seds_smooth_s,
+        pd, params.components(), params.seds_objective, params.random_state,
+        params.seds_smooth_s, params.seds_onset_s,
     )  # fmt: skip
     io = fit_io_models(
         pd,
@@ -112,7 +113,11 @@ def fit_vic(aligned: Artifact, params: VicParams) -> tuple[dict[str, Array], dic
             "tank_s0_j": _f(params.tank_s0_j),
         }
     )
-    accuracy = ds_accuracy(pd, models, params.seds_smooth_s)
+    onset = (params.seds_smooth_s, params.seds_onset_s)
+    accuracy = ds_accuracy(pd, models, *onset)
+    accuracy["ds2"]["va_pos_rmse_m"] = va_pos_rmse(
+        pd, models[1], io.speed, params.reach_m, params.v_max_m_s, *onset
+    )
     report = {
         "phases_source": pd.source,
         "phases": {

@@ -86,6 +86,9 @@ def test_rollouts_from_the_demos_starts_converge_within_1mm(models) -> None:
         # the rollout on the demo's steps is the head of the converged one: pointwise the
         # nearest point is no farther than the same-time point, and mean <= RMS
         assert 0 < a["path_m"] <= a["pos_rmse_m"]
+        # DTW-aligned: the timing out, the order kept (no better than the nearest point
+        # by more than the interpolation between rollout steps)
+        assert 0.9 * a["path_m"] <= a["aligned_mean_m"] <= a["aligned_rmse_m"]
 
 
 def test_seds_refuses_too_few_samples() -> None:
@@ -117,3 +120,9 @@ def test_the_idle_head_ends_where_the_motion_starts_despite_tremor() -> None:
     k = (tm > 0.8) & (tm < 2.0)
     v_true = 0.1 * (30 * tau**2 - 60 * tau**3 + 30 * tau**4) / 1.5
     np.testing.assert_allclose(vm[k, 0], v_true[np.isin(t, tm[k])], atol=0.01)
+    # seds_onset_s: the same onset from a smoothed speed, the velocities the plain gradient's
+    ((to, xo, vo),) = moving_part(pd, 1, 0.0, 0.2)
+    assert to[0] == tm[0]
+    a = int(np.searchsorted(t, to[0]))
+    b = int(2.2 / 0.01)
+    np.testing.assert_array_equal(vo, np.gradient(x[:b], t[:b], axis=0)[a:])
