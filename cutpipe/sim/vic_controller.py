@@ -69,6 +69,14 @@ def _ds(vic: dict[str, Array], name: str):  # type: ignore[no-untyped-def]
     return field
 
 
+def _capped(f: Array, f_n: Array, v_max: float) -> tuple[Array, Array]:
+    """``f`` and ``f_n`` scaled together so that ``‖f + f_n‖ ≤ v_max`` (directions kept)."""
+    v = float(norm3(f + f_n))
+    if v <= v_max:
+        return f, f_n
+    return f * (v_max / v), f_n * (v_max / v)
+
+
 @dataclass(frozen=True, eq=False)
 class Plan:
     """What :meth:`VicController.plan` gives the tank: the motion ``f`` and modulation ``f_n``
@@ -138,6 +146,34 @@ class VicController:
         out: Array = np.array([k @ self._alpha for k in ks]) * v["gpr_y_std"] + v["gpr_y_mean"]
         return out
 
+    def _to_cut_end(self, x: Array) -> float:
+        """Distance of ``x`` to DS1's (shifted) attractor, m, not counting a depth below it.
+
+        The modulation presses the knife along −e2 by design (eq. (12)): once the tissue is
+        cut through it rests on the board, below DS1's attractor, and DS1 has arrived where
+        it stalls within END_M of the attractor along the cut.
+        """
+        d = x - self.ds.cut_end - self.ds.e_target
+        if d[2] < 0.0:
+            d = np.array([d[0], d[1], 0.0])
+        return float(norm3(d))
+
+    def _force_point(self, x: Array) -> Array:
+        """Where ``F_d = f_gmrF`` is read: ``x`` (3,) m, raised to no lower than the straight
+        cut from DS2's to DS1's attractor.
+
+        The GMR's conditional mean is linear in its input off the demos: below their path it
+        grew with the depth (9 N at 16 mm on a synthetic skill), the modulation pressed the
+        knife into the board after the tissue was through and the board's friction held it.
+        Below the path the demos' force is that on the path.
+        """
+        a, b = self.ds.cut_start, self.ds.cut_end
+        d = b - a
+        s = float(np.clip((x - a) @ d / float(d @ d), 0.0, 1.0))
+        out = x.copy()
+        out[2] = max(x[2], a[2] + s * d[2])
+        return out
+
     def _gmr(self, name: str, u: Array) -> Array:
         g = self._gmrs.get(name)
         if g is None:
@@ -156,7 +192,7 @@ class VicController:
         if ds.mode == "approach" and self.contacted:
             ds.mode, ds.xi_m = "cut", x.copy()
             self.stall_s = 0.0
-        elif ds.mode == "cut" and norm3(x - ds.cut_end - ds.e_target) < END_M:
+        elif ds.mode == "cut" and self._to_cut_end(x) < END_M:
             ds.mode = "leave"
             self.stall_s = 0.0
         elif ds.mode == "return" and norm3(x - ds.xi_m) < 3 * ds.params.phi_m:
@@ -211,7 +247,7 @@ class VicController:
         e2 = e2 / (float(np.sqrt(e2 @ e2)) or 1.0)
         e3 = cross3(e1, e2)
         f_n = np.zeros(3)
-        F_d = self._gmr("force_gmr", x - ds.e_target)
+        F_d = self._gmr("force_gmr", self._force_point(x - ds.e_target))
         if variant.startswith("ffbvi"):  # both GPR means in one evaluation
             d_pos, d_1 = self._dampings(np.array([F_d, f_r]))
         else:
@@ -222,6 +258,9 @@ class VicController:
             # "normal" push then drove the knife to and fro past the cut's end
             d2 = max(float(norm3(d_pos * e2)), self.lo)
             f_n = -float(F_d @ e2) / d2 * e2
+            # the paper's speed limit is on the controller's velocity ẋ_d = f + ẋ_n (eq. (12)),
+            # which bounds the force λ(ẋ_d − ẋ) to 160 × 0.2 ≈ 30 N
+            f, f_n = _capped(f, f_n, float(self.vic["v_max_m_s"]))
         if variant == "fixed-impedance":
             lam = np.full(3, self.lam1c)
         else:
