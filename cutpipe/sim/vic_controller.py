@@ -169,7 +169,8 @@ class VicController:
         """
         a, b = self.ds.cut_start, self.ds.cut_end
         d = b - a
-        s = float(np.clip((x - a) @ d / float(d @ d), 0.0, 1.0))
+        h = float(d[0] * d[0] + d[1] * d[1])  # along the cut in the horizontal
+        s = float(np.clip(((x[0] - a[0]) * d[0] + (x[1] - a[1]) * d[1]) / h, 0.0, 1.0))
         out = x.copy()
         out[2] = max(x[2], a[2] + s * d[2])
         return out
@@ -258,6 +259,13 @@ class VicController:
             # "normal" push then drove the knife to and fro past the cut's end
             d2 = max(float(norm3(d_pos * e2)), self.lo)
             f_n = -float(F_d @ e2) / d2 * e2
+            # the same implied velocity along the cut (Fig. 6): DS1 is learnt from the demos'
+            # real velocity, the part of the arm's push the cut's resistance held back (F_d
+            # against e1) is in no DS; without it the drive at a held knife is λ1‖f‖ ≤ 160 ×
+            # ‖f_DS1‖, 5 N at DS1's start on a synthetic skill, short of the tissue's 4.6 N
+            # plus what the knife must add to break free (eq. (13) along e1, forward only)
+            d1 = max(float(norm3(d_pos * e1)), self.lo)
+            f_n = f_n + max(-float(F_d @ e1), 0.0) / d1 * e1
             # the paper's speed limit is on the controller's velocity ẋ_d = f + ẋ_n (eq. (12)),
             # which bounds the force λ(ẋ_d − ẋ) to 160 × 0.2 ≈ 30 N
             f, f_n = _capped(f, f_n, float(self.vic["v_max_m_s"]))

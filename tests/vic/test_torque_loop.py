@@ -157,8 +157,14 @@ def test_the_modulation_presses_only_in_contact(sim) -> None:
         c.contacted, c.ds.mode, c.ds.xi_m = True, "cut", x.copy()
         plans[name] = c.plan(x, np.zeros(3), f_r, 0.01)
     p = plans["touching"]
-    e2 = p.f_n / np.linalg.norm(p.f_n)
-    assert np.linalg.norm(p.f_n) > 1e-3 and abs(e2 @ p.e1) < 1e-9
+    # along e2 (⊥ e1) eq. (13); along e1 only forward, the implied velocity of the demos'
+    # resisting force F_d·e1 < 0 over the arm's damping
+    normal = p.f_n - (p.f_n @ p.e1) * p.e1
+    assert np.linalg.norm(normal) > 1e-3 and p.f_n @ p.e1 >= 0.0
+    c = VicController(sim.vic, "ffbvi+dsmod+va")
+    F_d = c._gmr("force_gmr", c._force_point(x))
+    d1 = max(np.linalg.norm(c._dampings(F_d[None])[0] * p.e1), c.lo)
+    assert p.f_n @ p.e1 == pytest.approx(max(-(F_d @ p.e1), 0.0) / d1, rel=1e-9, abs=1e-12)
     np.testing.assert_array_equal(plans["free"].f_n, np.zeros(3))
 
 
@@ -196,3 +202,47 @@ def test_the_mid_cut_push_comes_at_a_share_of_the_skills_own_cut(sim) -> None:
         assert ret.size and start < r.t[ret[0]] < start + 0.6
         starts.append(start - entered)
     assert starts[1] == pytest.approx(2 * starts[0], abs=0.02)
+
+
+@pytest.fixture(scope="module")
+def sim_other(tmp_path_factory):
+    """A second skill unlike the sample: the generator's seed 6 (its first contact 4 mm above
+    the cut start, its DS1 attractor 17 mm above the knife on the board)."""
+    root = tmp_path_factory.mktemp("torque_loop_6")
+    aligned = write_aligned(root, aligned_arrays(6, 3, 300))
+    skill, _ = run_fit(Store(root), aligned.path, Config())
+    return vic_sim(skill, SimParams())
+
+
+@pytest.mark.parametrize("toughness", [100.0, 200.0])
+def test_the_full_method_cuts_through_skills_unlike_the_sample(sim, sim_other, toughness) -> None:
+    """Table I's claim on skills from other demos: the full method cuts through both
+    hardnesses within the trial time, passively. (Before: on ``sim`` the knife stuck at the
+    cut's start on G = 200, the drive λ1‖f_DS1‖ short of the tissue's resistance; on
+    ``sim_other`` the modulation, read off the demos below their path, pressed the knife into
+    the board: a protective stop at 113 N.)"""
+    from cutpipe.sim.vic_setup import Trial, run_trial
+
+    for s in (sim, sim_other):
+        r = run_trial(s, Trial("ffbvi+dsmod+va", toughness), LoopParams())
+        f = r.figures
+        assert f["success"], (f["stop_reason"], f["cut_length_pct"], f["cut_depth_pct"])
+        assert f["sim_time_s"] < LoopParams().t_max_s and f["passive"]
+
+
+def test_the_command_keeps_the_papers_speed_limit_below_the_cut(sim) -> None:
+    """The paper's 0.2 m/s is on ẋ_d = f + ẋ_n (eq. (12)): 20 mm below the cut's path, in
+    contact, the modulation does not take the command past it, and F_d is the path's."""
+    start = np.asarray(sim.vic["ds2_attractor"], dtype=np.float64)
+    end = np.asarray(sim.vic["ds1_attractor"], dtype=np.float64)
+    on = start + 0.5 * (end - start)
+    below = on - np.array([0.0, 0.0, 0.02])
+    c = VicController(sim.vic, "ffbvi+dsmod+va")
+    c.contacted, c.ds.mode, c.ds.xi_m = True, "cut", below.copy()
+    p = c.plan(below, np.zeros(3), np.array([0.0, -3.0, 30.0]), 0.01)
+    assert np.linalg.norm(p.f + p.f_n) <= float(sim.vic["v_max_m_s"]) + 1e-12
+    q = c._force_point(below)  # straight up from the knife onto the path
+    assert np.array_equal(q[:2], below[:2])
+    d = (end - start) / np.linalg.norm(end - start)
+    assert np.linalg.norm(np.cross(q - start, d)) < 1e-12
+    assert np.array_equal(c._force_point(on + [0.0, 0.0, 0.01]), on + [0.0, 0.0, 0.01])
