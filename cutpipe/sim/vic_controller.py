@@ -11,7 +11,10 @@ Per step, at the flange position ``x``, velocity ``ẋ`` and the measured force
    ``e_target = ((x_contact − x_r*)·n) n``, ``x_r*`` the phase-1 target (DS2's, the cut
    start), so that DS1 and ``F_d`` start from the contact;
 2. modulation (``…+dsmod``, cut only, in contact: ``|F_r| > contact_force_n``), eq. (13):
-   ``ẋ_n = −(F_d·e2) / ‖D_d(F_d) e2‖ e2`` with ``F_d = f_gmrF(x − e_target)``;
+   ``ẋ_n = −(F_d·e2) / ‖D_d(F_d) e2‖ e2`` with ``F_d = f_gmrF(x − e_target)`` (read no
+   lower than the straight cut: the GMR does not extrapolate below the demos), plus the same
+   implied velocity along the cut, ``max(−F_d·e1, 0) / ‖D_d(F_d) e1‖ e1`` (this
+   implementation's extension of Fig. 6); ``f + ẋ_n`` capped at the paper's 0.2 m/s;
 3. damping, eqs. (3), (14): ``Λ = diag(λ1, λ2, λ3)`` on ``Q = [e1 e2 e3]``
    (``e1`` along ``f``): ``fixed-impedance``: all ``λ1C``; ``position-vi``:
    ``λ1 = a‖D_d(F_d(x)) e1‖``, ``λ2 = λ3 = a‖D_d(F_d(x)) e2‖``; ``ffbvi…``:
@@ -26,7 +29,8 @@ with the step's own ``ẋ``); :meth:`VicController.force` is both at once.
 
 Where the knife stalls (speed below 5 mm/s for 0.3 s) the phase ends: in the
 approach once it has touched the tissue (the tissue holds it before DS2's
-attractor: the cut starts there), in the cut within 10 mm of DS1's attractor,
+attractor: the cut starts there), in the cut within 10 mm of DS1's attractor
+(a depth below it not counted: the modulation presses the knife there),
 in the return within 3 φ of the point of disturbance (the tissue holds it
 there; the distance is the return error). A stall elsewhere for
 ``STUCK_S`` is a stuck knife: the run stops and fails.
