@@ -54,6 +54,9 @@ Array = NDArray[np.float64]
 
 #: Below this speed for STALL_S the knife has stalled (m/s, s); a stalled cut ends within END_M.
 STALL_M_S, STALL_S, END_M, STUCK_S = 0.005, 0.3, 0.01, 2.0
+#: Time constant of the held knife's drive (s): it ramps up over HOLD_S while λ1 is at its cap
+#: and the knife does not advance along the cut, and down as fast once it does.
+HOLD_S = 0.3
 
 #: The paper's five experiments (Table I), in order.
 VIC_CONTROLLERS = ("fixed-impedance", "position-vi", "ffbvi", "ffbvi+dsmod", "ffbvi+dsmod+va")
@@ -108,6 +111,7 @@ class VicController:
     tank: EnergyTank = field(init=False)
     contacted: bool = False
     stall_s: float = 0.0
+    hold: float = 0.0
     last: dict[str, float] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
@@ -205,6 +209,33 @@ class VicController:
             ds.mode = "cut"
             self.stall_s = 0.0
 
+    def _held_drive(
+        self, f: Array, f_n: Array, e1: Array, xdot: Array, d_1: Array, dt: float
+    ) -> Array:
+        """The along-cut command added at a held knife (3,) m/s: the rest of the paper's budget.
+
+        The paper bounds the controller's velocity (0.2 m/s) and damping (160 N·s/m) so that
+        its force ``λ(ẋ_d − ẋ)`` stays within 160 × 0.2 ≈ 30 N. With λ1 at that cap and the
+        knife not advancing (``ẋ·e1 < STALL_M_S``), more damping cannot add drive, and
+        ``‖ẋ_d‖`` of some 40 mm/s gives about 7 N, short of fracture and friction under the
+        modulation's push. The along-cut command is then raised towards what the speed limit
+        leaves beside the rest of ``ẋ_d`` (``√(v_max² − ‖ẋ_d⊥‖²)``), by a share ``hold`` that
+        ramps over HOLD_S while held and back once the knife moves, so the drive is at most
+        the paper's 30 N and goes through the tank as ``ẋ_n`` does.
+        """
+        held = self.a * float(norm3(d_1 * e1)) >= self.hi and float(xdot @ e1) < STALL_M_S
+        step = dt / HOLD_S
+        self.hold = min(self.hold + step, 1.0) if held else max(self.hold - step, 0.0)
+        if self.hold <= 0.0:
+            return np.zeros(3)
+        v = f + f_n
+        along = float(v @ e1)
+        perp = v - along * e1
+        v_max = float(self.vic["v_max_m_s"])
+        room = float(np.sqrt(max(v_max * v_max - float(perp @ perp), 0.0)))
+        out: Array = self.hold * max(room - along, 0.0) * e1
+        return out
+
     def force(self, x: Array, xdot: Array, f_r: Array, dt: float) -> Array:
         """The control force ``F_c`` (3,) N in W for this step: :meth:`plan`, then :meth:`apply`."""
         return self.apply(self.plan(x, xdot, f_r, dt), xdot, dt)
@@ -270,6 +301,7 @@ class VicController:
             # plus what the knife must add to break free (eq. (13) along e1, forward only)
             d1 = max(float(norm3(d_pos * e1)), self.lo)
             f_n = f_n + max(-float(F_d @ e1), 0.0) / d1 * e1
+            f_n = f_n + self._held_drive(f, f_n, e1, xdot, d_1, dt)
             # the paper's speed limit is on the controller's velocity ẋ_d = f + ẋ_n (eq. (12)),
             # which bounds the force λ(ẋ_d − ẋ) to 160 × 0.2 ≈ 30 N
             f, f_n = _capped(f, f_n, float(self.vic["v_max_m_s"]))

@@ -152,10 +152,16 @@ def test_the_modulation_presses_only_in_contact(sim) -> None:
     start = np.asarray(sim.vic["ds2_attractor"], dtype=np.float64)
     x = start + 0.3 * (np.asarray(sim.vic["ds1_attractor"]) - start)
     plans = {}
-    for name, f_r in (("touching", np.array([0.0, -3.0, 10.0])), ("free", np.zeros(3))):
+    moving = 0.02 * np.asarray(sim.vic["cut_dir"], dtype=np.float64)  # advancing: not held
+    for name, f_r, v in (
+        ("touching", np.array([0.0, -3.0, 10.0]), moving),
+        ("free", np.zeros(3), moving),
+        ("held", np.array([0.0, -3.0, 10.0]), np.zeros(3)),
+    ):
         c = VicController(sim.vic, "ffbvi+dsmod+va")
         c.contacted, c.ds.mode, c.ds.xi_m = True, "cut", x.copy()
-        plans[name] = c.plan(x, np.zeros(3), f_r, 0.01)
+        for _ in range(40 if name == "held" else 1):  # held 0.4 s > HOLD_S
+            plans[name] = c.plan(x, v, f_r, 0.01)
     p = plans["touching"]
     # along e2 (⊥ e1) eq. (13); along e1 only forward, the implied velocity of the demos'
     # resisting force F_d·e1 < 0 over the arm's damping
@@ -166,6 +172,11 @@ def test_the_modulation_presses_only_in_contact(sim) -> None:
     d1 = max(np.linalg.norm(c._dampings(F_d[None])[0] * p.e1), c.lo)
     assert p.f_n @ p.e1 == pytest.approx(max(-(F_d @ p.e1), 0.0) / d1, rel=1e-9, abs=1e-12)
     np.testing.assert_array_equal(plans["free"].f_n, np.zeros(3))
+    # held with λ1 at its cap: the along-cut command takes the rest of the 0.2 m/s limit
+    h, v_max = plans["held"], float(sim.vic["v_max_m_s"])
+    assert h.lambda1 == pytest.approx(c.hi)
+    assert np.linalg.norm(h.f + h.f_n) == pytest.approx(v_max, rel=1e-9)
+    assert (h.f + h.f_n) @ h.e1 > (p.f + p.f_n) @ p.e1
 
 
 def test_the_mid_cut_push_comes_at_a_share_of_the_skills_own_cut(sim) -> None:
@@ -246,3 +257,19 @@ def test_the_command_keeps_the_papers_speed_limit_below_the_cut(sim) -> None:
     d = (end - start) / np.linalg.norm(end - start)
     assert np.linalg.norm(np.cross(q - start, d)) < 1e-12
     assert np.array_equal(c._force_point(on + [0.0, 0.0, 0.01]), on + [0.0, 0.0, 0.01])
+
+
+def test_a_held_knife_uses_the_papers_force_budget(tmp_path) -> None:
+    """The generator's seed 7 with 5 s demos at G = 200: λ1 at its 160 cap and ‖ẋ_d‖ ≈ 40 mm/s
+    gave ~7 N of drive, and the knife stuck 48 % into the cut. With the along-cut command
+    raised towards the 0.2 m/s limit while held (≤ 160 × 0.2 ≈ 30 N), it cuts through,
+    passively, and the command keeps the limit."""
+    from cutpipe.sim.vic_setup import Trial, run_trial
+    from cutpipe.synth.demos import DemoParams
+
+    aligned = write_aligned(tmp_path, aligned_arrays(7, 3, 300, DemoParams(duration_s=5.0)))
+    skill, _ = run_fit(Store(tmp_path), aligned.path, Config())
+    s = vic_sim(skill, SimParams())
+    f = run_trial(s, Trial("ffbvi+dsmod+va", 200.0), LoopParams()).figures
+    assert f["success"], (f["stop_reason"], f["cut_length_pct"], f["cut_depth_pct"])
+    assert f["passive"] and f["tank_min_j"] >= 0.0
