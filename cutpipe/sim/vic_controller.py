@@ -14,7 +14,9 @@ Per step, at the flange position ``x``, velocity ``ẋ`` and the measured force
    ``ẋ_n = −(F_d·e2) / ‖D_d(F_d) e2‖ e2`` with ``F_d = f_gmrF(x − e_target)`` (read no
    lower than the straight cut: the GMR does not extrapolate below the demos), plus the same
    implied velocity along the cut, ``max(−F_d·e1, 0) / ‖D_d(F_d) e1‖ e1`` (this
-   implementation's extension of Fig. 6); ``f + ẋ_n`` capped at the paper's 0.2 m/s;
+   implementation's extension of Fig. 6); at a held knife with λ1 at its cap the along-cut
+   command ramped towards the rest of the 0.2 m/s limit (:meth:`VicController._held_drive`,
+   within the paper's 160 × 0.2 ≈ 30 N); ``f + ẋ_n`` capped at the paper's 0.2 m/s;
 3. damping, eqs. (3), (14): ``Λ = diag(λ1, λ2, λ3)`` on ``Q = [e1 e2 e3]``
    (``e1`` along ``f``): ``fixed-impedance``: all ``λ1C``; ``position-vi``:
    ``λ1 = a‖D_d(F_d(x)) e1‖``, ``λ2 = λ3 = a‖D_d(F_d(x)) e2‖``; ``ffbvi…``:
