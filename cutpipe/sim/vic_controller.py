@@ -14,7 +14,7 @@ Per step, at the flange position ``x``, velocity ``ẋ`` and the measured force
    ``ẋ_n = −(F_d·e2) / ‖D_d(F_d) e2‖ e2`` with ``F_d = f_gmrF(x − e_target)`` (read no
    lower than the straight cut: the GMR does not extrapolate below the demos), plus the same
    implied velocity along the cut, ``max(−F_d·e1, 0) / ‖D_d(F_d) e1‖ e1`` (this
-   implementation's extension of Fig. 6); at a held knife with λ1 at its cap the along-cut
+   implementation's extension of Fig. 6); at a held knife (not advancing) the along-cut
    command ramped towards the rest of the 0.2 m/s limit (:meth:`VicController._held_drive`,
    within the paper's 160 × 0.2 ≈ 30 N); ``f + ẋ_n`` capped at the paper's 0.2 m/s;
 3. damping, eqs. (3), (14): ``Λ = diag(λ1, λ2, λ3)`` on ``Q = [e1 e2 e3]``
@@ -56,8 +56,8 @@ Array = NDArray[np.float64]
 
 #: Below this speed for STALL_S the knife has stalled (m/s, s); a stalled cut ends within END_M.
 STALL_M_S, STALL_S, END_M, STUCK_S = 0.005, 0.3, 0.01, 2.0
-#: Time constant of the held knife's drive (s): it ramps up over HOLD_S while λ1 is at its cap
-#: and the knife does not advance along the cut, and down as fast once it does.
+#: Time constant of the held knife's drive (s): it ramps up over HOLD_S while the knife does
+#: not advance along the cut, and down as fast once it does.
 HOLD_S = 0.3
 
 #: The paper's five experiments (Table I), in order.
@@ -211,21 +211,20 @@ class VicController:
             ds.mode = "cut"
             self.stall_s = 0.0
 
-    def _held_drive(
-        self, f: Array, f_n: Array, e1: Array, xdot: Array, d_1: Array, dt: float
-    ) -> Array:
+    def _held_drive(self, f: Array, f_n: Array, e1: Array, xdot: Array, dt: float) -> Array:
         """The along-cut command added at a held knife (3,) m/s: the rest of the paper's budget.
 
         The paper bounds the controller's velocity (0.2 m/s) and damping (160 N·s/m) so that
-        its force ``λ(ẋ_d − ẋ)`` stays within 160 × 0.2 ≈ 30 N. With λ1 at that cap and the
-        knife not advancing (``ẋ·e1 < STALL_M_S``), more damping cannot add drive, and
-        ``‖ẋ_d‖`` of some 40 mm/s gives about 7 N, short of fracture and friction under the
-        modulation's push. The along-cut command is then raised towards what the speed limit
-        leaves beside the rest of ``ẋ_d`` (``√(v_max² − ‖ẋ_d⊥‖²)``), by a share ``hold`` that
-        ramps over HOLD_S while held and back once the knife moves, so the drive is at most
-        the paper's 30 N and goes through the tank as ``ẋ_n`` does.
+        its force ``λ(ẋ_d − ẋ)`` stays within 160 × 0.2 ≈ 30 N. At a knife that does not
+        advance (``ẋ·e1 < STALL_M_S``) the drive along the cut is ``λ1 ẋ_d·e1``: with λ1 at
+        its cap and ``‖ẋ_d‖`` some 40 mm/s, about 7 N, short of fracture and friction under
+        the modulation's push, and more damping cannot add to it. The along-cut command is
+        then raised towards what the speed limit leaves beside the rest of ``ẋ_d``
+        (``√(v_max² − ‖ẋ_d⊥‖²)``), by a share ``hold`` that ramps over HOLD_S while held and
+        back once the knife moves: the drive stays within ``λ1 v_max`` ≤ the paper's 30 N and
+        goes through the tank as ``ẋ_n`` does.
         """
-        held = self.a * float(norm3(d_1 * e1)) >= self.hi and float(xdot @ e1) < STALL_M_S
+        held = float(xdot @ e1) < STALL_M_S
         step = dt / HOLD_S
         self.hold = min(self.hold + step, 1.0) if held else max(self.hold - step, 0.0)
         if self.hold <= 0.0:
@@ -303,7 +302,7 @@ class VicController:
             # plus what the knife must add to break free (eq. (13) along e1, forward only)
             d1 = max(float(norm3(d_pos * e1)), self.lo)
             f_n = f_n + max(-float(F_d @ e1), 0.0) / d1 * e1
-            f_n = f_n + self._held_drive(f, f_n, e1, xdot, d_1, dt)
+            f_n = f_n + self._held_drive(f, f_n, e1, xdot, dt)
             # the paper's speed limit is on the controller's velocity ẋ_d = f + ẋ_n (eq. (12)),
             # which bounds the force λ(ẋ_d − ẋ) to 160 × 0.2 ≈ 30 N
             f, f_n = _capped(f, f_n, float(self.vic["v_max_m_s"]))

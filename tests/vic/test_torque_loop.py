@@ -259,11 +259,12 @@ def test_the_command_keeps_the_papers_speed_limit_below_the_cut(sim) -> None:
     assert np.array_equal(c._force_point(on + [0.0, 0.0, 0.01]), on + [0.0, 0.0, 0.01])
 
 
-def test_a_held_knife_uses_the_papers_force_budget(tmp_path) -> None:
+def test_a_held_knife_uses_the_papers_force_budget(tmp_path, sim) -> None:
     """The generator's seed 7 with 5 s demos at G = 200: λ1 at its 160 cap and ‖ẋ_d‖ ≈ 40 mm/s
-    gave ~7 N of drive, and the knife stuck 48 % into the cut. With the along-cut command
-    raised towards the 0.2 m/s limit while held (≤ 160 × 0.2 ≈ 30 N), it cuts through,
-    passively, and the command keeps the limit."""
+    gave ~7 N of drive, and the knife stuck 48 % into the cut; on ``sim`` (seed 7) at
+    G = 220, surface +1 mm, λ1 below the cap, it stuck at 21 %. With the along-cut command
+    raised towards the 0.2 m/s limit while held (≤ 160 × 0.2 ≈ 30 N), both cut through,
+    passively."""
     from cutpipe.sim.vic_setup import Trial, run_trial
     from cutpipe.synth.demos import DemoParams
 
@@ -271,5 +272,8 @@ def test_a_held_knife_uses_the_papers_force_budget(tmp_path) -> None:
     skill, _ = run_fit(Store(tmp_path), aligned.path, Config())
     s = vic_sim(skill, SimParams())
     f = run_trial(s, Trial("ffbvi+dsmod+va", 200.0), LoopParams()).figures
+    assert f["success"], (f["stop_reason"], f["cut_length_pct"], f["cut_depth_pct"])
+    assert f["passive"] and f["tank_min_j"] >= 0.0
+    f = run_trial(sim, Trial("ffbvi+dsmod+va", 220.0, 0.001), LoopParams()).figures
     assert f["success"], (f["stop_reason"], f["cut_length_pct"], f["cut_depth_pct"])
     assert f["passive"] and f["tank_min_j"] >= 0.0
