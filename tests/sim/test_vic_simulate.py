@@ -108,12 +108,8 @@ def test_experiment_names_and_the_config_table_are_checked() -> None:
 
 
 @pytest.fixture(scope="module")
-def vic_skill(tmp_path_factory: pytest.TempPathFactory) -> Artifact:
-    root = tmp_path_factory.mktemp("vic_skill")
-    aligned = write_aligned(root, aligned_arrays(7, 3, 300))
-    skill, _ = run_fit(Store(root), aligned.path, config_from_dict({}, "t.toml"))
-    assert (skill.path / "vic.npz").is_file()
-    return skill
+def vic_skill(vic_skill7: Artifact) -> Artifact:
+    return vic_skill7
 
 
 @pytest.fixture(scope="module")

@@ -69,11 +69,8 @@ def test_the_step_matrix_of_one_mass_is_stable_exactly_where_jury_says(m, k, d) 
 
 
 @pytest.fixture(scope="module")
-def sim(tmp_path_factory):
-    root = tmp_path_factory.mktemp("torque_loop")
-    aligned = write_aligned(root, aligned_arrays(7, 3, 300))
-    skill, _ = run_fit(Store(root), aligned.path, Config())
-    return vic_sim(skill, SimParams())
+def sim(vic_skill7):
+    return vic_sim(vic_skill7, SimParams())
 
 
 def _run(sim, fn, loop: LoopParams, ctrl: str = "ffbvi+dsmod+va", push: Push | None = None):

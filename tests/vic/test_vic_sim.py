@@ -5,7 +5,6 @@ from __future__ import annotations
 import pytest
 
 from cutpipe.core.artifacts import Store
-from cutpipe.core.config import Config
 from cutpipe.learn.run import run_fit
 from cutpipe.sim.errors import SimulationError
 from cutpipe.sim.params import SimParams
@@ -17,11 +16,8 @@ LOOP = LoopParams(rate_hz=500.0, t_max_s=20.0)
 
 
 @pytest.fixture(scope="module")
-def sim(tmp_path_factory):
-    root = tmp_path_factory.mktemp("vic_sim")
-    aligned = write_aligned(root, aligned_arrays(7, 3, 300))
-    skill, _ = run_fit(Store(root), aligned.path, Config())
-    return vic_sim(skill, SimParams())
+def sim(vic_skill7):
+    return vic_sim(vic_skill7, SimParams())
 
 
 def test_the_full_method_cuts_along_the_tissue_and_stays_passive(sim) -> None:
