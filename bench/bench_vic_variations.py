@@ -1,9 +1,11 @@
 """The full method on skills unlike the sample: the generator's variations, one trial per cell.
 
     PYTHONPATH=$PWD .venv/bin/python bench/bench_vic_variations.py [--only NAME,...] [--jobs N]
+        [--vic "KEY=VALUE;..."]
 
 Each skill is fitted with ``Config()`` from ``aligned_arrays(seed, 3, 300, DemoParams(...))``
-of ``tests/learn/synthetic.py`` (the sets of docs/variable-impedance.md §6, *Still fragile*,
+of ``tests/learn/synthetic.py`` (with the ``[vic]`` keys of ``--vic``, as ``bench_vic.py --also``
+takes them; default none) (the sets of docs/variable-impedance.md §6, *Still fragile*,
 and the synthetic seeds 6 and 7 of ``tests/vic/test_torque_loop.py``), then one trial of
 ``ffbvi+dsmod+va`` at G = 100 and 200 N/m, surface 0 mm, as
 ``run_trial(vic_sim(skill), Trial("ffbvi+dsmod+va", G, 0.0))``. Prints per set and G: ok or
@@ -17,6 +19,8 @@ import tempfile
 import time
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
+
+from bench_vic import _vic_keys
 
 from cutpipe.synth.demos import DemoParams
 
@@ -37,7 +41,7 @@ SETS: tuple[tuple[str, int, dict[str, float]], ...] = (
 TOUGHNESS = (100.0, 200.0)
 
 
-def run_set(name: str) -> list[str]:
+def run_set(name: str, vic: str = "") -> list[str]:
     """The rows of one set (fit, then one trial per G)."""
     from cutpipe.core.artifacts import Store
     from cutpipe.core.config import Config
@@ -52,7 +56,7 @@ def run_set(name: str) -> list[str]:
     with tempfile.TemporaryDirectory() as tmp:
         root = Path(tmp)
         aligned = write_aligned(root, aligned_arrays(seed, 3, 300, DemoParams(**over)))  # type: ignore[arg-type]
-        skill, _ = run_fit(Store(root), aligned.path, Config())
+        skill, _ = run_fit(Store(root), aligned.path, Config(stages={"vic": _vic_keys(vic)}))
         sim = vic_sim(skill, SimParams())
         for g in TOUGHNESS:
             t0 = time.perf_counter()
@@ -70,13 +74,14 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--only", default="", help="comma list of set names (default all)")
     ap.add_argument("--jobs", type=int, default=1)
+    ap.add_argument("--vic", default="", help="[vic] keys of the fit, KEY=VALUE;...")
     a = ap.parse_args()
     names = [s[0] for s in SETS]
     if a.only:
         names = [n for n in names if n.split(":")[0] in a.only.split(",") or n in a.only]
     t0 = time.perf_counter()
     with ProcessPoolExecutor(a.jobs) as ex:
-        results = list(ex.map(run_set, names))
+        results = list(ex.map(run_set, names, [a.vic] * len(names)))
     rows = [r for rs in results for r in rs]
     print("\n".join(rows))
     ok = sum("  ok " in r for r in rows)
