@@ -128,6 +128,6 @@ def mean_transform(T: Array) -> Array:
 
 def median_period_s(t_ns: IntArray) -> float:
     """Median sample period of a stamp series, s (NaN for fewer than two distinct stamps)."""
-    d = np.diff(np.asarray(t_ns, dtype=np.int64))
+    d: NDArray[np.float64] = np.diff(np.asarray(t_ns, dtype=np.int64)).astype(np.float64)
     d = d[d > 0]
     return float(np.median(d)) * 1e-9 if d.size else float("nan")
