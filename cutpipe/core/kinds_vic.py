@@ -35,7 +35,7 @@ VIC_RUNS = TableSpec(
         Field("push_duration_s", F64, "s", "", "how long it lasted"),
         Field("push_force_n", F64, "N", "W", "its magnitude (up, out of the tissue)"),
         Field("success", BOOL, "", "", "cut length and depth 100 % and no stop"),
-        Field("stop_reason", STR, "", "", "why the run stopped early, empty when done"),
+        Field("stop_reason", STR, "", "", "why it stopped early or failed, empty on success"),
         Field("cut_length_pct", F64, "%", "", "expected length cut through"),
         Field("cut_depth_pct", F64, "%", "", "shallowest cut over the expected length"),
         Field("peak_approach_force_n", F64, "N", "W", "largest vertical force in the approach"),

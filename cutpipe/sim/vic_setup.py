@@ -17,7 +17,16 @@ from cutpipe.sim.setup import Reference, nominal_box, place_robot, reference_fro
 from cutpipe.sim.torque_loop import LoopParams, Push, TorqueRun, run_torque_loop
 from cutpipe.sim.vic_controller import VicController
 
-__all__ = ["CUT_S_DEFAULT", "Trial", "VicSim", "run_trial", "skill_cut_s", "vic_sim"]
+__all__ = [
+    "CUT_S_DEFAULT",
+    "Trial",
+    "VicSim",
+    "cut_through",
+    "run_trial",
+    "short_cut_reason",
+    "skill_cut_s",
+    "vic_sim",
+]
 
 Array = NDArray[np.float64]
 
@@ -67,6 +76,19 @@ def skill_cut_s(skill: Artifact, ref: Reference) -> float:
     return float(np.mean(np.multiply(n, dt)))
 
 
+def cut_through(cm: ContactModel, tol: float) -> NDArray[np.bool_]:
+    """Per kerf bin: cut through, as the trials and the expected cut both count it.
+
+    The contact model's ``through_cut`` (the ligament at most ``δ_y + tol``) and the crack
+    has entered the bin. The trials' tissue is as thick as the demos' contact was deep: on
+    the sample skill 5.9 mm, on demos 10 mm deep 3.3 mm, thinner than ``δ_y + tol`` (6 mm),
+    where ``through_cut`` holds for every bin before any cut (the expected cut was then
+    the whole block, 43 % of which the skill's own reference never reaches).
+    """
+    out: NDArray[np.bool_] = cm.through_cut(tol) & (cm.z_cut < cm.z_top)
+    return out
+
+
 def _contact(p: SimParams, box0: TissueBox, offset: float, toughness: float) -> ContactModel:
     box = TissueBox(box0.centre_xy, box0.u_axis, box0.size, box0.z_plate + offset)
     return ContactModel(
@@ -114,7 +136,7 @@ def vic_sim(skill: Artifact, params: SimParams) -> VicSim:
     cm = _contact(params, box0, 0.0, params.toughness_n_m)
     for k in range(len(ref.t)):
         cm.step(ref.R_world_flange[k], ref.p_world[k], ref.dt)
-    expected = cm.through_cut(0.5 * params.through_tol_m)
+    expected = cut_through(cm, 0.5 * params.through_tol_m)
     cut_s = skill_cut_s(skill, ref)
     return VicSim(vic, robot, q0, ref.R_world_flange[low], box0, expected, params, cut_s)
 
@@ -131,9 +153,7 @@ def run_trial(sim: VicSim, trial: Trial, loop: LoopParams | None = None) -> Torq
     run = run_torque_loop(sim.robot, sim.q0, sim.R_d, cm, ctrl, loop or LoopParams(), push)
     run.figures["push_in_mode_s"] = push.in_mode_s if push is not None else 0.0
     run.figures["disturbance_points_m"] = [p.tolist() for p in ctrl.ds.disturbances]
-    # the trials' tissue is as thick as the demos' contact was deep (a few mm, near δ_y + tol):
-    # a bin counts as cut through only once the crack has entered it
-    through = cm.through_cut(p.through_tol_m) & (cm.z_cut < cm.z_top)
+    through = cut_through(cm, p.through_tol_m)
     depth = cm.depth_fraction(p.through_tol_m)
     n_exp = int(sim.expected.sum())
     fig: dict[str, Any] = run.figures
@@ -142,4 +162,20 @@ def run_trial(sim: VicSim, trial: Trial, loop: LoopParams | None = None) -> Torq
     fig["success"] = bool(
         fig["cut_length_pct"] >= 99.9 and fig["cut_depth_pct"] >= 99.9 and not fig["stop_reason"]
     )
+    if not fig["success"] and not fig["stop_reason"]:
+        fig["stop_reason"] = short_cut_reason(cm, sim.expected & ~through, fig)
     return run
+
+
+def short_cut_reason(cm: ContactModel, missed: NDArray[np.bool_], fig: dict[str, Any]) -> str:
+    """Why a run that ended by itself failed: the cut ended short, and where along the block
+    (mm from its centre) the expected kerf bins are not cut through."""
+    where = ""
+    j = np.flatnonzero(missed)
+    if len(j):
+        lo, hi = 1e3 * float(cm.u_centres[j[0]]), 1e3 * float(cm.u_centres[j[-1]])
+        where = f"; {len(j)} expected kerf bins not through, {lo:+.1f} to {hi:+.1f} mm along it"
+    return (
+        f"the cut ended short: {fig['cut_length_pct']:.1f} % long, "
+        f"{fig['cut_depth_pct']:.1f} % deep{where}"
+    )
