@@ -18,6 +18,7 @@ from cutpipe.vic.io_models import fit_io_models
 from cutpipe.vic.like_for_like import va_pos_rmse
 from cutpipe.vic.motion import DS_OF_PHASE, ds_accuracy, fit_motion_model
 from cutpipe.vic.params import VicParams
+from cutpipe.vic.seds_select import select_seds
 
 __all__ = ["fit_vic"]
 
@@ -57,9 +58,20 @@ def fit_vic(aligned: Artifact, params: VicParams) -> tuple[dict[str, Array], dic
     """
     pd = phased_demos(aligned, params.phase_params())
     damping = aligned_damping(aligned, pd.demos)
+    components, onset_s, selected = params.components(), params.seds_onset_s, None
+    if params.seds_select:
+        choice = select_seds(pd, params.random_state, params.seds_select)
+        components, onset_s = choice.components, choice.onset_s
+        selected = {
+            "components": list(choice.components),
+            "onset_s": choice.onset_s,
+            "tremor_hz": list(choice.tremor_hz),
+            "how": params.seds_select,
+            "score_by_k": {DS_OF_PHASE[p]: s for p, s in choice.bic_by_k.items()},
+        }
     models = fit_motion_model(
-        pd, params.components(), params.seds_objective, params.random_state,
-        params.seds_smooth_s, params.seds_onset_s,
+        pd, components, params.seds_objective, params.random_state,
+        params.seds_smooth_s, onset_s,
     )  # fmt: skip
     io = fit_io_models(
         pd,
@@ -113,7 +125,7 @@ def fit_vic(aligned: Artifact, params: VicParams) -> tuple[dict[str, Array], dic
             "tank_s0_j": _f(params.tank_s0_j),
         }
     )
-    onset = (params.seds_smooth_s, params.seds_onset_s)
+    onset = (params.seds_smooth_s, onset_s)
     accuracy = ds_accuracy(pd, models, *onset)
     accuracy["ds2"]["va_pos_rmse_m"] = va_pos_rmse(
         pd, models[1], io.speed, params.reach_m, params.v_max_m_s, *onset
@@ -125,6 +137,7 @@ def fit_vic(aligned: Artifact, params: VicParams) -> tuple[dict[str, Array], dic
             for n, p in zip(pd.demos.names, pd.phases, strict=True)
         },
         "ds_accuracy": accuracy,
+        "seds_selected": selected,
         "damping_source": io.damping_source,
         "io_test_rmse": io.test_rmse,
         "gmr_components": {"force": len(io.force.priors), "speed": len(io.speed.priors)},

@@ -25,7 +25,7 @@ from threadpoolctl import threadpool_limits
 
 from cutpipe.vic.errors import VicError
 
-__all__ = ["GMRModel", "fit_gmr", "gmr_condition"]
+__all__ = ["GMRModel", "cv_bic", "fit_gmr", "gmr_condition"]
 
 Array = NDArray[np.float64]
 
@@ -79,6 +79,27 @@ def _gmm(k: int, data: Array, seed: int) -> GaussianMixture:
     return GaussianMixture(k, covariance_type="full", reg_covar=1e-6, random_state=seed).fit(data)
 
 
+def cv_bic(
+    z: Array, k_range: tuple[int, int], n_folds: int = 5, random_state: int = 0
+) -> dict[int, float]:
+    """Mean held-out BIC ``−2 log L(held-out) + p log n_held`` of a full GMM on ``z (n, dim)``
+    for each K of ``k_range`` (inclusive) over ``n_folds`` shuffled folds; a K with fewer
+    than 4 training samples per component is not tried (nor any larger)."""
+    n, dim = z.shape
+    scores: dict[int, float] = {}
+    folds = KFold(n_folds, shuffle=True, random_state=random_state)
+    for k in range(k_range[0], k_range[1] + 1):
+        if n * (n_folds - 1) / n_folds < 4 * k:
+            break
+        n_par = k * (dim + dim * (dim + 1) / 2) + k - 1
+        vals = []
+        for train, test in folds.split(z):
+            g = _gmm(k, z[train], random_state)
+            vals.append(-2.0 * g.score(z[test]) * len(test) + n_par * np.log(len(test)))
+        scores[k] = float(np.mean(vals))
+    return scores
+
+
 def fit_gmr(
     u: Array,
     y: Array,
@@ -101,18 +122,8 @@ def fit_gmr(
     scale = data.std(axis=0)
     scale[scale == 0] = 1.0
     z = data / scale
-    scores: dict[int, float] = {}
-    folds = KFold(n_folds, shuffle=True, random_state=random_state)
     with threadpool_limits(limits=1):
-        for k in range(k_range[0], k_range[1] + 1):
-            if n * (n_folds - 1) / n_folds < 4 * k:
-                break
-            n_par = k * (dim + dim * (dim + 1) / 2) + k - 1
-            vals = []
-            for train, test in folds.split(z):
-                g = _gmm(k, z[train], random_state)
-                vals.append(-2.0 * g.score(z[test]) * len(test) + n_par * np.log(len(test)))
-            scores[k] = float(np.mean(vals))
+        scores = cv_bic(z, k_range, n_folds, random_state)
         best = min(scores, key=lambda k: scores[k])
         g = _gmm(best, z, random_state)
     order = np.argsort(g.means_[:, 0], kind="stable")

@@ -30,6 +30,7 @@ __all__ = [
     "fit_motion_model",
     "moving_part",
     "moving_start",
+    "phase_samples",
 ]
 
 Array = NDArray[np.float64]
@@ -136,9 +137,10 @@ def moving_part(
     return out
 
 
-def _phase_samples(
+def phase_samples(
     pd: PhasedDemos, phase: int, smooth_s: float = 0.0, onset_s: float = 0.0
 ) -> tuple[Array, Array, Array, list[int]]:
+    """A phase's ``ξ`` (n, 3), ``ξ̇`` (n, 3), its mean end and each demo's sample count."""
     xs, vs, ends, sizes = [], [], [], []
     for t, x, v in moving_part(pd, phase, smooth_s, onset_s):
         xs.append(x - x[-1])
@@ -168,7 +170,7 @@ def fit_motion_model(
     """
     out = {}
     for phase in (1, 2, 3):
-        xi, xi_dot, attractor, _sizes = _phase_samples(pd, phase, smooth_s, onset_s)
+        xi, xi_dot, attractor, _sizes = phase_samples(pd, phase, smooth_s, onset_s)
         t0 = time.perf_counter()
         k = n_components if isinstance(n_components, int) else n_components[phase - 1]
         m = SEDS(k, objective, random_state=random_state).fit(
@@ -178,6 +180,28 @@ def fit_motion_model(
             m.priors_, m.means_, m.covariances_, attractor, m.A_, time.perf_counter() - t0
         )
     return out
+
+
+def phase_start_errors(
+    pd: PhasedDemos, phase: int, m: PhaseDS, smooth_s: float = 0.0, onset_s: float = 0.0
+) -> tuple[float, float]:
+    """``pos_rmse_m`` over the whole phase, the idle head included: the rollout from the
+    phase's first sample (the DS started there), and the rollout held at that sample until
+    the onset of :func:`moving_start` (the DS started at the onset). RMS over every sample."""
+    whole, held = [], []
+    for t, x, _w in pd.segment(phase):
+        if len(t) < 3:
+            continue
+        a, _v = moving_start(t, x, smooth_s, onset_s)
+        dt = float(np.median(np.diff(t)))
+        end = x[-1]
+        whole.append(np.sum((m.rollout(x[0], dt, len(t) - 1, attractor=end) - x) ** 2, axis=1))
+        roll = m.rollout(x[a], dt, len(t) - 1 - a, attractor=end)
+        wait = np.repeat(x[a][None], a, axis=0)
+        held.append(np.sum((np.concatenate([wait, roll]) - x) ** 2, axis=1))
+    return float(np.sqrt(np.mean(np.concatenate(whole)))), float(
+        np.sqrt(np.mean(np.concatenate(held)))
+    )
 
 
 def ds_accuracy(
@@ -205,6 +229,7 @@ def ds_accuracy(
     res = {}
     for phase, m in models.items():
         pos, vel, dtw, starts, ends, path, aligned = [], [], [], [], [], [], []
+        whole, held = phase_start_errors(pd, phase, m, smooth_s, onset_s)
         steps, step_dt = 0, 0.0
         for t, x, v in moving_part(pd, phase, smooth_s, onset_s):
             dt = float(np.median(np.diff(t)))
@@ -225,6 +250,8 @@ def ds_accuracy(
         aligned_mean, aligned_rmse = summary(aligned)
         res[DS_OF_PHASE[phase]] = {
             "pos_rmse_m": float(np.sqrt(np.mean(pos))),
+            "pos_rmse_start_m": whole,
+            "pos_rmse_held_m": held,
             "vel_rmse_m_s": float(np.sqrt(np.mean(vel))),
             "dtw_m": float(np.mean(dtw)),
             "converged_max_m": float(np.max(conv)),

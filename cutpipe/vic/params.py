@@ -10,6 +10,7 @@
     seds_objective = "mse"  # or "likelihood"
     seds_smooth_s = 0.0     # > 0: Savitzky-Golay velocities over this window, s
     seds_onset_s = 0.0      # > 0: the idle head cut at the onset of a speed smoothed so, s
+    seds_select = ""        # "data" / "cv": K by CV-BIC / CV position RMSE, onset from the tremor
     gain_a = 3.0            # a of eq. (14)
     v_max_m_s = 0.2         # the paper's speed limit
     damping_max_n_s_m = 160.0
@@ -53,6 +54,11 @@ class VicParams:
         > 0: each phase's idle head is cut at the motion's onset found on a Savitzky–Golay
         speed over this window, whatever ``seds_smooth_s`` (the SEDS toolbox trims the
         demos' still parts too; the plain gradient's tremor hides the onset).
+    seds_select : "", "data" or "cv"
+        ``"data"``: each phase's K by cross-validated BIC over 1..4 (``"cv"``: by
+        leave-one-demo-out position RMSE) and the onset window from the demos' tremor band
+        (:mod:`cutpipe.vic.seds_select`), in place of ``seds_components*`` and
+        ``seds_onset_s`` (``seds_smooth_s`` still applies).
     gain_a : float
         ``a`` of eq. (14): controller damping = a × the learned arm damping.
     v_max_m_s : float, m/s
@@ -79,6 +85,7 @@ class VicParams:
     seds_objective: str = "mse"
     seds_smooth_s: float = 0.0
     seds_onset_s: float = 0.0
+    seds_select: str = ""
     gain_a: float = 3.0
     v_max_m_s: float = 0.2
     damping_max_n_s_m: float = 160.0
@@ -145,6 +152,11 @@ def vic_params(config: Config) -> VicParams:
         raise ConfigError(
             f"{where}: [vic] seds_objective: expected 'mse' or 'likelihood', "
             f"got {values['seds_objective']!r}"
+        )
+    if values.get("seds_select", "") not in ("", "data", "cv"):
+        raise ConfigError(
+            f"{where}: [vic] seds_select: expected '', 'data' or 'cv', "
+            f"got {values['seds_select']!r}"
         )
     per = str(values.get("seds_components_per_phase", ""))
     parts = [v.strip() for v in per.split(",")] if per else []

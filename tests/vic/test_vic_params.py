@@ -25,3 +25,11 @@ def test_bad_per_phase_components_are_refused_in_one_line(bad: str) -> None:
 def test_a_negative_onset_window_is_refused() -> None:
     with pytest.raises(ConfigError, match=r"\[vic\] seds_onset_s: expected float >= 0"):
         vic_params(config_from_dict({"vic": {"seds_onset_s": -0.1}}, "c.toml"))
+
+
+def test_seds_select_takes_data_or_cv_and_refuses_the_rest() -> None:
+    assert VicParams().seds_select == ""
+    for how in ("data", "cv"):
+        assert vic_params(config_from_dict({"vic": {"seds_select": how}}, "c")).seds_select == how
+    with pytest.raises(ConfigError, match=r"c.toml: \[vic\] seds_select: expected '', 'data'"):
+        vic_params(config_from_dict({"vic": {"seds_select": "bic"}}, "c.toml"))
