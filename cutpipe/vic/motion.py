@@ -186,8 +186,9 @@ def phase_start_errors(
     pd: PhasedDemos, phase: int, m: PhaseDS, smooth_s: float = 0.0, onset_s: float = 0.0
 ) -> tuple[float, float]:
     """``pos_rmse_m`` over the whole phase, the idle head included: the rollout from the
-    phase's first sample (the DS started there), and the rollout held at that sample until
-    the onset of :func:`moving_start` (the DS started at the onset). RMS over every sample."""
+    phase's first sample (the DS started there), and the rollout that holds the onset's
+    position (:func:`moving_start`) until the onset and starts there then (the DS started
+    at the onset). RMS over every sample of the phase."""
     whole, held = [], []
     for t, x, _w in pd.segment(phase):
         if len(t) < 3:
