@@ -8,7 +8,8 @@ The experiments are those of ``cutpipe simulate --experiments vic``
 SKILL_DIR: a skill with a vic.npz (default: the newest in out/store). PARTS: a
 comma list of fit, table1, table3, fig12, rate (default all). Prints
 
-* fit: the SEDS fit time and accuracy per phase (position RMSE, time-free path
+* fit: the SEDS fit time and accuracy per phase (position RMSE, also over the whole
+  phase from its start and held until the onset, time-free path
   error, velocity RMSE, DTW, convergence) against the DMP fit on the same aligned
   set (time, PE_avg), and both per phase on the same samples, time-indexed and
   time-free; then the same for a fit with the ``[vic]`` keys of ``--also`` (default
@@ -94,13 +95,14 @@ def _print_fit(rep, dmp, t_dmp, t_vic) -> None:  # type: ignore[no-untyped-def]
     print(f"fit: DMP skill {t_dmp:.2f} s, PE_avg {pe * 1e3:.2f} mm (the DMP's path error)")
     print(f"fit: VIC skill {t_vic:.2f} s (3 SEDS + IO models); damping: {rep['damping_source']}")
     print(
-        "  DS   phase  fit s   pos RMSE mm  path mm  aligned mean/RMSE mm  vel RMSE mm/s  "
-        "DTW mm  converged mm"
+        "  DS   phase  fit s   pos RMSE mm (start / held)  path mm  aligned mean/RMSE mm  "
+        "vel RMSE mm/s  DTW mm  converged mm"
     )
     for ds, ph in (("ds2", 1), ("ds1", 2), ("ds3", 3)):
         a = rep["ds_accuracy"][ds]
         print(
-            f"  {ds}  {ph}      {a['fit_s']:5.2f}  {a['pos_rmse_m'] * 1e3:10.2f}  "
+            f"  {ds}  {ph}      {a['fit_s']:5.2f}  {a['pos_rmse_m'] * 1e3:10.2f} "
+            f"({a['pos_rmse_start_m'] * 1e3:5.1f} / {a['pos_rmse_held_m'] * 1e3:5.1f})  "
             f"{a['path_m'] * 1e3:7.2f}  {a['aligned_mean_m'] * 1e3:10.2f} / "
             f"{a['aligned_rmse_m'] * 1e3:6.2f}  {a['vel_rmse_m_s'] * 1e3:12.2f}  "
             f"{a['dtw_m'] * 1e3:6.1f}  {a['converged_max_m'] * 1e3:10.4f}"
@@ -117,6 +119,8 @@ def _print_fit(rep, dmp, t_dmp, t_vic) -> None:  # type: ignore[no-untyped-def]
         f" ({'met' if worst <= pe else 'missed'}); measured as PE_avg (DTW-aligned mean): "
         f"worst {worst_al * 1e3:.2f} mm ({'met' if worst_al <= pe else 'missed'})"
     )
+    if rep.get("seds_selected"):
+        print(f"  SEDS chosen from the data: {rep['seds_selected']}")
     print(f"  IO models held-out RMSE: {rep['io_test_rmse']}")
 
 
