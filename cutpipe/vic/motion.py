@@ -31,6 +31,7 @@ __all__ = [
     "moving_part",
     "moving_start",
     "phase_samples",
+    "stability_margin",
 ]
 
 Array = NDArray[np.float64]
@@ -152,6 +153,18 @@ def phase_samples(
     return np.concatenate(xs), np.concatenate(vs), np.mean(ends, axis=0), sizes
 
 
+def stability_margin(durations: list[float]) -> float:
+    """SEDS's ``A_k + A_kᵀ ≼ −margin I`` for a phase whose demos last ``durations`` (s): 1/s.
+
+    ``margin = 1 / T``, ``T`` the longest demo's duration. Then ``d‖ξ‖²/dt ≤ −margin ‖ξ‖²``
+    everywhere, so ``‖ξ‖`` shrinks at least as ``exp(−t / 2T)``: by ``e⁻¹⁰`` within the 20
+    phase durations :func:`ds_accuracy` rolls out for, from any start. A fixed margin is no
+    such guarantee: at 10⁻³ /s a fit on the constraint's edge takes 20 min to halve its
+    distance to the attractor, and where the optimum lies on that edge depends on the solver.
+    """
+    return 1.0 / max(max(durations, default=0.0), 1e-3)
+
+
 def fit_motion_model(
     pd: PhasedDemos,
     n_components: int | tuple[int, int, int],
@@ -173,7 +186,8 @@ def fit_motion_model(
         xi, xi_dot, attractor, _sizes = phase_samples(pd, phase, smooth_s, onset_s)
         t0 = time.perf_counter()
         k = n_components if isinstance(n_components, int) else n_components[phase - 1]
-        m = SEDS(k, objective, random_state=random_state).fit(
+        durations = [float(t[-1] - t[0]) for t, _x, _v in moving_part(pd, phase, smooth_s, onset_s)]
+        m = SEDS(k, objective, margin=stability_margin(durations), random_state=random_state).fit(
             xi, xi_dot, name=f"phase {phase} ({DS_OF_PHASE[phase]})"
         )
         out[phase] = PhaseDS(

@@ -120,6 +120,7 @@ def choose_k_cv(
 ) -> tuple[int, dict[int, float]]:
     """K in :data:`K_RANGE` of the least leave-one-demo-out position RMSE, m, over the
     demos' ``(t, x, v)`` (:func:`cutpipe.vic.motion.moving_part`), and every K's RMSE."""
+    from cutpipe.vic.motion import stability_margin
     from cutpipe.vic.seds import SEDS
 
     if len(parts) < 2:
@@ -132,7 +133,8 @@ def choose_k_cv(
             xi = np.concatenate([xs - xs[-1] for _t, xs, _vs in rest])
             if len(xi) < 10 * k:
                 break
-            m = SEDS(k, "mse", random_state=random_state).fit(
+            margin = stability_margin([float(ts[-1] - ts[0]) for ts, _xs, _vs in rest])
+            m = SEDS(k, "mse", margin=margin, random_state=random_state).fit(
                 xi, np.concatenate([vs for _t, _xs, vs in rest]), name=name
             )
             roll = m.rollout(x[0] - x[-1], float(np.median(np.diff(t))), len(t) - 1) + x[-1]

@@ -12,7 +12,7 @@ from scipy.optimize import approx_fprime, check_grad
 
 from cutpipe.vic.demos import phased_demos
 from cutpipe.vic.errors import VicError
-from cutpipe.vic.motion import ds_accuracy, fit_motion_model
+from cutpipe.vic.motion import ds_accuracy, fit_motion_model, moving_part, stability_margin
 from cutpipe.vic.phases import PhaseParams
 from cutpipe.vic.seds import SEDS
 from tests.learn.synthetic import aligned_arrays, write_aligned
@@ -62,10 +62,13 @@ def models():
 
 
 def test_every_learned_A_satisfies_the_stability_constraint(models) -> None:
-    _pd, ms = models
-    for m in ms.values():
+    """``A + Aᵀ ≼ −I / T``, T the phase's longest demo: a guaranteed rate, not only a sign."""
+    pd, ms = models
+    for phase, m in ms.items():
+        margin = stability_margin([t[-1] - t[0] for t, _x, _v in moving_part(pd, phase)])
+        assert 0.05 < margin < 50.0  # 1 / (a phase of 20 ms to 20 s)
         for A in m.A:
-            assert np.linalg.eigvalsh(A + A.T).max() <= -1e-3 + 1e-12
+            assert np.linalg.eigvalsh(A + A.T).max() <= -margin + 1e-12
 
 
 def test_rollouts_from_a_grid_of_starts_converge_to_the_attractor(models) -> None:
