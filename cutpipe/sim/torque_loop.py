@@ -29,7 +29,10 @@ the paper's Fig. 12).
 
 Rates. The paper gives no control rate (its KUKA LWR runs through FRI; its
 demos, which the models are learnt from, are recorded at 100 Hz): the
-controller runs at 100 Hz, every second torque step. The torque rate is
+controller runs at every torque step, 200 Hz. Held over two steps (100 Hz) it
+biased the trial's force: +4.1 % mean and +15 % peak cut force against the
+reference on the suite's seed-7 skill, where every step agrees within 0.1 % and
+1.5 %. The torque rate is
 bounded by stability and chosen by accuracy. Stability, from the linearised
 step (:mod:`cutpipe.sim.torque_stability`: its spectral radius at the poses
 of a ``ffbvi+dsmod+va`` trial on the sample skill, G = 200 N/m, with the
@@ -96,7 +99,7 @@ class LoopParams:
     """
 
     rate_hz: float = 200.0
-    control_hz: float = 100.0
+    control_hz: float = 200.0
     k_rot: float = 40.0
     d_rot: float = 3.0
     d_joint: float = 0.5

@@ -6,7 +6,7 @@
     experiments = ["vic-table1", "vic-table3", "vic-fig12"]   # or [] (the default), or ["vic"]
     trials = 6                  # randomised trials per cell of Tables I and III
     rate_hz = 200.0             # the torque loop's rate (the arm, the contact, the tank)
-    control_hz = 100.0          # the controller's slow part (DS, GMRs, GPR), held between
+    control_hz = 200.0          # the controller (DS, GMRs, GPR); below rate_hz, held between
     t_max_s = 25.0              # a run that is not done by then fails
     hardness_n_m = [100.0, 200.0]   # Table I's two tissues (toughness G, N/m)
     seed = 0
@@ -60,7 +60,7 @@ class VicSimParams:
     experiments: tuple[str, ...] = ()
     trials: int = 6
     rate_hz: float = 200.0
-    control_hz: float = 100.0
+    control_hz: float = 200.0
     t_max_s: float = 25.0
     hardness_n_m: tuple[float, float] = (100.0, 200.0)
     seed: int = 0

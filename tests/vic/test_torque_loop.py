@@ -5,8 +5,9 @@
 * the fast loop at the reference's settings (one rate, 500 Hz, explicit
   contact) against the reference loop (:mod:`cutpipe.sim.torque_loop_ref`):
   the same trial to rounding; at its defaults (200 Hz, the controller at
-  100 Hz, θ = 0.25) within the tolerances docs/torque-loop.md states (a
-  20 Hz controller or θ = 1 at 100 Hz fails them).
+  every step, θ = 0.25) within the tolerances docs/torque-loop.md states (a
+  20 Hz controller or θ = 1 at 100 Hz fails them, and so, on the seed-7 skill,
+  does a 100 Hz controller: mean cut force +4.1 %).
 """
 
 from __future__ import annotations
