@@ -33,26 +33,35 @@ def test_the_bic_picks_the_true_number_of_components(k: int) -> None:
     assert set(scores) == {1, 2, 3, 4}
 
 
-def _still_then_move(rate_hz: float, tremor_hz: tuple[float, ...]) -> PhasedDemos:
-    """Two demos: 0.6 s still with a 0.2 mm tremor at ``tremor_hz``, then a 100 mm
-    min-jerk move over 1.5 s, still again; one phase each at the move."""
-    t = np.arange(0.0, 3.0, 1.0 / rate_hz)
+def _two_demos(t: np.ndarray, paths: list[np.ndarray], tremor_hz: tuple[float, ...]) -> DemoSet:
+    """Two demos ``"a"``, ``"b"`` along ``paths`` with a 0.2 mm tremor at ``tremor_hz``."""
     xs = []
-    for i in range(2):
-        tau = np.clip((t - 0.6 - 0.05 * i) / 1.5, 0.0, 1.0)
-        s = 0.1 * (10 * tau**3 - 15 * tau**4 + 6 * tau**5)
-        x = np.column_stack([s, np.zeros_like(t), -s])
+    for i, x in enumerate(paths):
+        x = x.copy()
         for j, f in enumerate(tremor_hz):
             x += 2e-4 * np.sin(2 * np.pi * f * t[:, None] + np.array([0.3, 1.1, 2.0]) * (i + j + 1))
         xs.append(x)
     n = len(t)
-    demos = DemoSet(
+    return DemoSet(
         ("a", "b"),
         np.tile(t, (2, 1)),
         np.array(xs),
         np.tile([1.0, 0.0, 0.0, 0.0], (2, n, 1)),
         np.zeros((2, n, 6)),
     )
+
+
+def _still_then_move(rate_hz: float, tremor_hz: tuple[float, ...]) -> PhasedDemos:
+    """Two demos: 0.6 s still with a 0.2 mm tremor at ``tremor_hz``, then a 100 mm
+    min-jerk move over 1.5 s, still again; one phase each at the move."""
+    t = np.arange(0.0, 3.0, 1.0 / rate_hz)
+    paths = []
+    for i in range(2):
+        tau = np.clip((t - 0.6 - 0.05 * i) / 1.5, 0.0, 1.0)
+        s = 0.1 * (10 * tau**3 - 15 * tau**4 + 6 * tau**5)
+        paths.append(np.column_stack([s, np.zeros_like(t), -s]))
+    demos = _two_demos(t, paths, tremor_hz)
+    n = len(t)
     ph = Phases(int(2.2 * rate_hz), int(2.6 * rate_hz), n, np.eye(3)[0])
     return PhasedDemos(demos, (ph, ph), "table")
 
@@ -85,22 +94,13 @@ def _still_then_linear_ds(rate_hz: float = 50.0) -> PhasedDemos:
     t = np.arange(0.0, 3.0, 1.0 / rate_hz)
     a = np.array([[-2.0, 1.0, 0.0], [-1.0, -2.0, 0.0], [0.0, 0.0, -3.0]])
     w, v = np.linalg.eig(a)
-    xs = []
-    for i, x0 in enumerate((np.array([0.1, 0.0, 0.05]), np.array([0.08, 0.04, 0.06]))):
+    paths = []
+    for x0 in (np.array([0.1, 0.0, 0.05]), np.array([0.08, 0.04, 0.06])):
         tau = np.clip(t - 0.6, 0.0, None)
         c = np.linalg.solve(v, x0)
-        x = np.real((v[None] * (c * np.exp(np.outer(tau, w)))[:, None, :]).sum(axis=2))
-        for j, f in enumerate((6.0, 7.0)):
-            x += 2e-4 * np.sin(2 * np.pi * f * t[:, None] + np.array([0.3, 1.1, 2.0]) * (i + j + 1))
-        xs.append(x)
+        paths.append(np.real((v[None] * (c * np.exp(np.outer(tau, w)))[:, None, :]).sum(axis=2)))
+    demos = _two_demos(t, paths, (6.0, 7.0))
     n = len(t)
-    demos = DemoSet(
-        ("a", "b"),
-        np.tile(t, (2, 1)),
-        np.array(xs),
-        np.tile([1.0, 0.0, 0.0, 0.0], (2, n, 1)),
-        np.zeros((2, n, 6)),
-    )
     ph = Phases(n - 2, n - 1, n, np.eye(3)[0])
     return PhasedDemos(demos, (ph, ph), "table")
 
