@@ -40,6 +40,7 @@ there; the distance is the return error). A stall elsewhere for
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -136,6 +137,16 @@ class VicController:
         self.lam1c = float(v["lambda_1c_n_s_m"])
         self._normal = np.cross(v["cut_dir"], np.array([0.0, 0.0, 1.0]))
         self._gmrs: dict[str, GmrField] = {}
+        # per-skill constants read once (the plan runs at every torque step)
+        parts = self.variant.split("+")
+        self._va, self._dsmod = "va" in parts, "dsmod" in parts
+        self._ffb, self._fixed = self.variant.startswith("ffbvi"), self.variant == "fixed-impedance"
+        self._v_max = float(v["v_max_m_s"])
+        self._va_eps = float(v["va_epsilon_m"]) if self._va else 0.0
+        self._cut_dir = np.asarray(v["cut_dir"], dtype=np.float64)
+        self._gpr_x = np.asarray(v["gpr_x_train"])[None]
+        self._gpr_ls, self._gpr_c = v["gpr_length_scale"], float(v["gpr_constant"])
+        self._gpr_ys, self._gpr_ym = v["gpr_y_std"], v["gpr_y_mean"]
 
     def _dampings(self, forces: Array) -> Array:
         """The GPR mean (m, 3) at forces (m, 3) (its training solve done once, at the first
@@ -151,9 +162,11 @@ class VicController:
             L = np.linalg.cholesky(K)
             yn = (y - v["gpr_y_mean"]) / v["gpr_y_std"]
             self._alpha = np.linalg.solve(L.T, np.linalg.solve(L, yn))
-        d = (forces[:, None] - v["gpr_x_train"][None]) / v["gpr_length_scale"]
-        ks = float(v["gpr_constant"]) * np.exp(-0.5 * np.sum(d * d, axis=2))
-        out: Array = np.array([k @ self._alpha for k in ks]) * v["gpr_y_std"] + v["gpr_y_mean"]
+        d = (forces[:, None] - self._gpr_x) / self._gpr_ls
+        ks = self._gpr_c * np.exp(-0.5 * (d * d).sum(axis=2))
+        # row by row (ks @ alpha in one product differs in the last bits)
+        alpha = self._alpha
+        out: Array = np.array([k @ alpha for k in ks]) * self._gpr_ys + self._gpr_ym
         return out
 
     def _to_cut_end(self, x: Array) -> float:
@@ -180,7 +193,7 @@ class VicController:
         a, b = self.ds.cut_start, self.ds.cut_end
         d = b - a
         h = float(d[0] * d[0] + d[1] * d[1])  # along the cut in the horizontal
-        s = float(np.clip(((x[0] - a[0]) * d[0] + (x[1] - a[1]) * d[1]) / h, 0.0, 1.0))
+        s = min(max(float(((x[0] - a[0]) * d[0] + (x[1] - a[1]) * d[1]) / h), 0.0), 1.0)
         out = x.copy()
         out[2] = max(x[2], a[2] + s * d[2])
         return out
@@ -232,8 +245,8 @@ class VicController:
         v = f + f_n
         along = float(v @ e1)
         perp = v - along * e1
-        v_max = float(self.vic["v_max_m_s"])
-        room = float(np.sqrt(max(v_max * v_max - float(perp @ perp), 0.0)))
+        v_max = self._v_max
+        room = math.sqrt(max(v_max * v_max - float(perp @ perp), 0.0))
         out: Array = self.hold * max(room - along, 0.0) * e1
         return out
 
@@ -246,10 +259,10 @@ class VicController:
 
         The torque loop calls this at the controller's rate and :meth:`apply` at its own.
         """
-        ds, variant = self.ds, self.variant
+        ds = self.ds
         self._stall(x, xdot, dt)
         touching = float(norm3(f_r)) > self.contact_force_n
-        va = "va" in variant.split("+")
+        va = self._va
         # with VA the cut starts at a contact: no contact at the target, go on along n
         ds.await_contact = va and not (self.contacted or touching)
         f = ds.step(x, dt)
@@ -263,7 +276,7 @@ class VicController:
             f = ds.step(x, dt)
         if va and ds.mode in ("approach", "return"):
             v_d = float(self._gmr("speed_gmr", f_r)[0])
-            v_d = min(max(v_d, 0.0), float(self.vic["v_max_m_s"]))
+            v_d = min(max(v_d, 0.0), self._v_max)
         if va and ds.mode == "return":
             # the same DS2, so the same VA: its direction at the learned speed for the force
             # (near the point of disturbance DS2 alone is too slow to re-enter the tissue)
@@ -271,7 +284,7 @@ class VicController:
             f = f / nf * v_d if nf > 1e-9 else f
         if va and ds.mode == "approach":
             goal = ds.cut_start + ds.e_target
-            gamma = float(self.n @ (x - goal + float(self.vic["va_epsilon_m"]) * self.n))
+            gamma = float(self.n @ (x - goal + self._va_eps * self.n))
             nf = float(norm3(f))
             if gamma > 0 and not self.contacted and not touching:
                 f = self.n * v_d
@@ -279,17 +292,17 @@ class VicController:
                 f = f / nf * v_d  # eq. (10): DS2's direction at the learned speed
         self.contacted = self.contacted or touching
         nf = float(norm3(f))
-        e1 = f / nf if nf > 1e-6 else np.asarray(self.vic["cut_dir"], dtype=np.float64)
+        e1 = f / nf if nf > 1e-6 else self._cut_dir
         e2 = cross3(self._normal, e1)
-        e2 = e2 / (float(np.sqrt(e2 @ e2)) or 1.0)
+        e2 = e2 / (math.sqrt(float(e2 @ e2)) or 1.0)
         e3 = cross3(e1, e2)
         f_n = np.zeros(3)
         F_d = self._gmr("force_gmr", self._force_point(x - ds.e_target))
-        if variant.startswith("ffbvi"):  # both GPR means in one evaluation
+        if self._ffb:  # both GPR means in one evaluation
             d_pos, d_1 = self._dampings(np.array([F_d, f_r]))
         else:
             d_pos = d_1 = self._dampings(F_d[None])[0]
-        if "dsmod" in variant.split("+") and ds.mode == "cut" and touching:
+        if self._dsmod and ds.mode == "cut" and touching:
             # it keeps the contact (eq. (12)): once the tissue is cut through there is none,
             # and near DS1's attractor, below it, e1 turns up and e2 horizontal: the
             # "normal" push then drove the knife to and fro past the cut's end
@@ -305,18 +318,18 @@ class VicController:
             f_n = f_n + self._held_drive(f, f_n, e1, xdot, dt)
             # the paper's speed limit is on the controller's velocity ẋ_d = f + ẋ_n (eq. (12)),
             # which bounds the force λ(ẋ_d − ẋ) to 160 × 0.2 ≈ 30 N
-            f, f_n = _capped(f, f_n, float(self.vic["v_max_m_s"]))
-        if variant == "fixed-impedance":
-            lam = np.full(3, self.lam1c)
-        else:
-            l1 = self.a * float(norm3(d_1 * e1))
-            l2 = self.a * float(norm3(d_pos * e2))
-            lam = np.clip(np.array([l1, l2, l2]), self.lo, self.hi)
+            f, f_n = _capped(f, f_n, self._v_max)
+        if self._fixed:
+            l1 = l2 = self.lam1c
+        else:  # clipped to [lo, hi] as np.clip (min(max(·, lo), hi))
+            lo, hi = self.lo, self.hi
+            l1 = min(max(self.a * float(norm3(d_1 * e1)), lo), hi)
+            l2 = min(max(self.a * float(norm3(d_pos * e2)), lo), hi)
         Q = np.array([e1, e2, e3]).T
-        D = (Q * lam) @ Q.T  # Q diag(λ) Qᵀ
-        D_c = (Q * np.array([min(self.lam1c, lam[0]), lam[1], lam[2]])) @ Q.T
-        lam_v = float(lam[0] - min(self.lam1c, lam[0]))
-        return Plan(f, f_n, D, D_c, lam_v, e1, float(lam[0]), float(lam[1]))
+        D = (Q * np.array([l1, l2, l2])) @ Q.T  # Q diag(λ) Qᵀ
+        l1c = min(self.lam1c, l1)
+        D_c = (Q * np.array([l1c, l2, l2])) @ Q.T
+        return Plan(f, f_n, D, D_c, l1 - l1c, e1, l1, l2)
 
     def apply(self, plan: Plan, xdot: Array, dt: float) -> Array:
         """Step 4: the tank's ``F_c`` (3,) N in W at velocity ``xdot`` for ``plan``; advances it."""

@@ -7,7 +7,9 @@ The controller evaluates them at every control step
 (``A_k``, the inverse Cholesky factors, the log-determinants and log-priors,
 the regression gains ``Σ_yu Σ_uu⁻¹``) computed at construction: the same
 operations on the same values, so the same bits
-(``tests/vic/test_torque_loop.py`` checks equality).
+(``tests/vic/test_torque_loop.py`` checks equality). The reductions are the arrays'
+own methods and the squares ``z * z`` (what ``np.sum`` and ``z**2`` call, without
+their per-call overhead on the tiny arrays of one point).
 """
 
 from __future__ import annotations
@@ -45,10 +47,10 @@ class SedsField:
         """``ξ̇`` (n, d), m/s, at ``ξ`` (n, d), m, in the attractor's frame."""
         diff = xi[None] - self.mu[:, None]  # (K, n, d)
         z = diff @ self.L_inv_T
-        log_p = self.log_prior - 0.5 * (np.sum(z**2, axis=2) + self.logdet)
+        log_p = self.log_prior - 0.5 * ((z * z).sum(axis=2) + self.logdet)
         h = np.exp(log_p - _lse(log_p, 0))  # (K, n)
         ax = xi @ self.A_T  # (K, n, d)
-        out: Array = np.sum(h[..., None] * ax, axis=0)
+        out: Array = (h[..., None] * ax).sum(axis=0)
         return out
 
 
@@ -73,10 +75,10 @@ class GmrField:
         """The GMR mean (n, q) at inputs ``u`` (n, p)."""
         diff = u[None] - self.mu_u[:, None]  # (K, n, p)
         z = diff @ self.L_inv_T
-        log_w = self.log_prior - 0.5 * (np.sum(z**2, axis=2) + self.logdet)
+        log_w = self.log_prior - 0.5 * ((z * z).sum(axis=2) + self.logdet)
         log_w -= log_w.max(axis=0, keepdims=True)
         w = np.exp(log_w)
         w /= w.sum(axis=0, keepdims=True)
         cond = self.mu_y[:, None] + diff @ self.gain_T  # (K, n, q)
-        out: Array = np.sum(w[..., None] * cond, axis=0)
+        out: Array = (w[..., None] * cond).sum(axis=0)
         return out
