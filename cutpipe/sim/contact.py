@@ -59,6 +59,10 @@ from cutpipe.sim.plate import PlateContact
 from cutpipe.sim.slicing import atkins_forces, crack_advance
 from cutpipe.sim.tissue import TissueBox, section
 
+#: The ufuncs' reductions and clips as ``np.sum``, ``.max`` and ``np.clip`` compute them,
+#: without their per-call overhead (the same bits; the step runs at every torque step).
+_sum, _max = np.add.reduce, np.maximum.reduce
+
 __all__ = [
     "ContactModel",
     "ContactStep",
@@ -207,7 +211,7 @@ class ContactModel:
         length = area = fn = xi_mean = 0.0
         e_stored = 0.0
         jj = np.zeros(0, dtype=np.int64)
-        zc_max = float(self.z_cut[j0 : j1 + 1].max()) if j1 >= j0 else 0.0
+        zc_max = float(_max(self.z_cut[j0 : j1 + 1])) if j1 >= j0 else 0.0
         if j1 >= j0 and not edge_clear(pts, self._steps, R, self._u, zc_max):
             d0, d1 = pts[:, 0] - cx, pts[:, 1] - cy  # box.local's (u, w, z), by columns
             lu, lw, lz = d0 * ux + d1 * uy, -d0 * uy + d1 * ux, pts[:, 2].copy()
@@ -220,7 +224,7 @@ class ContactModel:
                 lu, lw, lz = lu[::-1], lw[::-1], lz[::-1]
             ja, jb = narrow_span(lu, lz, zc_max, j0, j1, float(self.u_centres[0]), self.du)
             uc = self.u_centres[ja : jb + 1]
-            i1 = np.clip(count_below(lu, uc), 1, len(lu) - 1)
+            i1 = np.minimum(np.maximum(count_below(lu, uc), 1), len(lu) - 1)
             f = (uc - lu[i1 - 1]) / np.maximum(lu[i1] - lu[i1 - 1], 1e-15)
             zw_w = lw[i1 - 1] * (1.0 - f) + lw[i1] * f
             zw_z = lz[i1 - 1] * (1.0 - f) + lz[i1] * f
@@ -254,22 +258,22 @@ class ContactModel:
             old = self.z_cut[jj]
             d_rel = np.einsum("ij,ij->i", d, t)  # the element's slide along itself
             c = crack_advance(old - z_f, d_rel, self.dy)
-            delta = np.clip(old - c - z_f, 0.0, self.dy)
+            delta = np.minimum(np.maximum(old - c - z_f, 0.0), self.dy)
             y_slice = float(
-                np.sum(self.G * ds * np.abs(d_rel) * c / np.maximum(c**2 + d_rel**2, 1e-300))
+                _sum(self.G * ds * np.abs(d_rel) * c / np.maximum(c**2 + d_rel**2, 1e-300))
             )
-            strength = self.mu * float(np.sum(self.kb * delta * ds)) + y_slice + y_front
+            strength = self.mu * float(_sum(self.kb * delta * ds)) + y_slice + y_front
             cap = strength / self.k_slip
             slip = min(cap, max(-cap, trial))
             slid = trial - slip  # the slider's travel: the edge sliding through the tissue
             new = old - c
-            area = float(np.sum(c)) * self.du
+            area = float(_sum(c)) * self.du
             self.z_cut[jj] = new
             cut = c > 0.0
             xi = np.where(cut, np.abs(d_rel) / np.where(cut, c, 1.0), 0.0)
             f_b = self.kb * delta * ds
             fn = float(f_b.sum())
-            e_stored += 0.5 * float(np.sum(self.kb * ds * delta**2))
+            e_stored += 0.5 * float(_sum(self.kb * ds * delta**2))
             if fn > 0.0:
                 f_frac.append(-f_b[:, None] * n)
                 pts_f.append(x_b)
@@ -280,7 +284,7 @@ class ContactModel:
                     xc = (k_el[:, None] * x_b[el]).sum(axis=0) / k_el.sum()
                     springs.append([float(k_el.sum()), 0.0, *xc, *(-nn / np.linalg.norm(nn))])
             if cut.any():
-                xi_mean = float(np.sum(ds * xi * cut) / np.sum(ds * cut))
+                xi_mean = float(_sum(ds * xi * cut) / _sum(ds * cut))
             fric_part = self.mu * fn
             self.slip = slip
             if strength > 0.0:
@@ -293,7 +297,7 @@ class ContactModel:
                 e_stored += 0.5 * self.k_slip * slip**2
                 if abs(trial) < cap:
                     springs.append([self.k_slip, 0.0, *x_mid, *t_c])
-        i = int(np.argmin(pts[:, 2]))
+        i = int(pts[:, 2].argmin())
         plate_fn, f_plate, plate_springs = self.plate.step(pts[i], prev[i], dt)
         board_row = -1
         f_board = np.zeros(3)

@@ -53,6 +53,8 @@ Array = NDArray[np.float64]
 def crack_advance(trial: Array, slide: Array, dy: float, iters: int = 1) -> Array:
     """The crack's advance c ≥ 0 per element in a step (m), law (B) of the module docstring.
 
+    (Clips are ``np.minimum(np.maximum(·))``: np.clip's values without its per-call cost.)
+
     Parameters
     ----------
     trial : array
@@ -79,19 +81,19 @@ def crack_advance(trial: Array, slide: Array, dy: float, iters: int = 1) -> Arra
     sq = np.sqrt(np.maximum(disc, 0.0))
     one = np.cbrt(-q / 2.0 + sq) + np.cbrt(-q / 2.0 - sq)
     r = 2.0 * np.sqrt(np.maximum(-p / 3.0, 0.0))
-    arg = np.clip(3.0 * q / np.minimum(p * r, -1e-300), -1.0, 1.0)
+    arg = np.minimum(np.maximum(3.0 * q / np.minimum(p * r, -1e-300), -1.0), 1.0)
     phi = np.arccos(arg) / 3.0
     roots = np.stack([one, *(r * np.cos(phi - 2.0 * np.pi * k / 3.0) for k in range(3))]) - b / 3.0
     roots = np.where(np.isfinite(roots), roots, np.inf)
     ok = (roots >= -1e-15) & (roots <= a * (1.0 + 1e-12) + 1e-15)
     ok[0] &= disc >= 0.0
     ok[1:] &= disc < 0.0
-    c = np.clip(np.where(ok, roots, np.inf).min(axis=0), 0.0, a)
+    c = np.minimum(np.maximum(np.where(ok, roots, np.inf).min(axis=0), 0.0), a)
     c = np.where(np.isfinite(c), c, np.maximum(a - dy, 0.0))
     for _ in range(iters):
         qq = c * c + d2
         h = a - c - dy * c * c / qq
-        c = np.clip(c + h / (1.0 + 2.0 * dy * c * d2 / (qq * qq)), 0.0, a)
+        c = np.minimum(np.maximum(c + h / (1.0 + 2.0 * dy * c * d2 / (qq * qq)), 0.0), a)
     out[sl] = c
     return out
 

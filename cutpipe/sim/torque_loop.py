@@ -57,6 +57,7 @@ reference's, the peak within 7 %. These tolerances are tested
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass, field
 from typing import Any
@@ -239,7 +240,7 @@ def run_torque_loop(
             tr["s"].append(s)
             tr["l1"].append(ctrl.last.get("lambda1", 0.0))
             tr["m"].append(MODES.index(mode))
-        fn = float(np.sqrt(f_r @ f_r))
+        fn = math.sqrt(float(f_r @ f_r))
         if fn > params.force_limit_n:
             stop = f"protective stop: |F| = {fn:.1f} N at t = {t:.2f} s"
             break

@@ -163,7 +163,7 @@ class VicController:
             yn = (y - v["gpr_y_mean"]) / v["gpr_y_std"]
             self._alpha = np.linalg.solve(L.T, np.linalg.solve(L, yn))
         d = (forces[:, None] - self._gpr_x) / self._gpr_ls
-        ks = self._gpr_c * np.exp(-0.5 * (d * d).sum(axis=2))
+        ks = self._gpr_c * np.exp(-0.5 * np.add.reduce(d * d, axis=2))
         # row by row (ks @ alpha in one product differs in the last bits)
         alpha = self._alpha
         out: Array = np.array([k @ alpha for k in ks]) * self._gpr_ys + self._gpr_ym

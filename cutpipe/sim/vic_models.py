@@ -7,9 +7,10 @@ The controller evaluates them at every control step
 (``A_k``, the inverse Cholesky factors, the log-determinants and log-priors,
 the regression gains ``Σ_yu Σ_uu⁻¹``) computed at construction: the same
 operations on the same values, so the same bits
-(``tests/vic/test_torque_loop.py`` checks equality). The reductions are the arrays'
-own methods and the squares ``z * z`` (what ``np.sum`` and ``z**2`` call, without
-their per-call overhead on the tiny arrays of one point).
+(``tests/vic/test_torque_loop.py`` checks equality). The reductions are the ufuncs'
+own (``np.add.reduce``, ``np.maximum.reduce``) and the squares ``z * z``: what
+``np.sum``, ``.max`` and ``z**2`` call, without their per-call overhead on the tiny
+arrays of one point.
 """
 
 from __future__ import annotations
@@ -20,12 +21,14 @@ from numpy.typing import NDArray
 __all__ = ["GmrField", "SedsField"]
 
 Array = NDArray[np.float64]
+#: The ufuncs' own reductions: what ``np.sum`` / ``ndarray.max`` call, without their wrappers.
+_sum, _max = np.add.reduce, np.maximum.reduce
 
 
 def _lse(a: Array, axis: int) -> Array:
     """log Σ exp along ``axis`` (kept), as :mod:`cutpipe.vic.seds`."""
-    m = a.max(axis=axis, keepdims=True)
-    out: Array = m + np.log(np.exp(a - m).sum(axis=axis, keepdims=True))
+    m = _max(a, axis=axis, keepdims=True)
+    out: Array = m + np.log(_sum(np.exp(a - m), axis=axis, keepdims=True))
     return out
 
 
@@ -47,10 +50,10 @@ class SedsField:
         """``ξ̇`` (n, d), m/s, at ``ξ`` (n, d), m, in the attractor's frame."""
         diff = xi[None] - self.mu[:, None]  # (K, n, d)
         z = diff @ self.L_inv_T
-        log_p = self.log_prior - 0.5 * ((z * z).sum(axis=2) + self.logdet)
+        log_p = self.log_prior - 0.5 * (_sum(z * z, axis=2) + self.logdet)
         h = np.exp(log_p - _lse(log_p, 0))  # (K, n)
         ax = xi @ self.A_T  # (K, n, d)
-        out: Array = (h[..., None] * ax).sum(axis=0)
+        out: Array = _sum(h[..., None] * ax, axis=0)
         return out
 
 
@@ -75,10 +78,10 @@ class GmrField:
         """The GMR mean (n, q) at inputs ``u`` (n, p)."""
         diff = u[None] - self.mu_u[:, None]  # (K, n, p)
         z = diff @ self.L_inv_T
-        log_w = self.log_prior - 0.5 * ((z * z).sum(axis=2) + self.logdet)
-        log_w -= log_w.max(axis=0, keepdims=True)
+        log_w = self.log_prior - 0.5 * (_sum(z * z, axis=2) + self.logdet)
+        log_w -= _max(log_w, axis=0, keepdims=True)
         w = np.exp(log_w)
-        w /= w.sum(axis=0, keepdims=True)
+        w /= _sum(w, axis=0, keepdims=True)
         cond = self.mu_y[:, None] + diff @ self.gain_T  # (K, n, q)
-        out: Array = (w[..., None] * cond).sum(axis=0)
+        out: Array = _sum(w[..., None] * cond, axis=0)
         return out
