@@ -7,7 +7,8 @@
   the same trial to rounding; at its defaults (200 Hz, the controller at
   every step, θ = 0.25) within the tolerances docs/torque-loop.md states (a
   20 Hz controller or θ = 1 at 100 Hz fails them, and so, on the seed-7 skill,
-  does a 100 Hz controller: mean cut force +4.1 %).
+  does a 100 Hz controller: mean cut force +4.1 %);
+* the default trials' figures against those captured before the loop's speed-up (issue 13g).
 """
 
 from __future__ import annotations
@@ -275,3 +276,34 @@ def test_a_held_knife_uses_the_papers_force_budget(tmp_path, sim) -> None:
     f = run_trial(sim, Trial("ffbvi+dsmod+va", 220.0, 0.001), LoopParams()).figures
     assert f["success"], (f["stop_reason"], f["cut_length_pct"], f["cut_depth_pct"])
     assert f["passive"] and f["tank_min_j"] >= 0.0
+
+
+#: The seed-7 skill's default trials (200 Hz, the plan every step, G = 100 N/m) as the loop
+#: gave them before issue 13g took numpy's per-call overhead out of it (commit eb31c2b, on
+#: the versions constraints.txt pins): steps, mean and peak cut force (N), lowest tank (J),
+#: most energy injected (J), and the sums of the x, |F| and λ1 traces and of the kerf's z_cut.
+_BEFORE_13G = {
+    "ffbvi+dsmod+va": (
+        1610, 1.4269768195919525, 6.141671468424407, 0.852294497938979, 0.1768655615087864,
+        115.58255812739948, 168.72882896155605, 17145.200482795568, 100.21603759168337,
+    ),
+    "fixed-impedance": (
+        2254, 0.10422948404270536, 1.319209384381693, 0.9968926670151355, 0.08952000539621084,
+        158.75810499124896, 57.51425478695101, 20387.181819598387, 102.30764612771614,
+    ),
+}  # fmt: skip
+
+
+@pytest.mark.parametrize("ctrl", sorted(_BEFORE_13G))
+def test_the_loop_gives_what_it_gave_before_its_speed_up(sim, ctrl: str) -> None:
+    """The speed-up changed no operation's order: the figures are those of before, to 1e-12
+    (they were equal to the last bit on the pinned install)."""
+    run, cm = _run(sim, run_torque_loop, LoopParams(), ctrl)
+    f = run.figures
+    got = (
+        f["steps"], f["cut_force_mean_n"], f["cut_force_peak_n"], f["tank_min_j"],
+        f["energy_injected_max_j"], float(run.x.sum()), float(np.abs(run.force_world).sum()),
+        float(run.lambda1.sum()), float(cm.z_cut.sum()),
+    )  # fmt: skip
+    assert got[0] == _BEFORE_13G[ctrl][0]
+    np.testing.assert_allclose(got[1:], _BEFORE_13G[ctrl][1:], rtol=1e-12, atol=1e-12)
