@@ -49,6 +49,8 @@ visco-elastic relaxation. A step skips the kerf bins the edge cannot touch
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numpy.typing import NDArray
 
@@ -204,8 +206,9 @@ class ContactModel:
         u_b = (float(pts[-1, 0]) - cx) * ux + (float(pts[-1, 1]) - cy) * uy
         flip = u_b < u_a  # keep u increasing along the samples
         u_lo, u_hi = (u_b, u_a) if flip else (u_a, u_b)
-        j0 = max(0, int(np.ceil((u_lo - self.u_centres[0]) / self.du)))
-        j1 = min(self.n_bins - 1, int(np.floor((u_hi - self.u_centres[0]) / self.du)))
+        u0 = float(self.u_centres[0])
+        j0 = max(0, math.ceil((u_lo - u0) / self.du))
+        j1 = min(self.n_bins - 1, math.floor((u_hi - u0) / self.du))
         f_frac, f_fric, springs = [], [], []
         pts_f: list[Array] = []
         length = area = fn = xi_mean = 0.0

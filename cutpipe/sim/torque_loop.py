@@ -144,10 +144,15 @@ class _Rotation:
     def __init__(self, R0: Array, R_d: Array, a: float) -> None:
         self.R0, self.w = R0, pin.log3(R_d @ R0.T)
         self.theta, self.a = 0.0, a
+        self._last: tuple[float, Array] | None = None
 
     def step(self) -> Array:
+        """The target for this step (once θ stands still, at 1, the same array as before)."""
         self.theta += self.a * (1.0 - self.theta)
+        if self._last is not None and self._last[0] == self.theta:
+            return self._last[1]
         out: Array = pin.exp3(self.theta * self.w) @ self.R0
+        self._last = (self.theta, out)
         return out
 
 

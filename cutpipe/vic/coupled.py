@@ -173,15 +173,17 @@ class CoupledDS:
         if self.mode == "leave" and norm3(x - self.leave_end - self.e_target) < p.reach_m:
             self.done = True
         if self.mode == "approach":
-            v = self.ds2(x[None], self.cut_start + self.e_target)[0]
+            target = self.cut_start + self.e_target
+            v = self.ds2(x[None], target)[0]
         elif self.mode == "return":
-            v = self.ds2(x[None], self.xi_m)[0]
+            target = self.xi_m
+            v = self.ds2(x[None], target)[0]
         elif self.mode == "cut":
-            v = self.ds1(x[None], target1)[0]
+            target = target1
+            v = self.ds1(x[None], target)[0]
         else:
-            v = self.ds3(x[None], self.leave_end + self.e_target)[0]
-        target = {"approach": self.cut_start + self.e_target, "return": self.xi_m,
-                  "cut": target1}.get(self.mode, self.leave_end + self.e_target)  # fmt: skip
+            target = self.leave_end + self.e_target
+            v = self.ds3(x[None], target)[0]
         speed = float(norm3(v))
         if 1e-12 < speed < p.v_min and norm3(x - target) > 2 * p.reach_m:
             v, speed = v * (p.v_min / speed), p.v_min
