@@ -140,17 +140,17 @@ def moving_part(
 
 def phase_samples(
     pd: PhasedDemos, phase: int, smooth_s: float = 0.0, onset_s: float = 0.0
-) -> tuple[Array, Array, Array, list[int]]:
-    """A phase's ``ξ`` (n, 3), ``ξ̇`` (n, 3), its mean end and each demo's sample count."""
-    xs, vs, ends, sizes = [], [], [], []
+) -> tuple[Array, Array, Array, list[float]]:
+    """A phase's ``ξ`` (n, 3), ``ξ̇`` (n, 3), its mean end and each demo's duration, s."""
+    xs, vs, ends, durations = [], [], [], []
     for t, x, v in moving_part(pd, phase, smooth_s, onset_s):
         xs.append(x - x[-1])
         vs.append(v)
         ends.append(x[-1])
-        sizes.append(len(t))
+        durations.append(float(t[-1] - t[0]))
     if not xs:
         raise VicError(f"phase {phase}: no demo has samples in it")
-    return np.concatenate(xs), np.concatenate(vs), np.mean(ends, axis=0), sizes
+    return np.concatenate(xs), np.concatenate(vs), np.mean(ends, axis=0), durations
 
 
 def stability_margin(durations: list[float]) -> float:
@@ -183,10 +183,9 @@ def fit_motion_model(
     """
     out = {}
     for phase in (1, 2, 3):
-        xi, xi_dot, attractor, _sizes = phase_samples(pd, phase, smooth_s, onset_s)
+        xi, xi_dot, attractor, durations = phase_samples(pd, phase, smooth_s, onset_s)
         t0 = time.perf_counter()
         k = n_components if isinstance(n_components, int) else n_components[phase - 1]
-        durations = [float(t[-1] - t[0]) for t, _x, _v in moving_part(pd, phase, smooth_s, onset_s)]
         m = SEDS(k, objective, margin=stability_margin(durations), random_state=random_state).fit(
             xi, xi_dot, name=f"phase {phase} ({DS_OF_PHASE[phase]})"
         )

@@ -163,7 +163,7 @@ def select_seds(pd: PhasedDemos, random_state: int = 0, how: str = "data") -> Se
         if how == "cv":
             k, scores[phase] = choose_k_cv(moving_part(pd, phase, 0.0, onset), name, random_state)
         else:
-            xi, xi_dot, _att, _sizes = phase_samples(pd, phase, 0.0, onset)
+            xi, xi_dot, _att, _durations = phase_samples(pd, phase, 0.0, onset)
             k, scores[phase] = choose_k(xi, xi_dot, name, random_state)
         ks.append(k)
     return SedsChoice((ks[0], ks[1], ks[2]), onset, band_hz, scores)

@@ -109,7 +109,7 @@ def _fit_phase1(pd: PhasedDemos, window: float, k: int) -> dict[str, float]:
     from cutpipe.vic.motion import PhaseDS, ds_accuracy, phase_samples
     from cutpipe.vic.seds import SEDS
 
-    xi, xi_dot, att, _n = phase_samples(pd, 1, 0.0, window)
+    xi, xi_dot, att, _durations = phase_samples(pd, 1, 0.0, window)
     m = SEDS(k, "mse").fit(xi, xi_dot)
     ds = PhaseDS(m.priors_, m.means_, m.covariances_, att, m.A_, 0.0)
     return ds_accuracy(pd, {1: ds}, 0.0, window)["ds2"]
