@@ -10,6 +10,7 @@ and the predictive variance — are recomputed with numpy alone
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -116,7 +117,16 @@ def fit_gpr(
     kernel = ConstantKernel(1.0, (1e-3, 1e3)) * RBF(spread, (1e-2, 1e3)) + WhiteKernel(
         1e-2, (1e-8, 1.0)
     )
-    g = GaussianProcessRegressor(kernel, normalize_y=True, random_state=random_state).fit(xs, ys)
+    g = GaussianProcessRegressor(kernel, normalize_y=True, random_state=random_state)
+    with warnings.catch_warnings():
+        # Two bounds are answers, not failures: the noise at its floor (damping that is an
+        # exact law of the force, as a model-written topic such as the generator's is) and a
+        # length scale at its ceiling (a force axis the damping does not depend on). Any
+        # other bound sklearn warns about (a length scale at its floor: overfitting) still
+        # reaches the user.
+        warnings.filterwarnings("ignore", r".*k2__noise_level is close to the specified lower")
+        warnings.filterwarnings("ignore", r".*k1__k2__length_scale is close to the specified upper")
+        g.fit(xs, ys)
     k = g.kernel_
     y_std = np.asarray(g._y_train_std, dtype=np.float64) * np.ones(ys.shape[1])
     y_mean = np.asarray(g._y_train_mean, dtype=np.float64) * np.ones(ys.shape[1])

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import tempfile
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -71,6 +72,22 @@ def test_without_the_topic_the_damping_is_an_estimate_and_says_so(pd) -> None:
     # the speed model slows the approach down in contact (Fig. 4b)
     free, pressed = io.speed.predict(np.array([[0.0, 0.0, 0.0], [0.0, 0.0, 8.0]]))[:, 0]
     assert free > pressed
+
+
+def test_an_exact_damping_law_fits_without_a_library_warning() -> None:
+    """Noise-free damping (an exact law, as a model-written topic is) drives the noise to its
+    floor; sklearn's ConvergenceWarning about that must not reach the user's terminal."""
+    t = np.linspace(0.0, 6.0, 200)[:, None]
+    paths = {  # a straight press ramp; a curved path whose x force barely matters
+        "ramp": t / 6.0 * np.array([[2.0, 0.5, 8.0]]),
+        "curve": np.c_[np.sin(t), 0.3 * np.cos(t), 4.0 + 3.0 * np.sin(t / 2.0)],
+    }
+    for name, F in paths.items():
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")
+            m = fit_gpr(F, arm_damping(F), name)
+        assert m.noise < 1e-6, name
+        np.testing.assert_allclose(m.predict(F[::9]), arm_damping(F[::9]), atol=1e-2)
 
 
 def test_a_gpr_with_fewer_points_than_hyper_parameters_is_refused() -> None:
