@@ -12,7 +12,8 @@ Per step, at the flange position ``x``, velocity ``ẋ`` and the measured force
    start), so that DS1 and ``F_d`` start from the contact;
 2. modulation (``…+dsmod``, cut only, in contact: ``|F_r| > contact_force_n``), eq. (13):
    ``ẋ_n = −(F_d·e2) / ‖D_d(F_d) e2‖ e2`` with ``F_d = f_gmrF(x − e_target)`` (read no
-   lower than the straight cut: the GMR does not extrapolate below the demos), plus the same
+   lower than the straight cut: the GMR does not extrapolate below the demos; in the cut's
+   vertical plane, wherever across the block the demos cut), plus the same
    implied velocity along the cut, ``max(−F_d·e1, 0) / ‖D_d(F_d) e1‖ e1`` (this
    implementation's extension of Fig. 6); at a held knife (not advancing) the along-cut
    command ramped towards the rest of the 0.2 m/s limit (:meth:`VicController._held_drive`,
@@ -48,7 +49,7 @@ from numpy.typing import NDArray
 
 from cutpipe.core.vec3 import cross3, norm3
 from cutpipe.sim.energy_tank import EnergyTank
-from cutpipe.sim.vic_models import GmrField, SedsField
+from cutpipe.sim.vic_models import GmrField, SedsField, in_plane
 from cutpipe.vic.coupled import CoupledDS, CoupledParams
 
 __all__ = ["VIC_CONTROLLERS", "Plan", "VicController"]
@@ -137,6 +138,12 @@ class VicController:
         self.lam1c = float(v["lambda_1c_n_s_m"])
         self._normal = np.cross(v["cut_dir"], np.array([0.0, 0.0, 1.0]))
         self._gmrs: dict[str, GmrField] = {}
+        z, lat = np.array([0.0, 0.0, 1.0]), self._normal / norm3(self._normal)
+        self._plane = np.array([np.cross(z, lat), z])  # the cut's vertical plane (along, up)
+        g = "force_gmr"
+        self._force = in_plane(
+            v[f"{g}_priors"], v[f"{g}_means"], v[f"{g}_covariances"], self._plane
+        )
         # per-skill constants read once (the plan runs at every torque step)
         parts = self.variant.split("+")
         self._va, self._dsmod = "va" in parts, "dsmod" in parts
@@ -196,6 +203,21 @@ class VicController:
         s = min(max(float(((x[0] - a[0]) * d[0] + (x[1] - a[1]) * d[1]) / h), 0.0), 1.0)
         out = x.copy()
         out[2] = max(x[2], a[2] + s * d[2])
+        return out
+
+    def _desired_force(self, x: Array) -> Array:
+        """``F_d = f_gmrF`` (3,) N, eq. (7), at :meth:`_force_point` of ``x`` (3,) m, as a
+        function of its place in the cut's vertical plane (the GMR's input across the cut
+        marginalised).
+
+        The paper's demos all start "from the same location"; the generator's cut the block
+        at places up to 20 mm apart across it, each a line some 0.3 mm wide in the GMR, and
+        the skill's DS runs at their mean, between them, where the GMR in W gave the free
+        air's 0 N (seed 11, 3 demos: 0.0 N all along the cut, the demos 9–11.5 N) and the
+        modulation nothing to press with. The force of a straight cut does not depend on where
+        across the block its plane lies.
+        """
+        out: Array = self._force(self._plane @ self._force_point(x))[0]
         return out
 
     def _gmr(self, name: str, u: Array) -> Array:
@@ -297,7 +319,7 @@ class VicController:
         e2 = e2 / (math.sqrt(float(e2 @ e2)) or 1.0)
         e3 = cross3(e1, e2)
         f_n = np.zeros(3)
-        F_d = self._gmr("force_gmr", self._force_point(x - ds.e_target))
+        F_d = self._desired_force(x - ds.e_target)
         if self._ffb:  # both GPR means in one evaluation
             d_pos, d_1 = self._dampings(np.array([F_d, f_r]))
         else:

@@ -18,7 +18,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["GmrField", "SedsField"]
+__all__ = ["GmrField", "SedsField", "in_plane"]
 
 Array = NDArray[np.float64]
 #: The ufuncs' own reductions: what ``np.sum`` / ``ndarray.max`` call, without their wrappers.
@@ -85,3 +85,12 @@ class GmrField:
         cond = self.mu_y[:, None] + diff @ self.gain_T  # (K, n, q)
         out: Array = _sum(w[..., None] * cond, axis=0)
         return out
+
+
+def in_plane(priors: Array, means: Array, covariances: Array, basis: Array) -> GmrField:
+    """The GMR of a GMM over ``[x, y]`` (x (3,)) conditioned on ``basis @ x`` only (basis
+    (p, 3), orthonormal rows): the mixture of ``[basis x, y]``, its other inputs marginalised."""
+    q = means.shape[1] - 3
+    T = np.zeros((len(basis) + q, 3 + q))
+    T[: len(basis), :3], T[len(basis) :, 3:] = basis, np.eye(q)
+    return GmrField(priors, means @ T.T, T @ covariances @ T.T, len(basis))

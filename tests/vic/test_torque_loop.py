@@ -141,7 +141,7 @@ def test_the_va_contact_shift_starts_ds1_and_f_d_at_the_contact(sim, height: flo
         c.ds.ds1(x[None], target), c.ds.ds1(start[None], c.ds.cut_end), atol=1e-12
     )
     np.testing.assert_allclose(
-        c._gmr("force_gmr", x - c.ds.e_target), c._gmr("force_gmr", start), atol=1e-12
+        c._desired_force(x - c.ds.e_target), c._desired_force(start), atol=1e-12
     )
 
 
@@ -167,7 +167,7 @@ def test_the_modulation_presses_only_in_contact(sim) -> None:
     normal = p.f_n - (p.f_n @ p.e1) * p.e1
     assert np.linalg.norm(normal) > 1e-3 and p.f_n @ p.e1 >= 0.0
     c = VicController(sim.vic, "ffbvi+dsmod+va")
-    F_d = c._gmr("force_gmr", c._force_point(x))
+    F_d = c._desired_force(x)
     d1 = max(np.linalg.norm(c._dampings(F_d[None])[0] * p.e1), c.lo)
     assert p.f_n @ p.e1 == pytest.approx(max(-(F_d @ p.e1), 0.0) / d1, rel=1e-9, abs=1e-12)
     np.testing.assert_array_equal(plans["free"].f_n, np.zeros(3))
@@ -176,6 +176,34 @@ def test_the_modulation_presses_only_in_contact(sim) -> None:
     assert h.lambda1 == pytest.approx(c.hi)
     assert np.linalg.norm(h.f + h.f_n) == pytest.approx(v_max, rel=1e-9)
     assert (h.f + h.f_n) @ h.e1 > (p.f + p.f_n) @ p.e1
+
+
+def test_f_d_on_the_cut_is_the_demos_force_wherever_across_the_block_it_runs(sim) -> None:
+    """The seed-7 demos cut the block 20 mm apart across it (x 547.3, 548.4, 568.3 mm), each
+    a line under 1 mm wide in the position -> force GMR; the skill's cut runs between them.
+    F_d on the straight cut, and 5 or 10 mm to either side of it, is the same, and at least
+    half the demos' least mean force in contact. (Before: the GMR read in W, 2.3 N at the
+    cut's start and 0.55 N at 80 % of it, where the free air's component took the weight; on
+    the generator's seed 11 with 3 demos 0 N all along, and the full method's cut ended
+    short at G = 200.)"""
+    from tests.vic.synthetic import truth_demos
+
+    least = min(
+        float(d.force_world[np.linalg.norm(d.force_world, axis=1) > 1.0, 2].mean())
+        for d in truth_demos(7, 3)
+    )
+    c = VicController(sim.vic, "ffbvi+dsmod+va")
+    start, end = (
+        np.asarray(sim.vic[k], dtype=np.float64) for k in ("ds2_attractor", "ds1_attractor")
+    )
+    lateral = c._normal / np.linalg.norm(c._normal)
+    for s in np.linspace(0.0, 1.0, 11):
+        x = start + s * (end - start)
+        F_d = c._desired_force(x)
+        assert F_d[2] >= 0.5 * least, (s, F_d, least)
+        for d in (-0.01, -0.005, 0.005, 0.01):
+            # to 0.01 N: the floor of _force_point is the straight line, not along cut_dir
+            np.testing.assert_allclose(c._desired_force(x + d * lateral), F_d, atol=0.01)
 
 
 def test_the_mid_cut_push_comes_at_a_share_of_the_skills_own_cut(sim) -> None:
@@ -282,10 +310,13 @@ def test_a_held_knife_uses_the_papers_force_budget(tmp_path, sim) -> None:
 #: gave them before issue 13g took numpy's per-call overhead out of it (commit eb31c2b, on
 #: the versions constraints.txt pins): steps, mean and peak cut force (N), lowest tank (J),
 #: most energy injected (J), and the sums of the x, |F| and λ1 traces and of the kerf's z_cut.
+#: ``ffbvi+dsmod+va`` re-captured after issue 13i read F_d in the cut's plane (its F_d on the
+#: path 7.3–9.6 N against 0.55–5 N before: 1362 steps against 1610, mean cut force 4.89 N
+#: against 1.43, peak 17.6 against 6.1, lowest tank 0.747 J against 0.852).
 _BEFORE_13G = {
     "ffbvi+dsmod+va": (
-        1610, 1.4269768195919525, 6.141671468424407, 0.852294497938979, 0.1768655615087864,
-        115.58255812739948, 168.72882896155605, 17145.200482795568, 100.21603759168337,
+        1362, 4.88601380050495, 17.585848368773703, 0.747054017451276, 0.2917461944649691,
+        98.29298334539965, 381.19621709519373, 15753.767660273508, 99.84727752015203,
     ),
     "fixed-impedance": (
         2254, 0.10422948404270536, 1.319209384381693, 0.9968926670151355, 0.08952000539621084,
