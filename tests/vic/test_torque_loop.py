@@ -311,7 +311,7 @@ def test_a_held_knife_uses_the_papers_force_budget(tmp_path, sim) -> None:
 #: the versions constraints.txt pins): steps, mean and peak cut force (N), lowest tank (J),
 #: most energy injected (J), and the sums of the x, |F| and λ1 traces and of the kerf's z_cut.
 #: ``ffbvi+dsmod+va`` re-captured after issue 13i read F_d in the cut's plane (its F_d on the
-#: path 7.3–9.6 N against 0.55–5 N before: 1362 steps against 1610, mean cut force 4.89 N
+#: path 7.3–9.6 N against 0.4–5.0 N before: 1362 steps against 1610, mean cut force 4.89 N
 #: against 1.43, peak 17.6 against 6.1, lowest tank 0.747 J against 0.852).
 _BEFORE_13G = {
     "ffbvi+dsmod+va": (
