@@ -5,6 +5,7 @@
     vic = load_vic("out/store/skill-0123abcd")      # the variable-impedance skill, or None
     v = ds_velocity(vic, "ds1", x_now)              # SEDS; desired_force, arm_damping_of,
                                                     # approach_speed: the IO models
+    f_d = desired_force(vic, x_now, in_plane=True)  # as cutpipe's controller reads it
 
 load() verifies the skill's bytes against its manifest before use, as cutpipe does.
 Integration as in cutpipe.learn.dmp (docs/method.md §5): semi-implicit Euler
@@ -160,10 +161,26 @@ def ds_velocity(vic: dict[str, A], name: str, x: A, attractor: A | None = None) 
     return out
 
 
-def desired_force(vic: dict[str, A], x: A) -> A:
-    """F_d (n, 3) N in W at positions x (n, 3) m: eq. (7)."""
+def desired_force(vic: dict[str, A], x: A, in_plane: bool = False) -> A:
+    """F_d (n, 3) N in W at positions x (n, 3) m: eq. (7).
+
+    ``in_plane=True`` reads it as cutpipe's controller does: as a function of x's place in
+    the cut's vertical plane (along the cut, height), the model's input across the cut
+    marginalised, so that a path between demos that cut the block at different places reads
+    their force rather than the free air's (docs/variable-impedance.md §5, step 2).
+    """
     g = "force_gmr"
-    return gmr(vic[f"{g}_priors"], vic[f"{g}_means"], vic[f"{g}_covariances"], np.atleast_2d(x))
+    pri, mu, cov = vic[f"{g}_priors"], vic[f"{g}_means"], vic[f"{g}_covariances"]
+    u = np.atleast_2d(x)
+    if in_plane:
+        z = np.array([0.0, 0.0, 1.0])
+        lat = np.cross(vic["cut_dir"], z)
+        lat = lat / np.linalg.norm(lat)
+        B = np.array([np.cross(z, lat), z])  # rows: along the cut (horizontal), up
+        T = np.zeros((2 + mu.shape[1] - 3, mu.shape[1]))
+        T[:2, :3], T[2:, 3:] = B, np.eye(mu.shape[1] - 3)
+        mu, cov, u = mu @ T.T, T @ cov @ T.T, u @ B.T
+    return gmr(pri, mu, cov, u)
 
 
 def approach_speed(vic: dict[str, A], force: A) -> A:

@@ -97,6 +97,28 @@ def test_skill_runtime_evaluates_ds_gmrs_and_gpr_equal_to_cutpipe(skill) -> None
     assert err.max() < 2.0
 
 
+def test_skill_runtime_reads_the_desired_force_in_the_cuts_plane_as_the_controller(skill) -> None:
+    """desired_force(in_plane=True) is what VicController reads (the mixture projected onto
+    the cut's vertical plane), and it does not change across the cut, where the W reading
+    does."""
+    from cutpipe.sim.vic_controller import VicController
+
+    vic = skill_runtime.load_vic(skill.path)
+    c = VicController(skill.arrays("vic"), "ffbvi+dsmod+va")
+    start, end = vic["ds2_attractor"], vic["ds1_attractor"]
+    x = start + np.linspace(0.0, 1.0, 15)[:, None] * (end - start)
+    ours = np.array([c._force(c._plane @ p)[0] for p in x])
+    plane = skill_runtime.desired_force(vic, x, in_plane=True)
+    np.testing.assert_allclose(plane, ours, rtol=1e-9, atol=1e-12)
+    lateral = c._normal / np.linalg.norm(c._normal)
+    for d in (-0.01, 0.01):
+        np.testing.assert_allclose(
+            skill_runtime.desired_force(vic, x + d * lateral, in_plane=True), plane, atol=1e-12
+        )
+    in_w = [skill_runtime.desired_force(vic, x + d * lateral) for d in (-0.01, 0.0, 0.01)]
+    assert max(float(np.abs(a - in_w[1]).max()) for a in in_w) > 0.1  # W reads the place
+
+
 def test_a_version_1_skill_still_loads_without_a_vic_part(skill, tmp_path) -> None:
     old = tmp_path / "old"
     shutil.copytree(skill.path, old)
