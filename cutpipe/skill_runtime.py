@@ -162,21 +162,13 @@ def ds_velocity(vic: dict[str, A], name: str, x: A, attractor: A | None = None) 
 
 
 def desired_force(vic: dict[str, A], x: A, in_plane: bool = False) -> A:
-    """F_d (n, 3) N in W at positions x (n, 3) m: eq. (7).
-
-    ``in_plane=True`` reads it as cutpipe's controller does: as a function of x's place in
-    the cut's vertical plane (along the cut, height), the model's input across the cut
-    marginalised, so that a path between demos that cut the block at different places reads
-    their force rather than the free air's (docs/variable-impedance.md §5, step 2).
-    """
-    g = "force_gmr"
-    pri, mu, cov = vic[f"{g}_priors"], vic[f"{g}_means"], vic[f"{g}_covariances"]
+    """F_d (n, 3) N in W at x (n, 3) m: eq. (7); ``in_plane``: as cutpipe's controller reads it,
+    on x's place in the cut's vertical plane, the input across the cut marginalised (§5)."""
+    pri, mu, cov = vic["force_gmr_priors"], vic["force_gmr_means"], vic["force_gmr_covariances"]
     u = np.atleast_2d(x)
     if in_plane:
-        z = np.array([0.0, 0.0, 1.0])
-        lat = np.cross(vic["cut_dir"], z)
-        lat = lat / np.linalg.norm(lat)
-        B = np.array([np.cross(z, lat), z])  # rows: along the cut (horizontal), up
+        z, lat = np.array([0.0, 0.0, 1.0]), np.cross(vic["cut_dir"], [0.0, 0.0, 1.0])
+        B = np.array([np.cross(z, lat / np.linalg.norm(lat)), z])  # rows: along the cut, up
         T = np.zeros((2 + mu.shape[1] - 3, mu.shape[1]))
         T[:2, :3], T[2:, 3:] = B, np.eye(mu.shape[1] - 3)
         mu, cov, u = mu @ T.T, T @ cov @ T.T, u @ B.T
