@@ -54,8 +54,9 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
-from cutpipe.sim.contact_span import count_below, edge_clear, narrow_span
-from cutpipe.sim.contact_step import ContactStep, Energy, _wrench
+from cutpipe.core.vec3 import Vec3, add, cross, norm, scale, sub, vec3
+from cutpipe.sim.contact_span import count_below, narrow_span
+from cutpipe.sim.contact_step import ContactStep, Energy
 from cutpipe.sim.edge import Blade
 from cutpipe.sim.plate import PlateContact
 from cutpipe.sim.slicing import atkins_forces, crack_advance
@@ -63,7 +64,21 @@ from cutpipe.sim.tissue import TissueBox, section
 
 #: The ufuncs' reductions and clips as ``np.sum``, ``.max`` and ``np.clip`` compute them,
 #: without their per-call overhead (the same bits; the step runs at every torque step).
-_sum, _max = np.add.reduce, np.maximum.reduce
+_sum, _max, _min = np.add.reduce, np.maximum.reduce, np.minimum.reduce
+#: A step's zeros (read only: shared by the steps where nothing touches the knife).
+_Z3, _Z6, _NO_SPRINGS = np.zeros(3), np.zeros(6), np.zeros((0, 8))
+for _z in (_Z3, _Z6, _NO_SPRINGS):
+    _z.flags.writeable = False
+_O3: Vec3 = (0.0, 0.0, 0.0)
+#: The step of a knife that touches nothing (frozen, so one for all).
+_FREE = ContactStep(_Z6, _Z3, 0.0, 0.0, 0.0, 0.0, _NO_SPRINGS, -1, _Z3, _Z3, _Z3, 0.0, _Z3)
+
+
+def _monotone(u: Array) -> bool:
+    """Whether the samples' u (N,) steps by more than 1 nm, all forward or all back."""
+    du = u[1:] - u[:-1]
+    return float(_min(du)) > 1e-9 or float(_max(du)) < -1e-9
+
 
 __all__ = [
     "ContactModel",
@@ -140,6 +155,15 @@ class ContactModel:
         self.blade = blade if blade is not None else Blade.fit(self.edge_flange)
         self._tan = self.blade.tangents()
         self._steps: Array = np.diff(self.blade.points, axis=0)
+        # the samples (3, N) in E, and the columns interpolated at the bins (points and
+        # tangents in E), as sampled and reversed (u decreasing along the samples)
+        self._pts_T: Array = np.ascontiguousarray(self.blade.points.T)
+        self._pts: list[list[float]] = self.blade.points.tolist()
+        cols = np.hstack([self.blade.points, self._tan])
+        self._cols = (cols, np.ascontiguousarray(cols[::-1]))
+        chord = self.blade.points[-1] - self.blade.points[0]
+        self._chord: Array = chord / np.linalg.norm(chord)
+        self._u_hat: Array = box.world_dir(np.array([1.0, 0.0, 0.0]))
         self._centre = (float(box.centre_xy[0]), float(box.centre_xy[1]))
         self._u = (float(box.u_axis[0]), float(box.u_axis[1]))
         self.box = box
@@ -158,7 +182,7 @@ class ContactModel:
         self.z_bot: Array = box.z_plate + np.nan_to_num(bot, nan=0.0)
         self.z_top: Array = box.z_plate + np.nan_to_num(top, nan=0.0)
         self.z_cut: Array = self.z_top.copy()
-        self.prev: Array | None = None
+        self._pose: tuple[list[list[float]], list[float]] | None = None  # the last step's pose
         self.slip = 0.0
         arc = float(np.linalg.norm(np.diff(self.blade.points, axis=0), axis=1).sum())
         self.k_slip = PRESLIP_RATIO * toughness * arc / yield_m  # N/m: the pre-slip spring
@@ -180,164 +204,210 @@ class ContactModel:
         out: Array = e[int(np.argmin(e[:, 2]))]
         return out
 
-    def _front(self, q: Array, ahead: int) -> float:
+    def _front(self, q: tuple[float, float, float], ahead: int) -> float:
         """The energy (over G) per metre of advance into the crack front ahead of the edge's
         leading end ``q`` (u, w, z), m: averaged over the bins within δ_y ahead, ``A − δ_y/2``
         for a gap A between the front and the end (``A²/(2 δ_y)`` below δ_y)."""
         if abs(q[1]) > self.box.size[1] / 2:
             return 0.0
-        j = int(np.floor((q[0] - self.u_centres[0]) / self.du + 0.5)) + ahead
-        idx = j + ahead * np.arange(self.n_window)
-        idx = idx[(idx >= 0) & (idx < self.n_bins)]
-        gap = np.maximum(self.z_cut[idx] - np.maximum(float(q[2]), self.z_bot[idx]), 0.0)
+        j = math.floor((q[0] - float(self.u_centres[0])) / self.du + 0.5) + ahead
+        # the bins j, j + ahead, ... (n_window of them) inside the kerf
+        lo, hi = (j, j + self.n_window) if ahead > 0 else (j - self.n_window + 1, j + 1)
+        lo, hi = max(lo, 0), min(hi, self.n_bins)
+        if hi <= lo:
+            return 0.0
+        gap = np.maximum(self.z_cut[lo:hi] - np.maximum(q[2], self.z_bot[lo:hi]), 0.0)
         # what a bin of that gap takes on entering under the edge: the fracture down to δ_y
         # above the edge and the elastic energy of the δ_y layer left, (A − δ_y) + δ_y/2;
         # below yield only the elastic energy A²/(2 δ_y) (per unit G and length along u)
         e = np.where(gap > self.dy, gap - 0.5 * self.dy, 0.5 * gap * gap / self.dy)
-        return float(e.sum()) / self.n_window
+        return float(_sum(e)) / self.n_window
 
     def step(self, R: Array, p: Array, dt: float) -> ContactStep:
         """Move the knife to flange pose (R, p) (rotation in W, m) and return the contact."""
-        pts = self.edge_world(R, p)
-        prev = pts if self.prev is None else self.prev
-        self.prev = pts
+        r0, r1, r2 = rl = R.tolist()
+        p0, p1, p2 = pl = p.tolist()
+        rl_p, pl_p = self._pose if self._pose is not None else (rl, pl)
+        self._pose = (rl, pl)
         (cx, cy), (ux, uy) = self._centre, self._u
-        u_a = (float(pts[0, 0]) - cx) * ux + (float(pts[0, 1]) - cy) * uy  # box.local's u
-        u_b = (float(pts[-1, 0]) - cx) * ux + (float(pts[-1, 1]) - cy) * uy
+        # the samples' height (less p_z), u and w (box.local's, less the flange's) in one product
+        rows = [r2, [r0[k] * ux + r1[k] * uy for k in range(3)]]
+        rows.append([-r0[k] * uy + r1[k] * ux for k in range(3)])
+        zuw = np.array(rows) @ self._pts_T
+        z, bu = zuw[0], zuw[1]
+        c_u = (p0 - cx) * ux + (p1 - cy) * uy
+        u_a, u_b = float(bu[0]) + c_u, float(bu[-1]) + c_u
         flip = u_b < u_a  # keep u increasing along the samples
         u_lo, u_hi = (u_b, u_a) if flip else (u_a, u_b)
         u0 = float(self.u_centres[0])
         j0 = max(0, math.ceil((u_lo - u0) / self.du))
         j1 = min(self.n_bins - 1, math.floor((u_hi - u0) / self.du))
-        f_frac, f_fric, springs = [], [], []
-        pts_f: list[Array] = []
-        length = area = fn = xi_mean = 0.0
-        e_stored = 0.0
-        jj = np.zeros(0, dtype=np.int64)
-        zc_max = float(_max(self.z_cut[j0 : j1 + 1])) if j1 >= j0 else 0.0
-        if j1 >= j0 and not edge_clear(pts, self._steps, R, self._u, zc_max):
-            d0, d1 = pts[:, 0] - cx, pts[:, 1] - cy  # box.local's (u, w, z), by columns
-            lu, lw, lz = d0 * ux + d1 * uy, -d0 * uy + d1 * ux, pts[:, 2].copy()
-            disp_all = pts - prev
-            tan_all = self._tan @ R.T
-            up = R @ self.blade.up
-            pts_u = pts
-            if flip:
-                disp_all, tan_all, pts_u = disp_all[::-1], tan_all[::-1], pts[::-1]
-                lu, lw, lz = lu[::-1], lw[::-1], lz[::-1]
-            ja, jb = narrow_span(lu, lz, zc_max, j0, j1, float(self.u_centres[0]), self.du)
-            uc = self.u_centres[ja : jb + 1]
-            i1 = np.minimum(np.maximum(count_below(lu, uc), 1), len(lu) - 1)
-            f = (uc - lu[i1 - 1]) / np.maximum(lu[i1] - lu[i1 - 1], 1e-15)
-            zw_w = lw[i1 - 1] * (1.0 - f) + lw[i1] * f
-            zw_z = lz[i1 - 1] * (1.0 - f) + lz[i1] * f
-            on = (
-                self.has[ja : jb + 1]
-                & (np.abs(zw_w) <= self.box.size[1] / 2)
-                & (zw_z < self.z_cut[ja : jb + 1])
-            )
-            jj = np.flatnonzero(on) + ja
-            i1, f, z_e = i1[on], f[on][:, None], zw_z[on]
-        if j1 < j0 or not len(jj):
+        i = int(z.argmin())  # the lowest sample
+        fc: tuple[Vec3, Vec3, Vec3, Vec3] | None = None
+        fn = length = area = xi_mean = e_stored = 0.0
+        springs: list[list[float]] = []
+        if j1 >= j0:
+            zc_max = float(_max(self.z_cut[j0 : j1 + 1]))
+            if float(z[i]) + p2 < zc_max + 1e-12 or not _monotone(bu):
+                lz = z + p2
+                lw = zuw[2] + ((p1 - cy) * ux - (p0 - cx) * uy)
+                fc, fn, length, area, xi_mean, e_stored = self._tissue(
+                    R, p, np.array(rl_p), np.array(pl_p), bu + c_u, lw, lz, flip, zc_max, j0, j1,
+                    springs,
+                )  # fmt: skip
+        if fc is None:
             self._release()
-        else:
-            cols = np.hstack([disp_all, tan_all, pts_u])
-            g = cols[i1 - 1] * (1.0 - f) + cols[i1] * f
-            d, t, x_b = g[:, 0:3], g[:, 3:6], g[:, 6:9]
-            t = t / np.sqrt(np.einsum("ij,ij->i", t, t))[:, None]
-            n = -(up - (t @ up)[:, None] * t)
-            n = n / np.sqrt(np.einsum("ij,ij->i", n, n))[:, None]
-            u_hat = self.box.world_dir(np.array([1.0, 0.0, 0.0]))
-            ds = self.du / np.maximum(np.abs(t @ u_hat), 1e-6)
-            length = float(ds[z_e < self.z_top[jj]].sum())
-            t_c = R @ (self.blade.points[-1] - self.blade.points[0])
-            t_c /= np.linalg.norm(t_c)
-            x_mid = (ds[:, None] * x_b).sum(axis=0) / ds.sum()
-            trial = self.slip + float((ds * (d @ t_c)).sum() / ds.sum())
-            ahead = 1 if trial * float(t_c @ u_hat) > 0.0 else -1
-            k_end = -1 if ahead > 0 else 0
-            y_front = self.G * self._front(np.array([lu[k_end], lw[k_end], lz[k_end]]), ahead)
-            z_f = np.maximum(z_e, self.z_bot[jj])  # the layer ends on the board
-            old = self.z_cut[jj]
-            d_rel = np.einsum("ij,ij->i", d, t)  # the element's slide along itself
-            c = crack_advance(old - z_f, d_rel, self.dy)
-            delta = np.minimum(np.maximum(old - c - z_f, 0.0), self.dy)
-            y_slice = float(
-                _sum(self.G * ds * np.abs(d_rel) * c / np.maximum(c**2 + d_rel**2, 1e-300))
-            )
-            strength = self.mu * float(_sum(self.kb * delta * ds)) + y_slice + y_front
-            cap = strength / self.k_slip
-            slip = min(cap, max(-cap, trial))
-            slid = trial - slip  # the slider's travel: the edge sliding through the tissue
-            new = old - c
-            area = float(_sum(c)) * self.du
-            self.z_cut[jj] = new
-            cut = c > 0.0
-            xi = np.where(cut, np.abs(d_rel) / np.where(cut, c, 1.0), 0.0)
-            f_b = self.kb * delta * ds
-            fn = float(f_b.sum())
-            e_stored += 0.5 * float(_sum(self.kb * ds * delta**2))
-            if fn > 0.0:
-                f_frac.append(-f_b[:, None] * n)
-                pts_f.append(x_b)
-                el = (delta > 0.0) & ~cut
-                k_el = self.kb * ds[el]
-                if k_el.sum() > 0.0:
-                    nn = (k_el[:, None] * n[el]).sum(axis=0)
-                    xc = (k_el[:, None] * x_b[el]).sum(axis=0) / k_el.sum()
-                    springs.append([float(k_el.sum()), 0.0, *xc, *(-nn / np.linalg.norm(nn))])
-            if cut.any():
-                xi_mean = float(_sum(ds * xi * cut) / _sum(ds * cut))
-            fric_part = self.mu * fn
-            self.slip = slip
-            if strength > 0.0:
-                self.energy.friction += fric_part * abs(slid)
-                f_t = -self.k_slip * slip * t_c
-                share = fric_part / strength
-                f_fric.append((share * f_t)[None])
-                f_frac.append(((1.0 - share) * f_t)[None])
-                pts_f.extend([x_mid[None], x_mid[None]])
-                e_stored += 0.5 * self.k_slip * slip**2
-                if abs(trial) < cap:
-                    springs.append([self.k_slip, 0.0, *x_mid, *t_c])
-        i = int(pts[:, 2].argmin())
-        plate_fn, f_plate, plate_springs = self.plate.step(pts[i], prev[i], dt)
+        b0, b1, b2 = self._pts[i]
+        tip = (r0[0] * b0 + r0[1] * b1 + r0[2] * b2 + p0, r1[0] * b0 + r1[1] * b1 + r1[2] * b2 + p1,
+               r2[0] * b0 + r2[1] * b1 + r2[2] * b2 + p2)  # fmt: skip
+        q0, q1, q2 = rl_p
+        tip_prev = (q0[0] * b0 + q0[1] * b1 + q0[2] * b2 + pl_p[0],
+                    q1[0] * b0 + q1[1] * b1 + q1[2] * b2 + pl_p[1],
+                    q2[0] * b0 + q2[1] * b1 + q2[2] * b2 + pl_p[2])  # fmt: skip
+        plate_fn, f_plate, plate_springs = self.plate.step(tip, tip_prev, dt)
         board_row = -1
-        f_board = np.zeros(3)
         if plate_fn > 0.0:
             board_row = len(springs)
             springs.extend(plate_springs)
-            f_board = f_plate
-        self.energy.fracture += self.G * area
-        self.energy.board_friction = self.plate.e_friction
-        self.energy.board_damping = self.plate.e_damping
-        self.energy.stored = e_stored + self.plate.stored()
-        if not f_frac and not f_fric and plate_fn <= 0.0:  # nothing touches the knife
-            z = np.zeros((4, 3))
+        energy = self.energy
+        if area:
+            energy.fracture += self.G * area
+        energy.board_friction = self.plate.e_friction
+        energy.board_damping = self.plate.e_damping
+        energy.stored = e_stored + self.plate.stored()
+        if fc is None and plate_fn <= 0.0:  # nothing touches the knife
+            if not (fn or length or area or xi_mean):
+                return _FREE
             return ContactStep(
-                np.zeros(6), z[0], plate_fn, fn, length, area, np.zeros((0, 8)), -1, z[1], z[2],
-                z[3], xi_mean,
-            )  # fmt: skip
-        ff = np.concatenate(f_frac) if f_frac else np.zeros((0, 3))
-        fr = np.concatenate(f_fric) if f_fric else np.zeros((0, 3))
-        forces = np.concatenate([ff, fr, f_board[None]])
-        xs = np.concatenate([*pts_f, pts[i][None]]) if pts_f else pts[i][None]
-        wrench = _wrench(R, p, forces, xs)
+                _Z6, _Z3, plate_fn, fn, length, area, _NO_SPRINGS, -1, _Z3, _Z3, _Z3, xi_mean
+            )
+        ff, fr, F, m = fc if fc is not None else (_O3, _O3, _O3, _O3)
+        fb = vec3(f_plate) if plate_fn > 0.0 else _O3
+        F = add(F, fb)
+        m = add(m, cross(sub(tip, (p0, p1, p2)), fb))
+        # in E: Rᵀ F, Rᵀ m
+        w = [r0[k] * F[0] + r1[k] * F[1] + r2[k] * F[2] for k in range(3)]
+        w.extend(r0[k] * m[0] + r1[k] * m[1] + r2[k] * m[2] for k in range(3))
         sp = np.array(springs, dtype=np.float64).reshape(-1, 8)
         return ContactStep(
-            wrench,
-            forces.sum(axis=0),
-            plate_fn,
-            fn,
-            length,
-            area,
-            sp,
-            board_row,
-            ff.sum(axis=0),
-            fr.sum(axis=0),
-            f_board,
-            xi_mean,
+            np.array(w), np.array(F), plate_fn, fn, length, area, sp, board_row,
+            np.array(ff), np.array(fr), np.array(fb), xi_mean, np.array(m),
+        )  # fmt: skip
+
+    def _tissue(
+        self,
+        R: Array,
+        p: Array,
+        Rp: Array,
+        pp: Array,
+        lu: Array,
+        lw: Array,
+        lz: Array,
+        flip: bool,
+        zc_max: float,
+        j0: int,
+        j1: int,
+        springs: list[list[float]],
+    ) -> tuple[tuple[Vec3, Vec3, Vec3, Vec3] | None, float, float, float, float, float]:
+        """The edge in the kerf bins j0..j1: the samples' u, w and z (W, box.local's axes)
+        ``lu``, ``lw``, ``lz``; the flange's pose (R, p), at the last step (Rp, pp).
+
+        Returns the forces (fracture, friction, their sum, its moment about p, all W; None
+        when the edge is out of the tissue), the normal load, the length in the tissue, the
+        crack area, the mean slice ratio and the stored energy; appends the springs."""
+        if flip:
+            lu, lw, lz = lu[::-1], lw[::-1], lz[::-1]
+        ja, jb = narrow_span(lu, lz, zc_max, j0, j1, float(self.u_centres[0]), self.du)
+        uc = self.u_centres[ja : jb + 1]
+        i1 = np.minimum(np.maximum(count_below(lu, uc), 1), len(lu) - 1)
+        f = (uc - lu[i1 - 1]) / np.maximum(lu[i1] - lu[i1 - 1], 1e-15)
+        zw_w = lw[i1 - 1] * (1.0 - f) + lw[i1] * f
+        zw_z = lz[i1 - 1] * (1.0 - f) + lz[i1] * f
+        on = (
+            self.has[ja : jb + 1]
+            & (np.abs(zw_w) <= self.box.size[1] / 2)
+            & (zw_z < self.z_cut[ja : jb + 1])
         )
+        jj = np.flatnonzero(on) + ja
+        if not len(jj):
+            return None, 0.0, 0.0, 0.0, 0.0, 0.0
+        i1, f, z_e = i1[on], f[on][:, None], zw_z[on]
+        cols = self._cols[flip]
+        g = cols[i1 - 1] * (1.0 - f) + cols[i1] * f  # the blade's points and tangents, E
+        g_p = g[:, 0:3]
+        x_b = g_p @ R.T + p
+        d = g_p @ (R - Rp).T + (p - pp)  # the element's displacement over the step
+        t = g[:, 3:6] @ R.T
+        t = t / np.sqrt(np.einsum("ij,ij->i", t, t))[:, None]
+        up = R @ self.blade.up
+        n = -(up - (t @ up)[:, None] * t)
+        n = n / np.sqrt(np.einsum("ij,ij->i", n, n))[:, None]
+        u_hat = self._u_hat
+        ds = self.du / np.maximum(np.abs(t @ u_hat), 1e-6)
+        length = float(ds[z_e < self.z_top[jj]].sum())
+        t_c = R @ self._chord
+        ds_sum = float(_sum(ds))
+        x_mid = ds @ x_b / ds_sum
+        trial = self.slip + float(ds @ (d @ t_c)) / ds_sum
+        ahead = 1 if trial * float(t_c @ u_hat) > 0.0 else -1
+        k_end = -1 if ahead > 0 else 0
+        y_front = self.G * self._front(
+            (float(lu[k_end]), float(lw[k_end]), float(lz[k_end])), ahead
+        )
+        z_f = np.maximum(z_e, self.z_bot[jj])  # the layer ends on the board
+        old = self.z_cut[jj]
+        d_rel = np.einsum("ij,ij->i", d, t)  # the element's slide along itself
+        c = crack_advance(old - z_f, d_rel, self.dy)
+        delta = np.minimum(np.maximum(old - c - z_f, 0.0), self.dy)
+        y_slice = float(_sum(self.G * ds * np.abs(d_rel) * c / np.maximum(c**2 + d_rel**2, 1e-300)))
+        f_b = self.kb * delta * ds
+        fn = float(_sum(f_b))
+        strength = self.mu * fn + y_slice + y_front
+        cap = strength / self.k_slip
+        slip = min(cap, max(-cap, trial))
+        slid = trial - slip  # the slider's travel: the edge sliding through the tissue
+        area = float(_sum(c)) * self.du
+        self.z_cut[jj] = old - c
+        cut = c > 0.0
+        e_stored = 0.5 * float(f_b @ delta)
+        ff: Vec3 = (0.0, 0.0, 0.0)
+        m: Vec3 = (0.0, 0.0, 0.0)
+        if fn > 0.0:
+            fbn = f_b[:, None] * n
+            ff = vec3(-_sum(fbn, axis=0))
+            # Σ (x_i − p) × (−f_b,i n_i) from S = Σ (x_i − p) (f_b,i n_i)ᵀ
+            S = ((x_b - p).T @ fbn).tolist()
+            m = (S[2][1] - S[1][2], S[0][2] - S[2][0], S[1][0] - S[0][1])
+            el = (delta > 0.0) & ~cut
+            k_el = self.kb * ds[el]
+            k_sum = float(_sum(k_el))
+            if k_sum > 0.0:
+                nn = vec3(k_el @ n[el])
+                xc = vec3(k_el @ x_b[el] / k_sum)
+                springs.append([k_sum, 0.0, *xc, *scale(nn, -1.0 / norm(nn))])
+        if cut.any():
+            xi = np.abs(d_rel[cut]) / c[cut]
+            xi_mean = float(ds[cut] @ xi / _sum(ds[cut]))
+        else:
+            xi_mean = 0.0
+        fric_part = self.mu * fn
+        self.slip = slip
+        fr: Vec3 = (0.0, 0.0, 0.0)
+        if strength > 0.0:
+            self.energy.friction += fric_part * abs(slid)
+            tc = vec3(t_c)
+            f_t = scale(tc, -self.k_slip * slip)
+            share = fric_part / strength
+            fr = scale(f_t, share)
+            ff = add(ff, scale(f_t, 1.0 - share))
+            xm = vec3(x_mid)
+            m = add(m, cross(sub(xm, vec3(p)), f_t))
+            e_stored += 0.5 * self.k_slip * slip**2
+            if abs(trial) < cap:
+                springs.append([self.k_slip, 0.0, *xm, *tc])
+        elif fn <= 0.0:
+            return None, fn, length, area, xi_mean, e_stored
+        return (ff, fr, add(ff, fr), m), fn, length, area, xi_mean, e_stored
 
     def through_cut(self, tol: float) -> NDArray[np.bool_]:
         """Per kerf bin: cut through, the ligament at most ``δ_y + tol`` (True without material)."""

@@ -12,6 +12,7 @@ __all__ = ["ContactStep", "Energy"]
 Array = NDArray[np.float64]
 
 _Z3 = np.zeros(3)
+_Z3.flags.writeable = False
 
 
 @dataclass(frozen=True, eq=False)
@@ -38,6 +39,8 @@ class ContactStep:
         The decomposition of ``force_world`` (the paper's Fig. 7).
     slice_ratio : float
         The Δs-weighted mean |ξ| over the advancing elements (0 if none).
+    moment_world : array, shape (3,), N·m in W
+        The wrench's moment at the flange origin in W (``R`` times its E part).
     """
 
     wrench_flange: Array
@@ -52,6 +55,7 @@ class ContactStep:
     f_friction: Array = field(default_factory=lambda: _Z3)
     f_board: Array = field(default_factory=lambda: _Z3)
     slice_ratio: float = 0.0
+    moment_world: Array = field(default_factory=lambda: _Z3)
 
 
 @dataclass
@@ -63,17 +67,3 @@ class Energy:
     board_friction: float = 0.0
     board_damping: float = 0.0
     stored: float = 0.0
-
-
-def _wrench(R: Array, p: Array, f: Array, x: Array) -> Array:
-    """Wrench at the flange origin in E of forces f (n, 3) at points x (n, 3), W."""
-    r = x - p
-    m = np.array(
-        [
-            float(r[:, 1] @ f[:, 2] - r[:, 2] @ f[:, 1]),
-            float(r[:, 2] @ f[:, 0] - r[:, 0] @ f[:, 2]),
-            float(r[:, 0] @ f[:, 1] - r[:, 1] @ f[:, 0]),
-        ]
-    )
-    out: Array = np.concatenate([R.T @ f.sum(axis=0), R.T @ m])
-    return out

@@ -23,10 +23,13 @@ measured with, and an extraction that would take ``s`` below 0 in this step
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
+
+from cutpipe.core.vec3 import Vec3, dot, vec3
 
 __all__ = ["EnergyTank", "TankStep", "alpha"]
 
@@ -40,7 +43,7 @@ def alpha(s: float, s_max: float, theta: float) -> float:
         return 1.0
     if s > s_max:
         return 0.0
-    return 0.5 * (1.0 + float(np.cos(np.pi * (s - lo) / theta)))
+    return 0.5 * (1.0 + math.cos(math.pi * (s - lo) / theta))
 
 
 @dataclass(frozen=True)
@@ -89,30 +92,53 @@ class EnergyTank:
         xdot : (3,) m/s; D, D_c : (3, 3) N·s/m; f_r, f_n : (3,) m/s; lambda_1v : N·s/m;
         e1 : (3,) the unit direction of λ1 (the desired motion).
         """
-        z_d = float(xdot @ D @ xdot)
+        v = vec3(xdot)
+        F, s, power, z_d = self.advance(
+            v, vec3(D @ xdot), vec3(D_c @ f_r), vec3(D_c @ f_n), vec3(f_r), vec3(f_n),
+            lambda_1v, vec3(e1), dt,
+        )  # fmt: skip
+        return TankStep(np.array(F), s, power, z_d)
+
+    def advance(
+        self,
+        xdot: Vec3,
+        D_xdot: Vec3,
+        Dc_fr: Vec3,
+        Dc_fn: Vec3,
+        f_r: Vec3,
+        f_n: Vec3,
+        lambda_1v: float,
+        e1: Vec3,
+        dt: float,
+    ) -> tuple[Vec3, float, float, float]:
+        """:meth:`step` on tuples, given the products ``D ẋ``, ``D_C f_r`` and ``D_C f_n``
+        (the law is linear in them): ``F_c``, ``s``, ``ẋᵀF_c`` and ``z_d``."""
+        z_d = dot(xdot, D_xdot)
         if not self.enabled:
-            f = f_r + f_n
-            F = -D @ xdot + D_c @ f + lambda_1v * float(f @ e1) * e1
-            return TankStep(F, self.s, float(xdot @ F), z_d)
+            fe = lambda_1v * (dot(f_r, e1) + dot(f_n, e1))
+            F = tuple(-D_xdot[i] + (Dc_fr[i] + Dc_fn[i]) + fe * e1[i] for i in range(3))
+            return (F[0], F[1], F[2]), self.s, dot(xdot, (F[0], F[1], F[2])), z_d
         s, sm = self.s, self.s_max
-        z_r = float(xdot @ D_c @ f_r)
-        z_n = float(xdot @ D_c @ f_n)
+        z_r = dot(xdot, Dc_fr)
+        z_n = dot(xdot, Dc_fn)
         a = alpha(s, sm, self.theta)
         b_r = self._beta(s, z_r, dt)
         b_n = self._beta(s - dt * b_r * z_r, z_n, dt)
         bp_r = 1.0 if z_r < 0 else b_r
         bp_n = 1.0 if z_n < 0 else b_n
-        f_beta = bp_r * f_r + bp_n * f_n
-        drive = lambda_1v * float(f_beta @ e1) * e1  # λ1V acts along e1
+        # λ1V acts along e1: drive = λ1V (f_β·e1) e1, f_β = β'_r f_r + β'_n f_n
+        g = lambda_1v * (bp_r * dot(f_r, e1) + bp_n * dot(f_n, e1))
         s_after = s + dt * (a * z_d - b_r * z_r - b_n * z_n)
-        omega = np.zeros(3)
-        if sm - self.theta < s < sm and s_after - dt * float(drive @ xdot) >= 0.0:
-            omega = drive / self.x_t
-        x_t_dot = float(omega @ xdot)
-        F = -D @ xdot + D_c @ f_beta + omega * self.x_t
+        w = 0.0  # ω = w e1
+        if sm - self.theta < s < sm and s_after - dt * g * dot(e1, xdot) >= 0.0:
+            w = g / self.x_t
+        x_t_dot = w * dot(e1, xdot)
+        wx = w * self.x_t
+        F = tuple(-D_xdot[i] + (bp_r * Dc_fr[i] + bp_n * Dc_fn[i]) + wx * e1[i] for i in range(3))
         self.s = s_after - dt * self.x_t * x_t_dot
         self.x_t = max(self.x_t + dt * x_t_dot, 1e-6)
-        return TankStep(F, self.s, float(xdot @ F), z_d)
+        F3 = (F[0], F[1], F[2])
+        return F3, self.s, dot(xdot, F3), z_d
 
     def _beta(self, s: float, z: float, dt: float) -> float:
         """β of eq. (28), with the step's own change: 0 if it would empty (overfill) the tank."""

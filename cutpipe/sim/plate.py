@@ -22,12 +22,17 @@ the spring.
 
 from __future__ import annotations
 
+import math
+from collections.abc import Sequence
+
 import numpy as np
 from numpy.typing import NDArray
 
 __all__ = ["PlateContact"]
 
 Array = NDArray[np.float64]
+_Z3 = np.zeros(3)
+_Z3.flags.writeable = False
 
 
 class PlateContact:
@@ -47,17 +52,18 @@ class PlateContact:
 
     def __init__(self, z_plate: float, k: float, c: float, mu: float, k_t: float) -> None:
         self.z, self.k, self.c, self.mu, self.k_t = z_plate, k, c, mu, k_t
-        self.slip = np.zeros(2)
+        self.slip = (0.0, 0.0)  # the pre-slip stretch (x, y), m
         self.depth = 0.0
         self.e_friction = 0.0  # J dissipated by the slider
         self.e_damping = 0.0  # J dissipated by the damper
 
     def stored(self) -> float:
         """Elastic energy in the normal and the pre-slip springs, J."""
-        return 0.5 * self.k * self.depth**2 + 0.5 * self.k_t * float(self.slip @ self.slip)
+        sx, sy = self.slip
+        return 0.5 * self.k * self.depth**2 + 0.5 * self.k_t * (sx * sx + sy * sy)
 
     def step(
-        self, tip: Array, tip_prev: Array, dt: float
+        self, tip: Sequence[float], tip_prev: Sequence[float], dt: float
     ) -> tuple[float, Array, list[list[float]]]:
         """The tip moves from ``tip_prev`` to ``tip`` (W, m) in ``dt``.
 
@@ -66,32 +72,33 @@ class PlateContact:
         fn : float
             The normal force, N.
         force : array, shape (3,)
-            The plate's force on the tip in W (N), zero off the plate.
+            The plate's force on the tip in W (N), zero off the plate (read only).
         springs : list of [k, c, point (3), direction (3)]
             Those engaged in their elastic range (normal; tangential while sticking).
         """
-        depth = self.z - float(tip[2])
+        x, y, z = float(tip[0]), float(tip[1]), float(tip[2])
+        depth = self.z - z
         fn = 0.0
-        rate = float(tip_prev[2] - tip[2]) / dt
+        rate = (float(tip_prev[2]) - z) / dt
         if depth > 0.0:
             fn = max(0.0, self.k * depth + self.c * rate)
+        sx, sy = self.slip
         if fn <= 0.0:  # lifted off: the pre-slip spring lets go (its energy is dissipated)
-            self.e_friction += 0.5 * self.k_t * float(self.slip @ self.slip)
-            self.slip = np.zeros(2)
+            self.e_friction += 0.5 * self.k_t * (sx * sx + sy * sy)
+            self.slip = (0.0, 0.0)
             self.depth = 0.0
-            return 0.0, np.zeros(3), []
+            return 0.0, _Z3, []
         self.depth = depth
         self.e_damping += self.c * rate * rate * dt
-        springs: list[list[float]] = [[self.k, self.c, *tip, 0.0, 0.0, 1.0]]
-        trial = self.slip + (tip[:2] - tip_prev[:2])
+        springs: list[list[float]] = [[self.k, self.c, x, y, z, 0.0, 0.0, 1.0]]
+        tx, ty = sx + (x - float(tip_prev[0])), sy + (y - float(tip_prev[1]))
         cap = self.mu * fn / self.k_t
-        stretch = float(np.sqrt(trial @ trial))
+        stretch = math.sqrt(tx * tx + ty * ty)
         if stretch > cap:
             self.e_friction += self.mu * fn * (stretch - cap)
-            trial = trial * (cap / stretch)
+            tx, ty = tx * (cap / stretch), ty * (cap / stretch)
         elif self.mu > 0.0:
-            springs.append([self.k_t, 0.0, *tip, 1.0, 0.0, 0.0])
-            springs.append([self.k_t, 0.0, *tip, 0.0, 1.0, 0.0])
-        self.slip = trial
-        ft = -self.k_t * trial
-        return fn, np.array([ft[0], ft[1], fn]), springs
+            springs.append([self.k_t, 0.0, x, y, z, 1.0, 0.0, 0.0])
+            springs.append([self.k_t, 0.0, x, y, z, 0.0, 1.0, 0.0])
+        self.slip = (tx, ty)
+        return fn, np.array([-self.k_t * tx, -self.k_t * ty, fn]), springs

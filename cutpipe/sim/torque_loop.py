@@ -69,7 +69,6 @@ from scipy.linalg import lapack
 
 from cutpipe.sim.contact import ContactModel
 from cutpipe.sim.robot import Robot
-from cutpipe.sim.torque_stability import spring_rows
 from cutpipe.sim.vic_controller import STUCK_S, Plan, VicController
 
 __all__ = ["MODES", "LoopParams", "Push", "TorqueRun", "run_torque_loop"]
@@ -156,6 +155,22 @@ class _Rotation:
         return out
 
 
+def _spring_rows(
+    springs: Array, x: Array, J: Array, dt: float, theta: float
+) -> tuple[Array, Array, Array]:
+    """The springs' joint-space rows ``a_i = [n_i; r_i × n_i]ᵀ J`` (m, n) for the flange at
+    ``x`` (:func:`cutpipe.sim.torque_stability.spring_rows`), and the implicit share's
+    weights ``θ (Δt c_i + Δt² k_i)`` and ``θ Δt k_i`` (m,)."""
+    x0, x1, x2 = x.tolist()
+    rows, k_c, k_s = [], [], []
+    for k_i, c_i, p0, p1, p2, n0, n1, n2 in springs.tolist():
+        r0, r1, r2 = p0 - x0, p1 - x1, p2 - x2
+        rows.append([n0, n1, n2, r1 * n2 - r2 * n1, r2 * n0 - r0 * n2, r0 * n1 - r1 * n0])
+        k_c.append(theta * (dt * c_i + dt * dt * k_i))
+        k_s.append(theta * dt * k_i)
+    return np.array(rows) @ J, np.array(k_c), np.array(k_s)
+
+
 def run_torque_loop(
     robot: Robot,
     q0: Array,
@@ -179,9 +194,11 @@ def run_torque_loop(
     entered: dict[str, float] = {}  # when the knife first entered each mode, s
     rot = _Rotation(robot.fk(q0).rotation.copy(), R_d, min(1.0, dt / params.rot_tau_s))
     il = np.tril_indices(robot.nq, -1)
-    B_joint = params.d_joint * np.eye(robot.nq)
+    A_joint = dt * params.d_joint * np.eye(robot.nq)  # Δt B's joint part
+    d_rot, d_joint, k_rot = params.d_rot, params.d_joint, params.k_rot
     plan: Plan | None = None
     th = params.contact_theta
+    push_f = push.force_world.tolist() if push is not None else [0.0, 0.0, 0.0]
     t0 = time.perf_counter()
     k = 0
     for k in range(n_max):
@@ -192,17 +209,19 @@ def run_torque_loop(
         R = oMf.rotation
         x = oMf.translation + p_base
         J = pin.getFrameJacobian(model, data, fid, _LWA)
-        v = J[:3] @ dq
+        v0, v1, v2, o0, o1, o2 = (J @ dq).tolist()  # the flange's twist [v; ω], W
+        v = (v0, v1, v2)
         c = contact.step(R, x, dt)
         f_r = c.force_world
+        fr0, fr1, fr2 = f_r.tolist()
+        fr = (fr0, fr1, fr2)
         if k % hold == 0 or plan is None:
-            plan = ctrl.plan(x, v, f_r, hold * dt)
-        F_c = ctrl.apply(plan, v, dt)
-        injected += dt * float(v @ F_c)
+            plan = ctrl.plan(x, v, fr, hold * dt)
+        F0, F1, F2 = ctrl.apply(plan, v, dt).tolist()
+        injected += dt * (v0 * F0 + v1 * F1 + v2 * F2)
         inj_max = max(inj_max, injected)
         s = ctrl.tank.s
         s_min, s_max = min(s_min, s), max(s_max, s)
-        F = F_c
         if push is not None:
             entered.setdefault(ctrl.ds.mode, t)
             if (
@@ -213,20 +232,22 @@ def run_torque_loop(
             ):
                 push_from = t
             if push_from is not None and t - push_from < push.duration_s:
-                F = F + push.force_world
-        tau_rot = params.k_rot * pin.log3(rot.step() @ R.T)
-        w_world = (c.wrench_flange.reshape(2, 3) @ R.T).ravel()  # [f; m] at the flange, W
-        w_world[:3] += F
-        w_world[3:] += tau_rot
+                F0, F1, F2 = F0 + push_f[0], F1 + push_f[1], F2 + push_f[2]
+        r0, r1, r2 = (k_rot * pin.log3(rot.step() @ R.T)).tolist()
+        m0, m1, m2 = c.moment_world.tolist()
+        # [F_c + F_push + f; K_r log(R_t Rᵀ) + m − D_r ω]: the wrench on the flange in W with
+        # the rotational damping's B q̇ part (D_r J_ωᵀ J_ω q̇ = J_ωᵀ D_r ω)
+        w = np.array([
+            fr0 + F0, fr1 + F1, fr2 + F2,
+            m0 + r0 - d_rot * o0, m1 + r1 - d_rot * o1, m2 + r2 - d_rot * o2,
+        ])  # fmt: skip
+        rhs = J.T @ w - (data.nle - data.g) - d_joint * dq  # τ + Jᵀw − h − B q̇ (τ's g and g)
         J_w = J[3:]
-        B = params.d_rot * (J_w.T @ J_w) + B_joint
-        rhs = J.T @ w_world - data.nle + data.g - B @ dq  # τ + Jᵀw − h − B q̇ (τ's g and g)
-        A = data.M + dt * B  # M's upper triangle (crba's), all dposv reads
+        A = data.M + A_joint + (dt * d_rot) * (J_w.T @ J_w)  # M's upper triangle, all dposv reads
         if th > 0.0 and len(c.springs):
-            sp = c.springs
-            a = spring_rows(sp, x, J)
-            A += a.T @ ((th * (dt * sp[:, 1] + dt * dt * sp[:, 0]))[:, None] * a)
-            rhs -= a.T @ (th * dt * sp[:, 0] * (a @ dq))
+            a, k_c, k_s = _spring_rows(c.springs, x, J, dt, th)
+            A += (a.T * k_c) @ a
+            rhs -= a.T @ (k_s * (a @ dq))
         _, ddq, info = lapack.dposv(A, rhs)
         if info != 0:  # not positive definite: cannot happen with M ≻ 0 and k, c ≥ 0
             A[il] = A.T[il]
@@ -235,9 +256,9 @@ def run_torque_loop(
         q = pin.integrate(model, q, dt * dq)
         mode = ctrl.ds.mode
         if mode == "approach":
-            peak_approach = max(peak_approach, float(f_r[2]))
+            peak_approach = max(peak_approach, fr2)
         elif mode == "cut":
-            cut_fz.append(float(f_r[2]))
+            cut_fz.append(fr2)
         if k % params.trace_every == 0:
             tr["t"].append(t)
             tr["x"].append(x.copy())
@@ -245,7 +266,7 @@ def run_torque_loop(
             tr["s"].append(s)
             tr["l1"].append(ctrl.last.get("lambda1", 0.0))
             tr["m"].append(MODES.index(mode))
-        fn = math.sqrt(float(f_r @ f_r))
+        fn = math.sqrt(fr0 * fr0 + fr1 * fr1 + fr2 * fr2)
         if fn > params.force_limit_n:
             stop = f"protective stop: |F| = {fn:.1f} N at t = {t:.2f} s"
             break

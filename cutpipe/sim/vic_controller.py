@@ -27,7 +27,10 @@ Per step, at the flange position ``x``, velocity ``ẋ`` and the measured force
 
 Steps 1–3 are :meth:`VicController.plan` (the torque loop runs it at the
 controller's rate), step 4 :meth:`VicController.apply` (at every torque step,
-with the step's own ``ẋ``); :meth:`VicController.force` is both at once.
+with the step's own ``ẋ``); :meth:`VicController.force` is both at once. The
+per-step arithmetic is on tuples of floats (:mod:`cutpipe.core.vec3`) and the
+models' one-point paths (:mod:`cutpipe.sim.vic_models`): numpy's per-call cost
+on 3-vectors was most of the plan's time.
 
 Where the knife stalls (speed below 5 mm/s for 0.3 s) the phase ends: in the
 approach once it has touched the tissue (the tissue holds it before DS2's
@@ -46,14 +49,15 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
-from cutpipe.core.vec3 import cross3, norm3
+from cutpipe.core.vec3 import Vec3, Vec3Like, add, cross, dot, norm, scale, sub, vec3
 from cutpipe.sim.energy_tank import EnergyTank
-from cutpipe.sim.vic_models import GmrField, SedsField
+from cutpipe.sim.vic_models import GmrField, GprField, SedsField
 from cutpipe.vic.coupled import CoupledDS, CoupledParams
 
 __all__ = ["VIC_CONTROLLERS", "Plan", "VicController"]
 
 Array = NDArray[np.float64]
+Frame = tuple[Vec3, Vec3, Vec3]
 
 #: Below this speed for STALL_S the knife has stalled (m/s, s); a stalled cut ends within END_M.
 STALL_M_S, STALL_S, END_M, STUCK_S = 0.005, 0.3, 0.01, 2.0
@@ -65,41 +69,90 @@ HOLD_S = 0.3
 VIC_CONTROLLERS = ("fixed-impedance", "position-vi", "ffbvi", "ffbvi+dsmod", "ffbvi+dsmod+va")
 
 
-def _ds(vic: dict[str, Array], name: str):  # type: ignore[no-untyped-def]
-    f = SedsField(vic[f"{name}_priors"], vic[f"{name}_means"], vic[f"{name}_covariances"])
-    last: dict[bytes, Array] = {}
+class _Field:
+    """A SEDS field as the coupled DS asks it: ``f(x (n, 3), attractor)`` or at one point."""
 
-    def field(x: Array, att: Array) -> Array:
-        key = x.tobytes() + att.tobytes()  # the cut's frame and velocity ask at the same point
-        if key not in last:
-            last.clear()
-            last[key] = f(x - att)
-        return last[key].copy()
+    def __init__(self, f: SedsField) -> None:
+        self.f = f
 
-    return field
+    def __call__(self, x: Array, att: Array) -> Array:
+        return self.f(x - att)
+
+    def at(self, x: Vec3, att: Vec3) -> list[float]:
+        return self.f.at(sub(x, att))
 
 
-def _capped(f: Array, f_n: Array, v_max: float) -> tuple[Array, Array]:
+def _ds(vic: dict[str, Array], name: str) -> _Field:
+    priors, means, covs = (vic[f"{name}_{k}"] for k in ("priors", "means", "covariances"))
+    return _Field(SedsField(priors, means, covs))
+
+
+def _capped(f: Vec3, f_n: Vec3, v_max: float) -> tuple[Vec3, Vec3]:
     """``f`` and ``f_n`` scaled together so that ``‖f + f_n‖ ≤ v_max`` (directions kept)."""
-    v = float(norm3(f + f_n))
+    v = norm(add(f, f_n))
     if v <= v_max:
         return f, f_n
-    return f * (v_max / v), f_n * (v_max / v)
+    return scale(f, v_max / v), scale(f_n, v_max / v)
+
+
+def _norm_times(d: Vec3, e: Vec3) -> float:
+    """``‖d ∘ e‖``: the GPR's diagonal damping ``diag(d)`` applied to the direction ``e``."""
+    return math.sqrt((d[0] * e[0]) ** 2 + (d[1] * e[1]) ** 2 + (d[2] * e[2]) ** 2)
+
+
+def _times(frame: Frame, l1: float, l2: float, v: Vec3) -> Vec3:
+    """``Q diag(l1, l2, l2) Qᵀ v`` for ``Q = [e1 e2 e3]``."""
+    e1, e2, e3 = frame
+    a1, a2, a3 = l1 * dot(e1, v), l2 * dot(e2, v), l2 * dot(e3, v)
+    return (
+        a1 * e1[0] + a2 * e2[0] + a3 * e3[0],
+        a1 * e1[1] + a2 * e2[1] + a3 * e3[1],
+        a1 * e1[2] + a2 * e2[2] + a3 * e3[2],
+    )
 
 
 @dataclass(frozen=True, eq=False)
 class Plan:
-    """What :meth:`VicController.plan` gives the tank: the motion ``f`` and modulation ``f_n``
-    (3,) m/s, ``D`` and ``D_c`` (3, 3) N·s/m, ``λ1V``, ``e1`` (3,), and ``λ1``, ``λ2``."""
+    """What :meth:`VicController.plan` gives the tank: the motion ``f_v`` and modulation
+    ``f_n_v`` (m/s) and the damping's frame ``e1, e2, e3`` as tuples, ``λ1``, ``λ2`` and
+    ``λ1C``: ``D = Q diag(λ1, λ2, λ2) Qᵀ``, ``D_c`` with ``min(λ1C, λ1)`` for ``λ1``
+    (``Q = [e1 e2 e3]``). As arrays: ``f``, ``f_n``, ``e1``, ``D``, ``D_c``."""
 
-    f: Array
-    f_n: Array
-    D: Array
-    D_c: Array
-    lambda_1v: float
-    e1: Array
+    f_v: Vec3
+    f_n_v: Vec3
+    frame: Frame
     lambda1: float
     lambda2: float
+    lambda1c: float
+
+    @property
+    def f(self) -> Array:
+        return np.array(self.f_v)
+
+    @property
+    def f_n(self) -> Array:
+        return np.array(self.f_n_v)
+
+    @property
+    def e1(self) -> Array:
+        return np.array(self.frame[0])
+
+    @property
+    def lambda_1v(self) -> float:
+        """``λ1V = λ1 − λ1C``."""
+        return self.lambda1 - self.lambda1c
+
+    @property
+    def D(self) -> Array:
+        Q = np.array(self.frame).T
+        out: Array = (Q * np.array([self.lambda1, self.lambda2, self.lambda2])) @ Q.T
+        return out
+
+    @property
+    def D_c(self) -> Array:
+        Q = np.array(self.frame).T
+        out: Array = (Q * np.array([self.lambda1c, self.lambda2, self.lambda2])) @ Q.T
+        return out
 
 
 @dataclass
@@ -135,7 +188,6 @@ class VicController:
         self.a = float(v["gain_a"])
         self.lo, self.hi = float(v["damping_min_n_s_m"]), float(v["damping_max_n_s_m"])
         self.lam1c = float(v["lambda_1c_n_s_m"])
-        self._normal = np.cross(v["cut_dir"], np.array([0.0, 0.0, 1.0]))
         self._gmrs: dict[str, GmrField] = {}
         # per-skill constants read once (the plan runs at every torque step)
         parts = self.variant.split("+")
@@ -143,45 +195,46 @@ class VicController:
         self._ffb, self._fixed = self.variant.startswith("ffbvi"), self.variant == "fixed-impedance"
         self._v_max = float(v["v_max_m_s"])
         self._va_eps = float(v["va_epsilon_m"]) if self._va else 0.0
-        self._cut_dir = np.asarray(v["cut_dir"], dtype=np.float64)
-        self._gpr_x = np.asarray(v["gpr_x_train"])[None]
-        self._gpr_ls, self._gpr_c = v["gpr_length_scale"], float(v["gpr_constant"])
-        self._gpr_ys, self._gpr_ym = v["gpr_y_std"], v["gpr_y_mean"]
+        self._cut_dir = vec3(v["cut_dir"])
+        self._normal = cross(self._cut_dir, (0.0, 0.0, 1.0))
+        self._n = vec3(self.n)
+        self._start, self._end = vec3(self.ds.cut_start), vec3(self.ds.cut_end)
+        self._gpr = GprField(
+            v["gpr_x_train"], v["gpr_y_train"], float(v["gpr_constant"]),
+            v["gpr_length_scale"], float(v["gpr_noise"]), v["gpr_y_mean"], v["gpr_y_std"],
+        )  # fmt: skip
+        self._at_f_r: tuple[Vec3, Vec3] | None = None  # the GPR mean at the last F_r
+        self._speed_at: tuple[Vec3, float] | None = None  # VA's speed at the last F_r
 
     def _dampings(self, forces: Array) -> Array:
-        """The GPR mean (m, 3) at forces (m, 3) (its training solve done once, at the first
-        call); row by row the same operations as at one force."""
-        v = self.vic
-        if not hasattr(self, "_alpha"):
-            # as cutpipe.vic.gpr.gpr_mean: mean(x) = C k(x, X) @ alpha * std + mean
-            X, y = v["gpr_x_train"], v["gpr_y_train"]
-            eye = np.eye(len(X))
-            d = (X[:, None] - X[None]) / v["gpr_length_scale"]
-            K = float(v["gpr_constant"]) * np.exp(-0.5 * np.sum(d * d, axis=2))
-            K += (float(v["gpr_noise"]) + 1e-10) * eye
-            L = np.linalg.cholesky(K)
-            yn = (y - v["gpr_y_mean"]) / v["gpr_y_std"]
-            self._alpha = np.linalg.solve(L.T, np.linalg.solve(L, yn))
-        d = (forces[:, None] - self._gpr_x) / self._gpr_ls
-        ks = self._gpr_c * np.exp(-0.5 * np.add.reduce(d * d, axis=2))
-        # row by row (ks @ alpha in one product differs in the last bits)
-        alpha = self._alpha
-        out: Array = np.array([k @ alpha for k in ks]) * self._gpr_ys + self._gpr_ym
-        return out
+        """The GPR mean (m, 3) at forces (m, 3) (as :func:`cutpipe.vic.gpr.gpr_mean`, its
+        training solve done once)."""
+        return self._gpr(forces)
 
-    def _to_cut_end(self, x: Array) -> float:
+    def _damping_pair(self, F_d: Vec3, f_r: Vec3) -> tuple[Vec3, Vec3]:
+        """The GPR mean at ``F_d`` and at ``F_r`` (one evaluation; ``F_r``'s kept while it
+        stands still, as off contact at 0)."""
+        last = self._at_f_r
+        if last is not None and last[0] == f_r:
+            d = self._gpr.rows([F_d]).tolist()[0]
+            return (d[0], d[1], d[2]), last[1]
+        d_pos, d_1 = self._gpr.rows([F_d, f_r]).tolist()
+        self._at_f_r = (f_r, (d_1[0], d_1[1], d_1[2]))
+        return (d_pos[0], d_pos[1], d_pos[2]), self._at_f_r[1]
+
+    def _to_cut_end(self, x: Vec3) -> float:
         """Distance of ``x`` to DS1's (shifted) attractor, m, not counting a depth below it.
 
         The modulation presses the knife along −e2 by design (eq. (12)): once the tissue is
         cut through it rests on the board, below DS1's attractor, and DS1 has arrived where
         it stalls within END_M of the attractor along the cut.
         """
-        d = x - self.ds.cut_end - self.ds.e_target
+        d = sub(sub(x, self._end), vec3(self.ds.e_target))
         if d[2] < 0.0:
-            d = np.array([d[0], d[1], 0.0])
-        return float(norm3(d))
+            d = (d[0], d[1], 0.0)
+        return norm(d)
 
-    def _force_point(self, x: Array) -> Array:
+    def _force_point(self, x: Vec3Like) -> Vec3:
         """Where ``F_d = f_gmrF`` is read: ``x`` (3,) m, raised to no lower than the straight
         cut from DS2's to DS1's attractor.
 
@@ -190,41 +243,49 @@ class VicController:
         knife into the board after the tissue was through and the board's friction held it.
         Below the path the demos' force is that on the path.
         """
-        a, b = self.ds.cut_start, self.ds.cut_end
-        d = b - a
-        h = float(d[0] * d[0] + d[1] * d[1])  # along the cut in the horizontal
-        s = min(max(float(((x[0] - a[0]) * d[0] + (x[1] - a[1]) * d[1]) / h), 0.0), 1.0)
-        out = x.copy()
-        out[2] = max(x[2], a[2] + s * d[2])
-        return out
+        x0, x1, x2 = vec3(x)
+        a, d = self._start, sub(self._end, self._start)
+        h = d[0] * d[0] + d[1] * d[1]  # along the cut in the horizontal
+        s = min(max(((x0 - a[0]) * d[0] + (x1 - a[1]) * d[1]) / h, 0.0), 1.0)
+        return (x0, x1, max(x2, a[2] + s * d[2]))
 
-    def _gmr(self, name: str, u: Array) -> Array:
+    def _gmr_field(self, name: str, n_in: int) -> GmrField:
         g = self._gmrs.get(name)
         if g is None:
             v = self.vic
-            g = GmrField(v[f"{name}_priors"], v[f"{name}_means"], v[f"{name}_covariances"], len(u))
+            g = GmrField(v[f"{name}_priors"], v[f"{name}_means"], v[f"{name}_covariances"], n_in)
             self._gmrs[name] = g
-        out: Array = g(u[None])[0]
-        return out
+        return g
 
-    def _stall(self, x: Array, xdot: Array, dt: float) -> None:
+    def _gmr(self, name: str, u: Vec3Like) -> Array:
+        return np.array(self._gmr_field(name, 3).at(vec3(u)))
+
+    def _speed(self, f_r: Vec3) -> float:
+        """VA's ``v_d = f_gmrV(F_r)`` clipped to [0, v_max] (kept while ``F_r`` stands still)."""
+        last = self._speed_at
+        if last is None or last[0] != f_r:
+            v_d = self._gmr_field("speed_gmr", 3).at(f_r)[0]
+            last = self._speed_at = (f_r, min(max(v_d, 0.0), self._v_max))
+        return last[1]
+
+    def _stall(self, x: Vec3, xdot: Vec3, dt: float) -> None:
         """Where the knife stalls in contact, the phase ends (see the module)."""
         ds = self.ds
-        self.stall_s = self.stall_s + dt if float(norm3(xdot)) < STALL_M_S else 0.0
+        self.stall_s = self.stall_s + dt if norm(xdot) < STALL_M_S else 0.0
         if self.stall_s < STALL_S:
             return
         if ds.mode == "approach" and self.contacted:
-            ds.mode, ds.xi_m = "cut", x.copy()
+            ds.mode, ds.xi_m = "cut", np.array(x)
             self.stall_s = 0.0
         elif ds.mode == "cut" and self._to_cut_end(x) < END_M:
             ds.mode = "leave"
             self.stall_s = 0.0
-        elif ds.mode == "return" and norm3(x - ds.xi_m) < 3 * ds.params.phi_m:
-            ds.return_errors.append(float(norm3(x - ds.xi_m)))
+        elif ds.mode == "return" and norm(sub(x, vec3(ds.xi_m))) < 3 * ds.params.phi_m:
+            ds.return_errors.append(norm(sub(x, vec3(ds.xi_m))))
             ds.mode = "cut"
             self.stall_s = 0.0
 
-    def _held_drive(self, f: Array, f_n: Array, e1: Array, xdot: Array, dt: float) -> Array:
+    def _held_drive(self, f: Vec3, f_n: Vec3, e1: Vec3, xdot: Vec3, dt: float) -> Vec3:
         """The along-cut command added at a held knife (3,) m/s: the rest of the paper's budget.
 
         The paper bounds the controller's velocity (0.2 m/s) and damping (160 N·s/m) so that
@@ -237,85 +298,87 @@ class VicController:
         back once the knife moves: the drive stays within ``λ1 v_max`` ≤ the paper's 30 N and
         goes through the tank as ``ẋ_n`` does.
         """
-        held = float(xdot @ e1) < STALL_M_S
+        held = dot(xdot, e1) < STALL_M_S
         step = dt / HOLD_S
         self.hold = min(self.hold + step, 1.0) if held else max(self.hold - step, 0.0)
         if self.hold <= 0.0:
-            return np.zeros(3)
-        v = f + f_n
-        along = float(v @ e1)
-        perp = v - along * e1
+            return (0.0, 0.0, 0.0)
+        v = add(f, f_n)
+        along = dot(v, e1)
+        perp = sub(v, scale(e1, along))
         v_max = self._v_max
-        room = math.sqrt(max(v_max * v_max - float(perp @ perp), 0.0))
-        out: Array = self.hold * max(room - along, 0.0) * e1
-        return out
+        room = math.sqrt(max(v_max * v_max - dot(perp, perp), 0.0))
+        return scale(e1, self.hold * max(room - along, 0.0))
 
-    def force(self, x: Array, xdot: Array, f_r: Array, dt: float) -> Array:
+    def force(self, x: Vec3Like, xdot: Vec3Like, f_r: Vec3Like, dt: float) -> Array:
         """The control force ``F_c`` (3,) N in W for this step: :meth:`plan`, then :meth:`apply`."""
         return self.apply(self.plan(x, xdot, f_r, dt), xdot, dt)
 
-    def plan(self, x: Array, xdot: Array, f_r: Array, dt: float) -> Plan:
+    def plan(self, x: Vec3Like, xdot: Vec3Like, f_r: Vec3Like, dt: float) -> Plan:
         """Steps 1–3 (motion, modulation, damping) at ``x``; advances the DS and stall by ``dt``.
 
         The torque loop calls this at the controller's rate and :meth:`apply` at its own.
         """
         ds = self.ds
-        self._stall(x, xdot, dt)
-        touching = float(norm3(f_r)) > self.contact_force_n
-        va = self._va
+        xv, vv, fv = vec3(x), vec3(xdot), vec3(f_r)
+        self._stall(xv, vv, dt)
+        touching = norm(fv) > self.contact_force_n
+        va, n = self._va, self._n
         # with VA the cut starts at a contact: no contact at the target, go on along n
         ds.await_contact = va and not (self.contacted or touching)
-        f = ds.step(x, dt)
+        f = ds.step_vec(xv, dt)
         if va and ds.mode == "approach" and touching and not self.contacted:
             # a contact before DS2's target: eq. (11)'s e_target = x_contact − x_r*, x_r* the
             # phase-1 target (DS2's, the cut start), along n, so DS1 and F_d are read as if
             # the contact were the start; the approach stops where the force finds the
             # tissue and the cut starts there
-            ds.e_target = float((x - ds.cut_start) @ self.n) * self.n
-            ds.mode, ds.xi_m = "cut", x.copy()
-            f = ds.step(x, dt)
+            ds.e_target = dot(sub(xv, self._start), n) * self.n
+            ds.mode, ds.xi_m = "cut", np.array(xv)
+            f = ds.step_vec(xv, dt)
         if va and ds.mode in ("approach", "return"):
-            v_d = float(self._gmr("speed_gmr", f_r)[0])
-            v_d = min(max(v_d, 0.0), self._v_max)
+            v_d = self._speed(fv)
         if va and ds.mode == "return":
             # the same DS2, so the same VA: its direction at the learned speed for the force
             # (near the point of disturbance DS2 alone is too slow to re-enter the tissue)
-            nf = float(norm3(f))
-            f = f / nf * v_d if nf > 1e-9 else f
+            nf = norm(f)
+            f = scale(f, v_d / nf) if nf > 1e-9 else f
+        et = vec3(ds.e_target)
         if va and ds.mode == "approach":
-            goal = ds.cut_start + ds.e_target
-            gamma = float(self.n @ (x - goal + self._va_eps * self.n))
-            nf = float(norm3(f))
+            goal = add(self._start, et)
+            gamma = dot(n, add(sub(xv, goal), scale(n, self._va_eps)))
+            nf = norm(f)
             if gamma > 0 and not self.contacted and not touching:
-                f = self.n * v_d
+                f = scale(n, v_d)
             elif nf > 1e-9:
-                f = f / nf * v_d  # eq. (10): DS2's direction at the learned speed
+                f = scale(f, v_d / nf)  # eq. (10): DS2's direction at the learned speed
         self.contacted = self.contacted or touching
-        nf = float(norm3(f))
-        e1 = f / nf if nf > 1e-6 else self._cut_dir
-        e2 = cross3(self._normal, e1)
-        e2 = e2 / (math.sqrt(float(e2 @ e2)) or 1.0)
-        e3 = cross3(e1, e2)
-        f_n = np.zeros(3)
-        F_d = self._gmr("force_gmr", self._force_point(x - ds.e_target))
+        nf = norm(f)
+        e1 = scale(f, 1.0 / nf) if nf > 1e-6 else self._cut_dir
+        e2 = cross(self._normal, e1)
+        e2 = scale(e2, 1.0 / (norm(e2) or 1.0))
+        e3 = cross(e1, e2)
+        f_n: Vec3 = (0.0, 0.0, 0.0)
+        F_d = self._gmr_field("force_gmr", 3).at(self._force_point(sub(xv, et)))
+        F_d3 = (F_d[0], F_d[1], F_d[2])
         if self._ffb:  # both GPR means in one evaluation
-            d_pos, d_1 = self._dampings(np.array([F_d, f_r]))
+            d_pos, d_1 = self._damping_pair(F_d3, fv)
         else:
-            d_pos = d_1 = self._dampings(F_d[None])[0]
+            d = self._gpr.rows([F_d3]).tolist()[0]
+            d_pos = d_1 = (d[0], d[1], d[2])
         if self._dsmod and ds.mode == "cut" and touching:
             # it keeps the contact (eq. (12)): once the tissue is cut through there is none,
             # and near DS1's attractor, below it, e1 turns up and e2 horizontal: the
             # "normal" push then drove the knife to and fro past the cut's end
-            d2 = max(float(norm3(d_pos * e2)), self.lo)
-            f_n = -float(F_d @ e2) / d2 * e2
+            d2 = max(_norm_times(d_pos, e2), self.lo)
+            f_n = scale(e2, -dot(F_d3, e2) / d2)
             # the same implied velocity along the cut (Fig. 6): DS1 is learnt from the demos'
             # real velocity, the part of the arm's push the cut's resistance held back (F_d
             # against e1) is in no DS; without it the drive at a held knife is λ1‖f‖ ≤ 160 ×
             # ‖f_DS1‖, 5 N at DS1's start on a synthetic skill, short of the tissue's 4.6 N
             # plus what the knife must add to break free (eq. (13) along e1, forward only)
-            d1 = max(float(norm3(d_pos * e1)), self.lo)
-            f_n = f_n + max(-float(F_d @ e1), 0.0) / d1 * e1
-            f_n = f_n + self._held_drive(f, f_n, e1, xdot, dt)
+            d1 = max(_norm_times(d_pos, e1), self.lo)
+            f_n = add(f_n, scale(e1, max(-dot(F_d3, e1), 0.0) / d1))
+            f_n = add(f_n, self._held_drive(f, f_n, e1, vv, dt))
             # the paper's speed limit is on the controller's velocity ẋ_d = f + ẋ_n (eq. (12)),
             # which bounds the force λ(ẋ_d − ẋ) to 160 × 0.2 ≈ 30 N
             f, f_n = _capped(f, f_n, self._v_max)
@@ -323,20 +386,20 @@ class VicController:
             l1 = l2 = self.lam1c
         else:  # clipped to [lo, hi] as np.clip (min(max(·, lo), hi))
             lo, hi = self.lo, self.hi
-            l1 = min(max(self.a * float(norm3(d_1 * e1)), lo), hi)
-            l2 = min(max(self.a * float(norm3(d_pos * e2)), lo), hi)
-        Q = np.array([e1, e2, e3]).T
-        D = (Q * np.array([l1, l2, l2])) @ Q.T  # Q diag(λ) Qᵀ
-        l1c = min(self.lam1c, l1)
-        D_c = (Q * np.array([l1c, l2, l2])) @ Q.T
-        return Plan(f, f_n, D, D_c, l1 - l1c, e1, l1, l2)
+            l1 = min(max(self.a * _norm_times(d_1, e1), lo), hi)
+            l2 = min(max(self.a * _norm_times(d_pos, e2), lo), hi)
+        return Plan(f, f_n, (e1, e2, e3), l1, l2, min(self.lam1c, l1))
 
-    def apply(self, plan: Plan, xdot: Array, dt: float) -> Array:
+    def apply(self, plan: Plan, xdot: Vec3Like, dt: float) -> Array:
         """Step 4: the tank's ``F_c`` (3,) N in W at velocity ``xdot`` for ``plan``; advances it."""
-        p = plan
-        st = self.tank.step(xdot, p.D, p.D_c, p.f, p.f_n, p.lambda_1v, p.e1, dt)
+        p, v = plan, vec3(xdot)
+        fr, l2, l1c = p.frame, p.lambda2, p.lambda1c
+        F, s, power, _ = self.tank.advance(
+            v, _times(fr, p.lambda1, l2, v), _times(fr, l1c, l2, p.f_v),
+            _times(fr, l1c, l2, p.f_n_v), p.f_v, p.f_n_v, p.lambda1 - l1c, fr[0], dt,
+        )  # fmt: skip
         self.last = {
-            "lambda1": p.lambda1, "lambda2": p.lambda2, "tank_j": st.s,
-            "power_w": st.power_in, "fn_mps": float(norm3(p.f_n)),
+            "lambda1": p.lambda1, "lambda2": p.lambda2, "tank_j": s,
+            "power_w": power, "fn_mps": norm(p.f_n_v),
         }  # fmt: skip
-        return st.force
+        return np.array(F)

@@ -38,7 +38,7 @@ from functools import cached_property
 import numpy as np
 from numpy.typing import NDArray
 
-from cutpipe.core.vec3 import cross3, norm3
+from cutpipe.core.vec3 import Vec3, add, cross3, dot, norm, norm3, scale, sub, vec3
 
 __all__ = ["CoupledDS", "CoupledParams", "VelocityField"]
 
@@ -46,6 +46,8 @@ Array = NDArray[np.float64]
 #: Cut steps kept to find the point of disturbance (4 s at 1 kHz).
 TRAIL_STEPS = 4000
 VelocityField = Callable[[Array, Array], Array]
+_ZERO3 = np.zeros(3)
+_ZERO3.flags.writeable = False
 
 
 @dataclass(frozen=True)
@@ -109,7 +111,7 @@ class CoupledDS:
     #: The approach does not end at DS2's target before this is cleared (the VA strategy
     #: moves on along the surface normal until it touches the tissue, eq. (10)).
     await_contact: bool = False
-    trail: deque[tuple[Array, float]] = field(
+    trail: deque[tuple[Vec3, float]] = field(
         default_factory=lambda: deque(maxlen=TRAIL_STEPS), repr=False
     )
     #: DS1's last command in the cut (m/s, else 0): a rise it commands is not a disturbance.
@@ -137,56 +139,88 @@ class CoupledDS:
         out = self.xi_m.copy()
         for x, rise in reversed(self.trail):
             if rise <= 0.0:
-                out = x
+                out = np.array(x, dtype=np.float64)
                 break
         self.trail.clear()
         return out
 
     def step(self, x: Array, dt: float) -> Array:
         """Desired velocity (3,) m/s at ``x (3,)`` m; advances the switch state by ``dt`` s."""
+        return np.array(self.step_vec(vec3(x), dt))
+
+    def step_vec(self, x: Vec3, dt: float) -> Vec3:
+        """:meth:`step` on a tuple (the controller's per-step path)."""
         p = self.params
-        target1 = self.cut_end + self.e_target
+        et = vec3(self.e_target)
         if self.mode == "approach":
-            goal = self.cut_start + self.e_target
-            if norm3(x - goal) < p.reach_m and not self.await_contact:
-                self.mode, self.xi_m = "cut", x.copy()
-        if self.mode == "return" and norm3(x - self.xi_m) < p.return_tol_m:
-            self.return_errors.append(float(norm3(x - self.xi_m)))
+            goal = add(self._cut_start, et)
+            if norm(sub(x, goal)) < p.reach_m and not self.await_contact:
+                self.mode, self.xi_m = "cut", np.array(x)
+        if self.mode == "return" and norm(sub(x, vec3(self.xi_m))) < p.return_tol_m:
+            self.return_errors.append(norm(sub(x, vec3(self.xi_m))))
             self.mode = "cut"
         if self.mode == "cut":
-            e1, e2, e3 = self.cut_frame
-            d = x - self.xi_m
-            if float(d @ e2) >= p.phi_m:  # pulled out of the tissue (see the module)
+            e1, e2, e3 = self._frame
+            xi = vec3(self.xi_m)
+            d = sub(x, xi)
+            rise = dot(d, e2)
+            if rise >= p.phi_m:  # pulled out of the tissue (see the module)
                 self.mode = "return"
                 self.xi_m = self._separation()
                 self.disturbances.append(self.xi_m.copy())
             else:
-                self.trail.append((x.copy(), float(d @ e2)))
+                self.trail.append((x, rise))
                 a = min(1.0, dt / p.follow_tau_s)
-                progress = max(float(d @ e1), 0.0)  # the cut's progress never runs back
+                progress = max(dot(d, e1), 0.0)  # the cut's progress never runs back
                 # along e2 the attractor moves with DS1's own commanded rise (the virtual DS
                 # the paper's ξ_m* follows) and catches up with the knife with follow_tau_s
-                lift = max(float(self.command @ e2), 0.0) * dt
-                self.xi_m = self.xi_m + progress * e1 + (d @ e3) * e3 + (a * (d @ e2) + lift) * e2
-                if norm3(x - target1) < p.reach_m:
+                lift = max(dot(vec3(self.command), e2), 0.0) * dt
+                s3, s2 = dot(d, e3), a * rise + lift
+                self.xi_m = np.array(
+                    [xi[i] + progress * e1[i] + s3 * e3[i] + s2 * e2[i] for i in range(3)]
+                )
+                if norm(sub(x, add(self._cut_end, et))) < p.reach_m:
                     self.mode = "leave"
-        if self.mode == "leave" and norm3(x - self.leave_end - self.e_target) < p.reach_m:
+        if self.mode == "leave" and norm(sub(x, add(self._leave_end, et))) < p.reach_m:
             self.done = True
         if self.mode == "approach":
-            target = self.cut_start + self.e_target
-            v = self.ds2(x[None], target)[0]
+            target, f = add(self._cut_start, et), self.ds2
         elif self.mode == "return":
-            target = self.xi_m
-            v = self.ds2(x[None], target)[0]
+            target, f = vec3(self.xi_m), self.ds2
         elif self.mode == "cut":
-            target = target1
-            v = self.ds1(x[None], target)[0]
+            target, f = add(self._cut_end, et), self.ds1
         else:
-            target = self.leave_end + self.e_target
-            v = self.ds3(x[None], target)[0]
-        speed = float(norm3(v))
-        if 1e-12 < speed < p.v_min and norm3(x - target) > 2 * p.reach_m:
-            v, speed = v * (p.v_min / speed), p.v_min
-        out: Array = v * (p.v_max / speed) if speed > p.v_max else v
-        self.command = out if self.mode == "cut" else np.zeros(3)
+            target, f = add(self._leave_end, et), self.ds3
+        v = _velocity(f, x, target)
+        speed = norm(v)
+        if 1e-12 < speed < p.v_min and norm(sub(x, target)) > 2 * p.reach_m:
+            v, speed = scale(v, p.v_min / speed), p.v_min
+        out = scale(v, p.v_max / speed) if speed > p.v_max else v
+        self.command = np.array(out) if self.mode == "cut" else _ZERO3
         return out
+
+    @cached_property
+    def _frame(self) -> tuple[Vec3, Vec3, Vec3]:
+        e1, e2, e3 = self.cut_frame
+        return vec3(e1), vec3(e2), vec3(e3)
+
+    @cached_property
+    def _cut_start(self) -> Vec3:
+        return vec3(self.cut_start)
+
+    @cached_property
+    def _cut_end(self) -> Vec3:
+        return vec3(self.cut_end)
+
+    @cached_property
+    def _leave_end(self) -> Vec3:
+        return vec3(self.leave_end)
+
+
+def _velocity(f: VelocityField, x: Vec3, target: Vec3) -> Vec3:
+    """The field at one point: its ``at(x, target)`` if it has one (the controller's
+    :class:`cutpipe.sim.vic_controller` fields), else ``f(x[None], target)[0]``."""
+    at = getattr(f, "at", None)
+    if at is not None:
+        return vec3(at(x, target))
+    return vec3(f(np.array([x]), np.array(target))[0])
