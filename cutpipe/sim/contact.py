@@ -163,6 +163,15 @@ class ContactModel:
         self._cols = (cols, np.ascontiguousarray(cols[::-1]))
         chord = self.blade.points[-1] - self.blade.points[0]
         self._chord: Array = chord / np.linalg.norm(chord)
+        # a straight edge (the default blade): its samples on the chord, in order; then the
+        # samples' u, w, z are affine along it and so is their interpolation at the bins
+        along = (self.blade.points - self.blade.points[0]).dot(self._chord)
+        off = self.blade.points - self.blade.points[0] - along[:, None] * self._chord
+        steps = np.diff(along)
+        self._straight = bool(np.abs(off).max() <= 1e-12 and (steps > 0.0).all())
+        # the shortest step over the chord: the samples' steps along u are this share of the
+        # chord's (all of one sign on a straight edge)
+        self._min_step = float(steps.min() / along[-1]) if self._straight else 0.0
         self._u_hat: Array = box.world_dir(np.array([1.0, 0.0, 0.0]))
         self._centre = (float(box.centre_xy[0]), float(box.centre_xy[1]))
         self._u = (float(box.u_axis[0]), float(box.u_axis[1]))
@@ -230,30 +239,49 @@ class ContactModel:
         rl_p, pl_p = self._pose if self._pose is not None else (rl, pl)
         self._pose = (rl, pl)
         (cx, cy), (ux, uy) = self._centre, self._u
-        # the samples' height (less p_z), u and w (box.local's, less the flange's) in one product
-        rows = [r2, [r0[k] * ux + r1[k] * uy for k in range(3)]]
-        rows.append([-r0[k] * uy + r1[k] * ux for k in range(3)])
-        zuw = np.array(rows) @ self._pts_T
-        z, bu = zuw[0], zuw[1]
+        # the samples' height (less p_z), u and w (box.local's, less the flange's): the rows
+        # of R (W's z and the block's u, w in E) times the samples
+        ru = [r0[k] * ux + r1[k] * uy for k in range(3)]
+        rows = [r2, ru, [-r0[k] * uy + r1[k] * ux for k in range(3)]]
+        zuw: Array | None = None
+        n_pts = len(self._pts)
+        if self._straight:  # the end samples give u's range and (off level) the lowest one
+            (a0, a1, a2), (e0, e1, e2) = self._pts[0], self._pts[-1]
+            bu_a, bu_b = ru[0] * a0 + ru[1] * a1 + ru[2] * a2, ru[0] * e0 + ru[1] * e1 + ru[2] * e2
+            z_a, z_b = r2[0] * a0 + r2[1] * a1 + r2[2] * a2, r2[0] * e0 + r2[1] * e1 + r2[2] * e2
+            if abs(z_a - z_b) > 1e-9:
+                i, z_low = (0, z_a) if z_a < z_b else (n_pts - 1, z_b)
+            else:  # about level: the lowest sample by the samples' heights
+                zuw = np.array(rows).dot(self._pts_T)
+                i = int(zuw[0].argmin())
+                z_low = float(zuw[0][i])
+        else:
+            zuw = np.array(rows).dot(self._pts_T)
+            i = int(zuw[0].argmin())
+            z_low, bu_a, bu_b = float(zuw[0][i]), float(zuw[1][0]), float(zuw[1][-1])
+            mono = _monotone(zuw[1])
         c_u = (p0 - cx) * ux + (p1 - cy) * uy
-        u_a, u_b = float(bu[0]) + c_u, float(bu[-1]) + c_u
+        u_a, u_b = bu_a + c_u, bu_b + c_u
         flip = u_b < u_a  # keep u increasing along the samples
         u_lo, u_hi = (u_b, u_a) if flip else (u_a, u_b)
         u0 = float(self.u_centres[0])
         j0 = max(0, math.ceil((u_lo - u0) / self.du))
         j1 = min(self.n_bins - 1, math.floor((u_hi - u0) / self.du))
-        i = int(z.argmin())  # the lowest sample
         fc: tuple[Vec3, Vec3, Vec3, Vec3] | None = None
         fn = length = area = xi_mean = e_stored = 0.0
         springs: list[list[float]] = []
         if j1 >= j0:
             zc_max = float(_max(self.z_cut[j0 : j1 + 1]))
-            if float(z[i]) + p2 < zc_max + 1e-12 or not _monotone(bu):
-                lz = z + p2
+            if self._straight:  # the samples' steps along u are shares of the chord's
+                mono = abs(u_b - u_a) * self._min_step > 1e-9
+            if z_low + p2 < zc_max + 1e-12 or not mono:
+                if zuw is None:
+                    zuw = np.array(rows).dot(self._pts_T)
+                lz = zuw[0] + p2
                 lw = zuw[2] + ((p1 - cy) * ux - (p0 - cx) * uy)
                 fc, fn, length, area, xi_mean, e_stored = self._tissue(
-                    R, p, np.array(rl_p), np.array(pl_p), bu + c_u, lw, lz, flip, zc_max, j0, j1,
-                    springs,
+                    R, p, np.array(rl_p), np.array(pl_p), zuw[1] + c_u, lw, lz, flip, zc_max,
+                    j0, j1, springs, self._straight and mono,
                 )  # fmt: skip
         if fc is None:
             self._release()
@@ -308,21 +336,32 @@ class ContactModel:
         j0: int,
         j1: int,
         springs: list[list[float]],
+        affine: bool = False,
     ) -> tuple[tuple[Vec3, Vec3, Vec3, Vec3] | None, float, float, float, float, float]:
         """The edge in the kerf bins j0..j1: the samples' u, w and z (W, box.local's axes)
         ``lu``, ``lw``, ``lz``; the flange's pose (R, p), at the last step (Rp, pp).
 
         Returns the forces (fracture, friction, their sum, its moment about p, all W; None
         when the edge is out of the tissue), the normal load, the length in the tissue, the
-        crack area, the mean slice ratio and the stored energy; appends the springs."""
+        crack area, the mean slice ratio and the stored energy; appends the springs. With
+        ``affine`` (a straight edge, u increasing along it) the edge's w and z at the bins
+        are read off the line through its end samples."""
         if flip:
             lu, lw, lz = lu[::-1], lw[::-1], lz[::-1]
-        ja, jb = narrow_span(lu, lz, zc_max, j0, j1, float(self.u_centres[0]), self.du)
-        uc = self.u_centres[ja : jb + 1]
-        i1 = np.minimum(np.maximum(count_below(lu, uc), 1), len(lu) - 1)
-        f = (uc - lu[i1 - 1]) / np.maximum(lu[i1] - lu[i1 - 1], 1e-15)
-        zw_w = lw[i1 - 1] * (1.0 - f) + lw[i1] * f
-        zw_z = lz[i1 - 1] * (1.0 - f) + lz[i1] * f
+        if affine:
+            ja, jb = j0, j1
+            uc = self.u_centres[ja : jb + 1]
+            u_a, w_a, z_a = float(lu[0]), float(lw[0]), float(lz[0])
+            k = (uc - u_a) * (1.0 / (float(lu[-1]) - u_a))  # the share along the edge
+            zw_w = w_a + k * (float(lw[-1]) - w_a)
+            zw_z = z_a + k * (float(lz[-1]) - z_a)
+        else:
+            ja, jb = narrow_span(lu, lz, zc_max, j0, j1, float(self.u_centres[0]), self.du)
+            uc = self.u_centres[ja : jb + 1]
+            i1 = np.minimum(np.maximum(count_below(lu, uc), 1), len(lu) - 1)
+            f = (uc - lu[i1 - 1]) / np.maximum(lu[i1] - lu[i1 - 1], 1e-15)
+            zw_w = lw[i1 - 1] * (1.0 - f) + lw[i1] * f
+            zw_z = lz[i1 - 1] * (1.0 - f) + lz[i1] * f
         on = (
             self.has[ja : jb + 1]
             & (np.abs(zw_w) <= self.box.size[1] / 2)
@@ -331,25 +370,30 @@ class ContactModel:
         jj = np.flatnonzero(on) + ja
         if not len(jj):
             return None, 0.0, 0.0, 0.0, 0.0, 0.0
-        i1, f, z_e = i1[on], f[on][:, None], zw_z[on]
+        if affine:  # the samples either side of the bins in the tissue
+            uc, z_e = uc[on], zw_z[on]
+            i1 = np.minimum(np.maximum(np.searchsorted(lu, uc), 1), len(lu) - 1)
+            f = ((uc - lu[i1 - 1]) / np.maximum(lu[i1] - lu[i1 - 1], 1e-15))[:, None]
+        else:
+            i1, f, z_e = i1[on], f[on][:, None], zw_z[on]
         cols = self._cols[flip]
         g = cols[i1 - 1] * (1.0 - f) + cols[i1] * f  # the blade's points and tangents, E
         g_p = g[:, 0:3]
-        x_b = g_p @ R.T + p
-        d = g_p @ (R - Rp).T + (p - pp)  # the element's displacement over the step
-        t = g[:, 3:6] @ R.T
+        x_b = g_p.dot(R.T) + p
+        d = g_p.dot((R - Rp).T) + (p - pp)  # the element's displacement over the step
+        t = g[:, 3:6].dot(R.T)
         t = t / np.sqrt(np.einsum("ij,ij->i", t, t))[:, None]
-        up = R @ self.blade.up
-        n = -(up - (t @ up)[:, None] * t)
+        up = R.dot(self.blade.up)
+        n = -(up - t.dot(up)[:, None] * t)
         n = n / np.sqrt(np.einsum("ij,ij->i", n, n))[:, None]
         u_hat = self._u_hat
-        ds = self.du / np.maximum(np.abs(t @ u_hat), 1e-6)
+        ds = self.du / np.maximum(np.abs(t.dot(u_hat)), 1e-6)
         length = float(ds[z_e < self.z_top[jj]].sum())
-        t_c = R @ self._chord
+        t_c = R.dot(self._chord)
         ds_sum = float(_sum(ds))
-        x_mid = ds @ x_b / ds_sum
-        trial = self.slip + float(ds @ (d @ t_c)) / ds_sum
-        ahead = 1 if trial * float(t_c @ u_hat) > 0.0 else -1
+        x_mid = ds.dot(x_b) / ds_sum
+        trial = self.slip + float(ds.dot(d.dot(t_c))) / ds_sum
+        ahead = 1 if trial * float(t_c.dot(u_hat)) > 0.0 else -1
         k_end = -1 if ahead > 0 else 0
         y_front = self.G * self._front(
             (float(lu[k_end]), float(lw[k_end]), float(lz[k_end])), ahead
@@ -369,25 +413,25 @@ class ContactModel:
         area = float(_sum(c)) * self.du
         self.z_cut[jj] = old - c
         cut = c > 0.0
-        e_stored = 0.5 * float(f_b @ delta)
+        e_stored = 0.5 * float(f_b.dot(delta))
         ff: Vec3 = (0.0, 0.0, 0.0)
         m: Vec3 = (0.0, 0.0, 0.0)
         if fn > 0.0:
             fbn = f_b[:, None] * n
             ff = vec3(-_sum(fbn, axis=0))
             # Σ (x_i − p) × (−f_b,i n_i) from S = Σ (x_i − p) (f_b,i n_i)ᵀ
-            S = ((x_b - p).T @ fbn).tolist()
+            S = (x_b - p).T.dot(fbn).tolist()
             m = (S[2][1] - S[1][2], S[0][2] - S[2][0], S[1][0] - S[0][1])
             el = (delta > 0.0) & ~cut
             k_el = self.kb * ds[el]
             k_sum = float(_sum(k_el))
             if k_sum > 0.0:
-                nn = vec3(k_el @ n[el])
-                xc = vec3(k_el @ x_b[el] / k_sum)
+                nn = vec3(k_el.dot(n[el]))
+                xc = vec3(k_el.dot(x_b[el]) / k_sum)
                 springs.append([k_sum, 0.0, *xc, *scale(nn, -1.0 / norm(nn))])
         if cut.any():
             xi = np.abs(d_rel[cut]) / c[cut]
-            xi_mean = float(ds[cut] @ xi / _sum(ds[cut]))
+            xi_mean = float(ds[cut].dot(xi) / _sum(ds[cut]))
         else:
             xi_mean = 0.0
         fric_part = self.mu * fn

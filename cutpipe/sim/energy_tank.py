@@ -116,8 +116,12 @@ class EnergyTank:
         z_d = dot(xdot, D_xdot)
         if not self.enabled:
             fe = lambda_1v * (dot(f_r, e1) + dot(f_n, e1))
-            F = tuple(-D_xdot[i] + (Dc_fr[i] + Dc_fn[i]) + fe * e1[i] for i in range(3))
-            return (F[0], F[1], F[2]), self.s, dot(xdot, (F[0], F[1], F[2])), z_d
+            F = (
+                -D_xdot[0] + (Dc_fr[0] + Dc_fn[0]) + fe * e1[0],
+                -D_xdot[1] + (Dc_fr[1] + Dc_fn[1]) + fe * e1[1],
+                -D_xdot[2] + (Dc_fr[2] + Dc_fn[2]) + fe * e1[2],
+            )
+            return F, self.s, dot(xdot, F), z_d
         s, sm = self.s, self.s_max
         z_r = dot(xdot, Dc_fr)
         z_n = dot(xdot, Dc_fn)
@@ -130,15 +134,19 @@ class EnergyTank:
         g = lambda_1v * (bp_r * dot(f_r, e1) + bp_n * dot(f_n, e1))
         s_after = s + dt * (a * z_d - b_r * z_r - b_n * z_n)
         w = 0.0  # ω = w e1
-        if sm - self.theta < s < sm and s_after - dt * g * dot(e1, xdot) >= 0.0:
+        e1_v = dot(e1, xdot)
+        if sm - self.theta < s < sm and s_after - dt * g * e1_v >= 0.0:
             w = g / self.x_t
-        x_t_dot = w * dot(e1, xdot)
+        x_t_dot = w * e1_v
         wx = w * self.x_t
-        F = tuple(-D_xdot[i] + (bp_r * Dc_fr[i] + bp_n * Dc_fn[i]) + wx * e1[i] for i in range(3))
+        F = (
+            -D_xdot[0] + (bp_r * Dc_fr[0] + bp_n * Dc_fn[0]) + wx * e1[0],
+            -D_xdot[1] + (bp_r * Dc_fr[1] + bp_n * Dc_fn[1]) + wx * e1[1],
+            -D_xdot[2] + (bp_r * Dc_fr[2] + bp_n * Dc_fn[2]) + wx * e1[2],
+        )
         self.s = s_after - dt * self.x_t * x_t_dot
         self.x_t = max(self.x_t + dt * x_t_dot, 1e-6)
-        F3 = (F[0], F[1], F[2])
-        return F3, self.s, dot(xdot, F3), z_d
+        return F, self.s, dot(xdot, F), z_d
 
     def _beta(self, s: float, z: float, dt: float) -> float:
         """β of eq. (28), with the step's own change: 0 if it would empty (overfill) the tank."""

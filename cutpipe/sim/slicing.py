@@ -48,6 +48,8 @@ from numpy.typing import NDArray
 __all__ = ["atkins_forces", "crack_advance"]
 
 Array = NDArray[np.float64]
+#: The trigonometric roots' phase shifts 2πk/3, k = 0, 1, 2 (as a column).
+_THIRDS = np.array([[2.0 * np.pi * k / 3.0] for k in range(3)])
 
 
 def crack_advance(trial: Array, slide: Array, dy: float, iters: int = 1) -> Array:
@@ -65,35 +67,42 @@ def crack_advance(trial: Array, slide: Array, dy: float, iters: int = 1) -> Arra
         δ_y, m.
     """
     A = np.maximum(np.asarray(trial, dtype=np.float64), 0.0)
-    t2 = np.asarray(slide, dtype=np.float64) ** 2
+    t2 = np.square(np.asarray(slide, dtype=np.float64))
     out: Array = np.maximum(A - dy, 0.0)  # no slide: a plain yield at δ_y
     sl = np.flatnonzero((t2 > 1e-24) & (A > 0.0))
     if not len(sl):
         return out
-    a, d2 = A[sl], t2[sl]
+    every = len(sl) == len(A)
+    a, d2 = (A, t2) if every else (A[sl], t2[sl])
     # h(c) = 0 is the cubic c³ + b c² + e c + f = 0 (b = δ_y − A, e = d², f = −A d²); h
     # falls strictly for c ≥ 0, so it has one root in (0, A): Cardano or, with three
     # real roots, the trigonometric form, then Newton steps to polish it
-    b, e, f = dy - a, d2, -a * d2
-    p = e - b * b / 3.0
-    q = 2.0 * b**3 / 27.0 - b * e / 3.0 + f
-    disc = (q / 2.0) ** 2 + (p / 3.0) ** 3
+    b = dy - a
+    b3 = b / 3.0
+    p = d2 - b * b3  # e − b²/3
+    q = b3 * (2.0 / 9.0 * b * b - d2) - a * d2  # 2b³/27 − b e/3 + f
+    hq, p3 = 0.5 * q, p / 3.0
+    disc = hq * hq + p3 * p3 * p3
     sq = np.sqrt(np.maximum(disc, 0.0))
-    one = np.cbrt(-q / 2.0 + sq) + np.cbrt(-q / 2.0 - sq)
-    r = 2.0 * np.sqrt(np.maximum(-p / 3.0, 0.0))
+    roots = np.empty((4, len(a)))
+    roots[0] = np.cbrt(sq - hq) + np.cbrt(-hq - sq)
+    r = 2.0 * np.sqrt(np.maximum(-p3, 0.0))
     arg = np.minimum(np.maximum(3.0 * q / np.minimum(p * r, -1e-300), -1.0), 1.0)
-    phi = np.arccos(arg) / 3.0
-    roots = np.stack([one, *(r * np.cos(phi - 2.0 * np.pi * k / 3.0) for k in range(3))]) - b / 3.0
-    roots = np.where(np.isfinite(roots), roots, np.inf)
+    np.cos(np.arccos(arg) / 3.0 - _THIRDS, out=roots[1:])  # the three of the trigonometric form
+    roots[1:] *= r
+    roots -= b3
+    # the smallest root in [0, A] of the form that applies (non-finite ones never pass)
     ok = (roots >= -1e-15) & (roots <= a * (1.0 + 1e-12) + 1e-15)
-    ok[0] &= disc >= 0.0
-    ok[1:] &= disc < 0.0
-    c = np.minimum(np.maximum(np.where(ok, roots, np.inf).min(axis=0), 0.0), a)
-    c = np.where(np.isfinite(c), c, np.maximum(a - dy, 0.0))
+    real1 = disc >= 0.0
+    ok[0] &= real1
+    ok[1:] &= ~real1
+    c: Array = np.minimum(np.maximum(np.where(ok, roots, np.inf).min(axis=0), 0.0), a)
     for _ in range(iters):
         qq = c * c + d2
         h = a - c - dy * c * c / qq
         c = np.minimum(np.maximum(c + h / (1.0 + 2.0 * dy * c * d2 / (qq * qq)), 0.0), a)
+    if every:
+        return c
     out[sl] = c
     return out
 

@@ -150,7 +150,7 @@ class _Rotation:
         self.theta += self.a * (1.0 - self.theta)
         if self._last is not None and self._last[0] == self.theta:
             return self._last[1]
-        out: Array = pin.exp3(self.theta * self.w) @ self.R0
+        out: Array = pin.exp3(self.theta * self.w).dot(self.R0)
         self._last = (self.theta, out)
         return out
 
@@ -168,7 +168,7 @@ def _spring_rows(
         rows.append([n0, n1, n2, r1 * n2 - r2 * n1, r2 * n0 - r0 * n2, r0 * n1 - r1 * n0])
         k_c.append(theta * (dt * c_i + dt * dt * k_i))
         k_s.append(theta * dt * k_i)
-    return np.array(rows) @ J, np.array(k_c), np.array(k_s)
+    return np.array(rows).dot(J), np.array(k_c), np.array(k_s)
 
 
 def run_torque_loop(
@@ -209,7 +209,7 @@ def run_torque_loop(
         R = oMf.rotation
         x = oMf.translation + p_base
         J = pin.getFrameJacobian(model, data, fid, _LWA)
-        v0, v1, v2, o0, o1, o2 = (J @ dq).tolist()  # the flange's twist [v; ω], W
+        v0, v1, v2, o0, o1, o2 = J.dot(dq).tolist()  # the flange's twist [v; ω], W
         v = (v0, v1, v2)
         c = contact.step(R, x, dt)
         f_r = c.force_world
@@ -233,7 +233,7 @@ def run_torque_loop(
                 push_from = t
             if push_from is not None and t - push_from < push.duration_s:
                 F0, F1, F2 = F0 + push_f[0], F1 + push_f[1], F2 + push_f[2]
-        r0, r1, r2 = (k_rot * pin.log3(rot.step() @ R.T)).tolist()
+        r0, r1, r2 = (k_rot * pin.log3(rot.step().dot(R.T))).tolist()
         m0, m1, m2 = c.moment_world.tolist()
         # [F_c + F_push + f; K_r log(R_t Rᵀ) + m − D_r ω]: the wrench on the flange in W with
         # the rotational damping's B q̇ part (D_r J_ωᵀ J_ω q̇ = J_ωᵀ D_r ω)
@@ -241,13 +241,13 @@ def run_torque_loop(
             fr0 + F0, fr1 + F1, fr2 + F2,
             m0 + r0 - d_rot * o0, m1 + r1 - d_rot * o1, m2 + r2 - d_rot * o2,
         ])  # fmt: skip
-        rhs = J.T @ w - (data.nle - data.g) - d_joint * dq  # τ + Jᵀw − h − B q̇ (τ's g and g)
+        rhs = J.T.dot(w) - (data.nle - data.g) - d_joint * dq  # τ + Jᵀw − h − B q̇ (τ's g and g)
         J_w = J[3:]
-        A = data.M + A_joint + (dt * d_rot) * (J_w.T @ J_w)  # M's upper triangle, all dposv reads
+        A = data.M + A_joint + (dt * d_rot) * J_w.T.dot(J_w)  # M's upper triangle, all dposv reads
         if th > 0.0 and len(c.springs):
             a, k_c, k_s = _spring_rows(c.springs, x, J, dt, th)
-            A += (a.T * k_c) @ a
-            rhs -= a.T @ (k_s * (a @ dq))
+            A += (a.T * k_c).dot(a)
+            rhs -= a.T.dot(k_s * a.dot(dq))
         _, ddq, info = lapack.dposv(A, rhs)
         if info != 0:  # not positive definite: cannot happen with M ≻ 0 and k, c ≥ 0
             A[il] = A.T[il]

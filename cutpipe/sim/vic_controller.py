@@ -102,12 +102,15 @@ def _norm_times(d: Vec3, e: Vec3) -> float:
 
 def _times(frame: Frame, l1: float, l2: float, v: Vec3) -> Vec3:
     """``Q diag(l1, l2, l2) Qᵀ v`` for ``Q = [e1 e2 e3]``."""
-    e1, e2, e3 = frame
-    a1, a2, a3 = l1 * dot(e1, v), l2 * dot(e2, v), l2 * dot(e3, v)
+    (e10, e11, e12), (e20, e21, e22), (e30, e31, e32) = frame
+    v0, v1, v2 = v
+    a1 = l1 * (e10 * v0 + e11 * v1 + e12 * v2)
+    a2 = l2 * (e20 * v0 + e21 * v1 + e22 * v2)
+    a3 = l2 * (e30 * v0 + e31 * v1 + e32 * v2)
     return (
-        a1 * e1[0] + a2 * e2[0] + a3 * e3[0],
-        a1 * e1[1] + a2 * e2[1] + a3 * e3[1],
-        a1 * e1[2] + a2 * e2[2] + a3 * e3[2],
+        a1 * e10 + a2 * e20 + a3 * e30,
+        a1 * e11 + a2 * e21 + a3 * e31,
+        a1 * e12 + a2 * e22 + a3 * e32,
     )
 
 
@@ -393,13 +396,12 @@ class VicController:
     def apply(self, plan: Plan, xdot: Vec3Like, dt: float) -> Array:
         """Step 4: the tank's ``F_c`` (3,) N in W at velocity ``xdot`` for ``plan``; advances it."""
         p, v = plan, vec3(xdot)
-        fr, l2, l1c = p.frame, p.lambda2, p.lambda1c
+        fr, l1, l2, l1c, f, f_n = p.frame, p.lambda1, p.lambda2, p.lambda1c, p.f_v, p.f_n_v
         F, s, power, _ = self.tank.advance(
-            v, _times(fr, p.lambda1, l2, v), _times(fr, l1c, l2, p.f_v),
-            _times(fr, l1c, l2, p.f_n_v), p.f_v, p.f_n_v, p.lambda1 - l1c, fr[0], dt,
+            v, _times(fr, l1, l2, v), _times(fr, l1c, l2, f), _times(fr, l1c, l2, f_n),
+            f, f_n, l1 - l1c, fr[0], dt,
         )  # fmt: skip
         self.last = {
-            "lambda1": p.lambda1, "lambda2": p.lambda2, "tank_j": s,
-            "power_w": power, "fn_mps": norm(p.f_n_v),
+            "lambda1": l1, "lambda2": l2, "tank_j": s, "power_w": power, "fn_mps": norm(f_n),
         }  # fmt: skip
         return np.array(F)

@@ -65,7 +65,7 @@ class SedsField:
     def at(self, xi: Sequence[float]) -> list[float]:
         """``ξ̇`` (d,) at one ``ξ`` (d,): :meth:`__call__` to rounding, without numpy's
         per-call overhead."""
-        r: list[float] = (self._stack @ np.asarray(xi) - self._shift).tolist()
+        r: list[float] = (self._stack.dot(np.asarray(xi)) - self._shift).tolist()
         return _mixture(r, self._w0, *self._kd, self._kd[1])
 
     def __call__(self, xi: Array) -> Array:
@@ -108,7 +108,7 @@ class GmrField:
     def at(self, u: Sequence[float]) -> list[float]:
         """The GMR mean (q,) at one input ``u`` (p,): :meth:`__call__` to rounding, without
         numpy's per-call overhead."""
-        r: list[float] = (self._stack @ np.asarray(u) - self._shift).tolist()
+        r: list[float] = (self._stack.dot(np.asarray(u)) - self._shift).tolist()
         return _mixture(r, self._w0, *self._kpq)
 
     def __call__(self, u: Array) -> Array:
@@ -193,11 +193,13 @@ class GprField:
     def rows(self, us: Sequence[Sequence[float]]) -> Array:
         """The mean (m, q) at the inputs ``us`` (m sequences of p floats)."""
         il = self._inv_ls
-        U = []
+        flat: list[float] = []
         for u in us:
             r = [float(u[i]) * il[i] for i in range(len(il))]
-            U.append([*r, 1.0, -0.5 * sum(v * v for v in r)])
-        out: Array = np.exp(np.array(U) @ self._train) @ self._alpha + self._y_mean
+            flat += r
+            flat += (1.0, -0.5 * sum([v * v for v in r]))
+        U = np.array(flat).reshape(len(us), len(il) + 2)
+        out: Array = np.exp(U.dot(self._train)).dot(self._alpha) + self._y_mean
         return out
 
     def __call__(self, u: Array) -> Array:
