@@ -43,3 +43,34 @@ def test_an_edge_above_the_kerf_is_clear_and_one_below_is_not() -> None:
     assert not edge_clear(pts, steps, np.eye(3), (1.0, 0.0), 0.06)
     # an edge across u (no step along u): never a shortcut
     assert not edge_clear(pts, steps, np.eye(3), (0.0, 1.0), 0.04)
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_a_straight_edge_read_off_its_end_samples_gives_the_full_steps(seed: int) -> None:
+    """The straight edge's shortcut (the bins' w and z on the line through its end samples,
+    the lowest sample at an end) against the general interpolation of every sample: a random
+    walk of a tilted, turning knife through a block, then down onto the board and along it;
+    the same contact to rounding, step by step, and the same kerf."""
+    from cutpipe.sim.contact import ContactModel, TissueBox
+
+    rng = np.random.default_rng(seed)
+    edge = np.array([[-0.03, 0.0, -0.10], [0.03, 0.0, -0.10 + rng.uniform(-0.01, 0.01)]])
+    box = TissueBox(np.array([0.0, 0.0]), np.array([1.0, 0.0]), (0.10, 0.05, 0.04), 0.0)
+    models = [ContactModel(edge, box, 300.0, 0.3, 1e5, 10.0, 0.4, 1e-4, 0.004, 200.0)]
+    models.append(ContactModel(edge, box, 300.0, 0.3, 1e5, 10.0, 0.4, 1e-4, 0.004, 200.0))
+    assert models[0]._straight
+    models[1]._straight = False  # the general path
+    p, yaw, tilt = np.array([0.0, 0.0, 0.15]), 0.0, 0.0
+    for k in range(160):
+        p = p + np.array([rng.normal(0, 4e-4), rng.normal(0, 1e-4), -6e-4 if k < 110 else 0.0])
+        yaw, tilt = yaw + rng.normal(0, 0.01), tilt + rng.normal(0, 0.005)
+        cz, sz, cy, sy = np.cos(yaw), np.sin(yaw), np.cos(tilt), np.sin(tilt)
+        R = np.array([[cz, -sz, 0.0], [sz, cz, 0.0], [0.0, 0.0, 1.0]]) @ np.array(
+            [[cy, 0.0, sy], [0.0, 1.0, 0.0], [-sy, 0.0, cy]]
+        )
+        a, b = (m.step(R, p, 0.005) for m in models)
+        np.testing.assert_allclose(a.wrench_flange, b.wrench_flange, rtol=1e-9, atol=1e-9)
+        assert a.springs.shape == b.springs.shape and a.board_row == b.board_row
+        assert a.tissue_fn == pytest.approx(b.tissue_fn, rel=1e-9, abs=1e-12)
+    np.testing.assert_allclose(models[0].z_cut, models[1].z_cut, atol=1e-12)
+    assert (models[0].z_cut < models[0].z_top - 1e-3).any()  # it cut

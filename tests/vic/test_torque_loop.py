@@ -8,7 +8,8 @@
   every step, θ = 0.25) within the tolerances docs/torque-loop.md states (a
   20 Hz controller or θ = 1 at 100 Hz fails them, and so, on the seed-7 skill,
   does a 100 Hz controller: mean cut force +4.1 %);
-* the default trials' figures against those captured before the loop's speed-up (issue 13g).
+* the default trials' figures against those captured before the loop's speed-ups (issues 13g,
+  13h), to rounding.
 """
 
 from __future__ import annotations
@@ -47,6 +48,33 @@ def test_the_cached_models_give_the_same_bits_as_the_library(seed: int) -> None:
     assert np.array_equal(SedsField(pri, mu, cov)(xi), seds_velocity(pri, mu, cov, xi))
     u = rng.normal(size=(5, 3)) * 0.05
     assert np.array_equal(GmrField(pri, mu, cov, 3)(u), gmr_condition(pri, mu, cov, u))
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_the_models_at_one_point_are_the_models_to_rounding(seed: int) -> None:
+    """The loop's one-point paths (``at``, the GPR's expanded kernel) against the library
+    functions, to 1e-12 relative (the GPR 1e-9: its exponent rounds to ~1e-16 of
+    ‖x/ℓ‖², forces of tens of N over ℓ ~ 0.4 N)."""
+    from cutpipe.sim.vic_models import GprField
+    from cutpipe.vic.gpr import gpr_mean
+
+    rng = np.random.default_rng(seed)
+    pri, mu, cov = _gmm(rng, 1 + seed, 6)
+    seds, gmr = SedsField(pri, mu, cov), GmrField(pri, mu, cov, 3)
+    gmr_1 = GmrField(*_gmm(rng, 2, 4), 3)  # a speed GMR: 3 in, 1 out
+    for xi in rng.normal(size=(5, 3)) * 0.05:
+        for f in (seds, gmr, gmr_1):
+            want = f(xi[None])[0]
+            np.testing.assert_allclose(
+                f.at(tuple(xi)), want, rtol=1e-12, atol=1e-12 * abs(want).max()
+            )
+    X = rng.uniform(-30.0, 30.0, (60, 3))
+    y = np.column_stack([np.abs(X[:, 0]), X[:, 1] ** 2 / 30.0, np.sin(X[:, 2])])
+    ls, ym, ys = np.array([0.4, 0.5, 0.6]) * (1 + seed), y.mean(0), y.std(0)
+    g = GprField(X, y, 2.0, ls, 1e-3, ym, ys)
+    F = np.vstack([X[:3] + 0.1, rng.uniform(-40.0, 40.0, (3, 3))])
+    want = gpr_mean(X, y, 2.0, ls, 1e-3, ym, ys, F)[0]
+    np.testing.assert_allclose(g(F), want, rtol=1e-9, atol=1e-12)
 
 
 def _jury_stable(h: float, m: float, k: float, d: float) -> bool:
@@ -278,26 +306,32 @@ def test_a_held_knife_uses_the_papers_force_budget(tmp_path, sim) -> None:
     assert f["passive"] and f["tank_min_j"] >= 0.0
 
 
-#: The seed-7 skill's default trials (200 Hz, the plan every step, G = 100 N/m) as the loop
-#: gave them before issue 13g took numpy's per-call overhead out of it (commit eb31c2b, on
-#: the versions constraints.txt pins): steps, mean and peak cut force (N), lowest tank (J),
-#: most energy injected (J), and the sums of the x, |F| and λ1 traces and of the kerf's z_cut.
+#: The seed-7 skill's default trials (200 Hz, the plan every step, G = 100 N/m): steps, mean
+#: and peak cut force (N), lowest tank (J), most energy injected (J), and the sums of the x,
+#: |F| and λ1 traces and of the kerf's z_cut. Captured before issue 13g took numpy's
+#: per-call overhead out of the loop (commit eb31c2b, on the versions constraints.txt pins)
+#: and equal to the last bit after it; re-captured after issue 13h put the per-step
+#: arithmetic on Python floats (other sums and products, the same model): those before moved
+#: by at most 2.9e-13 relative (the |F| sum), the figures of seven trials of the sample skill
+#: (the five controllers, ±25 mm, a push) by at most 2.5e-11 relative.
 _BEFORE_13G = {
     "ffbvi+dsmod+va": (
-        1610, 1.4269768195919525, 6.141671468424407, 0.852294497938979, 0.1768655615087864,
-        115.58255812739948, 168.72882896155605, 17145.200482795568, 100.21603759168337,
+        1610, 1.426976819591881, 6.1416714684244, 0.8522944979389775, 0.1768655615087879,
+        115.5825581273995, 168.72882896150682, 17145.20048279544, 100.21603759168337,
     ),
     "fixed-impedance": (
-        2254, 0.10422948404270536, 1.319209384381693, 0.9968926670151355, 0.08952000539621084,
-        158.75810499124896, 57.51425478695101, 20387.181819598387, 102.30764612771614,
+        2254, 0.10422948404270395, 1.3192093843817767, 0.9968926670151342, 0.08952000539621027,
+        158.75810499124907, 57.51425478694855, 20387.181819598387, 102.30764612771618,
     ),
 }  # fmt: skip
 
 
 @pytest.mark.parametrize("ctrl", sorted(_BEFORE_13G))
 def test_the_loop_gives_what_it_gave_before_its_speed_up(sim, ctrl: str) -> None:
-    """The speed-up changed no operation's order: the figures are those of before, to 1e-12
-    (they were equal to the last bit on the pinned install)."""
+    """The speed-ups changed the arithmetic, not the model: the figures are those captured,
+    to 1e-9 relative (rounding: the loop's own rounding changes moved them by ≤ 2.5e-11 on
+    the sample's trials; a change of the model moves them by far more, e.g. a 100 Hz
+    controller the mean cut force by +4.1 %)."""
     run, cm = _run(sim, run_torque_loop, LoopParams(), ctrl)
     f = run.figures
     got = (
@@ -306,4 +340,4 @@ def test_the_loop_gives_what_it_gave_before_its_speed_up(sim, ctrl: str) -> None
         float(run.lambda1.sum()), float(cm.z_cut.sum()),
     )  # fmt: skip
     assert got[0] == _BEFORE_13G[ctrl][0]
-    np.testing.assert_allclose(got[1:], _BEFORE_13G[ctrl][1:], rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(got[1:], _BEFORE_13G[ctrl][1:], rtol=1e-9, atol=1e-12)
