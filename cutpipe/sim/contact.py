@@ -377,17 +377,24 @@ class ContactModel:
         else:
             i1, f, z_e = i1[on], f[on][:, None], zw_z[on]
         cols = self._cols[flip]
-        g = cols[i1 - 1] * (1.0 - f) + cols[i1] * f  # the blade's points and tangents, E
-        g_p = g[:, 0:3]
+        up = R.dot(self.blade.up)
+        u_hat = self._u_hat
+        if affine:  # one tangent, normal and element length along a straight edge
+            g_p = cols[i1 - 1, 0:3] * (1.0 - f) + cols[i1, 0:3] * f  # the blade's points, E
+            t = R.dot(self._chord)[None]
+            n = -(up - t.dot(up)[:, None] * t)
+            n = n / math.sqrt(float(n[0].dot(n[0])))
+            ds = np.full(len(jj), self.du / max(abs(float(t[0].dot(u_hat))), 1e-6))
+        else:
+            g = cols[i1 - 1] * (1.0 - f) + cols[i1] * f  # the blade's points and tangents, E
+            g_p = g[:, 0:3]
+            t = g[:, 3:6].dot(R.T)
+            t = t / np.sqrt(np.einsum("ij,ij->i", t, t))[:, None]
+            n = -(up - t.dot(up)[:, None] * t)
+            n = n / np.sqrt(np.einsum("ij,ij->i", n, n))[:, None]
+            ds = self.du / np.maximum(np.abs(t.dot(u_hat)), 1e-6)
         x_b = g_p.dot(R.T) + p
         d = g_p.dot((R - Rp).T) + (p - pp)  # the element's displacement over the step
-        t = g[:, 3:6].dot(R.T)
-        t = t / np.sqrt(np.einsum("ij,ij->i", t, t))[:, None]
-        up = R.dot(self.blade.up)
-        n = -(up - t.dot(up)[:, None] * t)
-        n = n / np.sqrt(np.einsum("ij,ij->i", n, n))[:, None]
-        u_hat = self._u_hat
-        ds = self.du / np.maximum(np.abs(t.dot(u_hat)), 1e-6)
         length = float(ds[z_e < self.z_top[jj]].sum())
         t_c = R.dot(self._chord)
         ds_sum = float(_sum(ds))
@@ -400,7 +407,8 @@ class ContactModel:
         )
         z_f = np.maximum(z_e, self.z_bot[jj])  # the layer ends on the board
         old = self.z_cut[jj]
-        d_rel = np.einsum("ij,ij->i", d, t)  # the element's slide along itself
+        # the element's slide along itself
+        d_rel = d.dot(t[0]) if affine else np.einsum("ij,ij->i", d, t)
         c = crack_advance(old - z_f, d_rel, self.dy)
         delta = np.minimum(np.maximum(old - c - z_f, 0.0), self.dy)
         y_slice = float(_sum(self.G * ds * np.abs(d_rel) * c / np.maximum(c**2 + d_rel**2, 1e-300)))
@@ -426,7 +434,7 @@ class ContactModel:
             k_el = self.kb * ds[el]
             k_sum = float(_sum(k_el))
             if k_sum > 0.0:
-                nn = vec3(k_el.dot(n[el]))
+                nn = vec3(k_sum * n[0] if affine else k_el.dot(n[el]))
                 xc = vec3(k_el.dot(x_b[el]) / k_sum)
                 springs.append([k_sum, 0.0, *xc, *scale(nn, -1.0 / norm(nn))])
         if cut.any():
