@@ -12,7 +12,8 @@ Per step, at the flange position ``x``, velocity ``ẋ`` and the measured force
    start), so that DS1 and ``F_d`` start from the contact;
 2. modulation (``…+dsmod``, cut only, in contact: ``|F_r| > contact_force_n``), eq. (13):
    ``ẋ_n = −(F_d·e2) / ‖D_d(F_d) e2‖ e2`` with ``F_d = f_gmrF(x − e_target)`` (read no
-   lower than the straight cut: the GMR does not extrapolate below the demos), plus the same
+   lower than the straight cut: the GMR does not extrapolate below the demos; in the cut's
+   vertical plane, wherever across the block the demos cut), plus the same
    implied velocity along the cut, ``max(−F_d·e1, 0) / ‖D_d(F_d) e1‖ e1`` (this
    implementation's extension of Fig. 6); at a held knife (not advancing) the along-cut
    command ramped towards the rest of the 0.2 m/s limit (:meth:`VicController._held_drive`,
@@ -51,7 +52,7 @@ from numpy.typing import NDArray
 
 from cutpipe.core.vec3 import Vec3, Vec3Like, add, cross, dot, norm, scale, sub, vec3
 from cutpipe.sim.energy_tank import EnergyTank
-from cutpipe.sim.vic_models import GmrField, GprField, SedsField
+from cutpipe.sim.vic_models import GmrField, GprField, SedsField, in_plane
 from cutpipe.vic.coupled import CoupledDS, CoupledParams
 
 __all__ = ["VIC_CONTROLLERS", "Plan", "VicController"]
@@ -191,7 +192,16 @@ class VicController:
         self.a = float(v["gain_a"])
         self.lo, self.hi = float(v["damping_min_n_s_m"]), float(v["damping_max_n_s_m"])
         self.lam1c = float(v["lambda_1c_n_s_m"])
+        self._normal = np.cross(v["cut_dir"], np.array([0.0, 0.0, 1.0]))
         self._gmrs: dict[str, GmrField] = {}
+        z, lat = np.array([0.0, 0.0, 1.0]), self._normal / np.linalg.norm(self._normal)
+        self._plane = np.array([np.cross(z, lat), z])  # the cut's vertical plane (along, up)
+        (a0, a1, a2), (b0, b1, b2) = self._plane.tolist()
+        self._plane_v = ((a0, a1, a2), (b0, b1, b2))
+        g = "force_gmr"
+        self._force = in_plane(
+            v[f"{g}_priors"], v[f"{g}_means"], v[f"{g}_covariances"], self._plane
+        )
         # per-skill constants read once (the plan runs at every torque step)
         parts = self.variant.split("+")
         self._va, self._dsmod = "va" in parts, "dsmod" in parts
@@ -199,7 +209,7 @@ class VicController:
         self._v_max = float(v["v_max_m_s"])
         self._va_eps = float(v["va_epsilon_m"]) if self._va else 0.0
         self._cut_dir = vec3(v["cut_dir"])
-        self._normal = cross(self._cut_dir, (0.0, 0.0, 1.0))
+        self._normal_v = vec3(self._normal)
         self._n = vec3(self.n)
         self._start, self._end = vec3(self.ds.cut_start), vec3(self.ds.cut_end)
         self._gpr = GprField(
@@ -251,6 +261,27 @@ class VicController:
         h = d[0] * d[0] + d[1] * d[1]  # along the cut in the horizontal
         s = min(max(((x0 - a[0]) * d[0] + (x1 - a[1]) * d[1]) / h, 0.0), 1.0)
         return (x0, x1, max(x2, a[2] + s * d[2]))
+
+    def _desired_force(self, x: Vec3Like) -> Array:
+        """``F_d = f_gmrF`` (3,) N, eq. (7), at :meth:`_force_point` of ``x`` (3,) m, as a
+        function of its place in the cut's vertical plane (the GMR's input across the cut
+        marginalised).
+
+        The paper's demos all start "from the same location"; the generator's cut the block
+        at places up to 20 mm apart across it, each a line some 0.3 mm wide in the GMR, and
+        the skill's DS runs at their mean, between them, where the GMR in W gave the free
+        air's 0 N (seed 11, 3 demos: 0.0 N all along the cut, the demos 9–11.5 N) and the
+        modulation nothing to press with. The force of a straight cut does not depend on where
+        across the block its plane lies.
+        """
+        return np.array(self._desired_force_v(x))
+
+    def _desired_force_v(self, x: Vec3Like) -> Vec3:
+        """:meth:`_desired_force` as a tuple (the plan's path: the plane's rows in floats)."""
+        q0, q1, q2 = self._force_point(x)
+        (a0, a1, a2), (b0, b1, b2) = self._plane_v
+        F = self._force.at((a0 * q0 + a1 * q1 + a2 * q2, b0 * q0 + b1 * q1 + b2 * q2))
+        return (F[0], F[1], F[2])
 
     def _gmr_field(self, name: str, n_in: int) -> GmrField:
         g = self._gmrs.get(name)
@@ -357,12 +388,11 @@ class VicController:
         self.contacted = self.contacted or touching
         nf = norm(f)
         e1 = scale(f, 1.0 / nf) if nf > 1e-6 else self._cut_dir
-        e2 = cross(self._normal, e1)
+        e2 = cross(self._normal_v, e1)
         e2 = scale(e2, 1.0 / (norm(e2) or 1.0))
         e3 = cross(e1, e2)
         f_n: Vec3 = (0.0, 0.0, 0.0)
-        F_d = self._gmr_field("force_gmr", 3).at(self._force_point(sub(xv, et)))
-        F_d3 = (F_d[0], F_d[1], F_d[2])
+        F_d3 = self._desired_force_v(sub(xv, et))
         if self._ffb:  # both GPR means in one evaluation
             d_pos, d_1 = self._damping_pair(F_d3, fv)
         else:

@@ -28,7 +28,7 @@ from numpy.typing import NDArray
 
 from cutpipe.vic.gpr import JITTER
 
-__all__ = ["GmrField", "GprField", "SedsField"]
+__all__ = ["GmrField", "GprField", "SedsField", "in_plane"]
 
 Array = NDArray[np.float64]
 #: The ufuncs' own reductions: what ``np.sum`` / ``ndarray.max`` call, without their wrappers.
@@ -205,3 +205,12 @@ class GprField:
     def __call__(self, u: Array) -> Array:
         """The mean (m, q) at ``u`` (m, p)."""
         return self.rows(np.asarray(u, dtype=np.float64).tolist())
+
+
+def in_plane(priors: Array, means: Array, covariances: Array, basis: Array) -> GmrField:
+    """The GMR of a GMM over ``[x, y]`` (x (3,)) conditioned on ``basis @ x`` only (basis
+    (p, 3), orthonormal rows): the mixture of ``[basis x, y]``, its other inputs marginalised."""
+    q = means.shape[1] - 3
+    T = np.zeros((len(basis) + q, 3 + q))
+    T[: len(basis), :3], T[len(basis) :, 3:] = basis, np.eye(q)
+    return GmrField(priors, means @ T.T, T @ covariances @ T.T, len(basis))
