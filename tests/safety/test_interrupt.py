@@ -20,9 +20,9 @@ def test_ctrl_c_of_ingest_is_one_line_and_leaves_nothing(tmp_path: Path) -> None
     env = {**os.environ, "PYTHONPATH": os.pathsep.join(sys.path), "CUTPIPE_DEBUG": "0"}
     proc = subprocess.Popen(
         [
-            sys.executable,
-            "-m",
-            "cutpipe.cli.main",
+            sys.executable,  # as the installed `cutpipe` command runs it
+            "-c",
+            "from cutpipe.cli.main import main; main()",
             "ingest",
             str(DEMO),
             "--out",
@@ -40,7 +40,9 @@ def test_ctrl_c_of_ingest_is_one_line_and_leaves_nothing(tmp_path: Path) -> None
         while len(_group(proc.pid)) < 3:  # the parent and its workers: detection is running
             assert proc.poll() is None and time.monotonic() < deadline
             time.sleep(0.1)
-        time.sleep(0.5)
+        # Soon after the workers appear: past their spawn (the parent ignores SIGINT while it
+        # forks them), well before the run ends (detection of this demo takes ~1 s on 2 workers)
+        time.sleep(0.2)
         os.killpg(proc.pid, signal.SIGINT)  # as a terminal does: the whole foreground group
         _, err = proc.communicate(timeout=60)
         text = err.decode(errors="replace")
