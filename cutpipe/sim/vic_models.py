@@ -26,7 +26,7 @@ from collections.abc import Sequence
 import numpy as np
 from numpy.typing import NDArray
 
-from cutpipe.vic.gpr import JITTER
+from cutpipe.vic.gpr import training_solve
 
 __all__ = ["GmrField", "GprField", "SedsField", "in_plane"]
 
@@ -177,12 +177,7 @@ class GprField:
         y_std: Array,
     ) -> None:
         X = np.asarray(x_train, dtype=np.float64)
-        d = (X[:, None] - X[None]) / length_scale
-        K = constant * np.exp(-0.5 * np.sum(d * d, axis=2))
-        K += (noise + JITTER) * np.eye(len(X))
-        L = np.linalg.cholesky(K)
-        yn = (y_train - y_mean) / y_std
-        alpha = np.linalg.solve(L.T, np.linalg.solve(L, yn))
+        _L, alpha = training_solve(X, y_train, constant, length_scale, noise, y_mean, y_std)
         self._inv_ls: list[float] = (1.0 / np.asarray(length_scale, dtype=np.float64)).tolist()
         xs = X / length_scale
         b = np.log(constant) - 0.5 * np.sum(xs * xs, axis=1)

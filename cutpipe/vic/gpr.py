@@ -18,7 +18,7 @@ from numpy.typing import NDArray
 
 from cutpipe.vic.errors import VicError
 
-__all__ = ["N_HYPER", "GPRModel", "fit_gpr", "gpr_mean"]
+__all__ = ["N_HYPER", "GPRModel", "fit_gpr", "gpr_mean", "training_solve"]
 
 Array = NDArray[np.float64]
 
@@ -34,6 +34,25 @@ def _rbf(a: Array, b: Array, scale: Array) -> Array:
     return out
 
 
+def training_solve(
+    x_train: Array,
+    y_train: Array,
+    constant: float,
+    length_scale: Array,
+    noise: float,
+    y_mean: Array,
+    y_std: Array,
+) -> tuple[Array, Array]:
+    """The training kernel's Cholesky factor ``L`` (n, n) and ``α = K⁻¹ ỹ`` (n, q), ``ỹ`` the
+    normalised outputs: what every prediction of the GPR reuses."""
+    K = constant * _rbf(x_train, x_train, length_scale)
+    K[np.diag_indices_from(K)] += noise + JITTER
+    L: Array = np.asarray(np.linalg.cholesky(K), dtype=np.float64)
+    yn = (y_train - y_mean) / y_std
+    alpha: Array = np.linalg.solve(L.T, np.linalg.solve(L, yn))
+    return L, alpha
+
+
 def gpr_mean(
     x_train: Array,
     y_train: Array,
@@ -46,11 +65,7 @@ def gpr_mean(
 ) -> tuple[Array, Array]:
     """Posterior mean (n, q) and predictive variance (n, q) at ``x (n, p)`` (as sklearn's:
     the variance of a new observation, white noise included)."""
-    K = constant * _rbf(x_train, x_train, length_scale)
-    K[np.diag_indices_from(K)] += noise + JITTER
-    L = np.linalg.cholesky(K)
-    yn = (y_train - y_mean) / y_std
-    alpha = np.linalg.solve(L.T, np.linalg.solve(L, yn))
+    L, alpha = training_solve(x_train, y_train, constant, length_scale, noise, y_mean, y_std)
     Ks = constant * _rbf(x, x_train, length_scale)
     mean = Ks @ alpha * y_std + y_mean
     v = np.linalg.solve(L, Ks.T)
