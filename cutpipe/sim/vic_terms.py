@@ -120,9 +120,6 @@ class ControllerTerms:
             self._gmrs[name] = g
         return g
 
-    def _gmr(self, name: str, u: Vec3Like) -> Array:
-        return np.array(self._gmr_field(name, 3).at(vec3(u)))
-
     def _speed(self, f_r: Vec3) -> float:
         """VA's ``v_d = f_gmrV(F_r)`` clipped to [0, v_max] (kept while ``F_r`` stands still)."""
         last = self._speed_at
