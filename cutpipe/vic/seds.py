@@ -99,7 +99,10 @@ class SEDS:
         Added to the diagonal of every Σ (in the scaled units).
     random_state : int
     n_init : int
-        Initialisations (GMMs of seeds ``random_state + i``); the best feasible fit is kept.
+        Initialisations (GMMs of seeds ``random_state + i``), and one more whose EM starts
+        from K bands of equal count along the distance to the attractor (the components in
+        order along the motion: the seeded starts can all end with the components side by
+        side, a K-component fit no better than one of fewer); the best feasible fit is kept.
     tol : float
         SLSQP's ``ftol``.
 
@@ -188,9 +191,23 @@ class SEDS:
         pi = np.exp(log_pi - _lse(log_pi, 0))
         return pi, mu, sigma, A
 
-    def _init(self, data: Array, d: int, seed: int) -> Array:
+    def _init(self, data: Array, d: int, seed: int, along_path: bool = False) -> Array:
+        means_init = None
+        if along_path:
+            # EM started from K bands of equal count in the distance to the attractor:
+            # the components lie in order along the motion, where their gains can differ
+            r = np.linalg.norm(data[:, :d], axis=1)
+            band = np.minimum(
+                (np.argsort(np.argsort(r, kind="stable")) * self.n_components) // len(r),
+                self.n_components - 1,
+            )
+            means_init = np.array([data[band == k].mean(axis=0) for k in range(self.n_components)])
         gmm = GaussianMixture(
-            self.n_components, covariance_type="full", reg_covar=1e-4, random_state=seed
+            self.n_components,
+            covariance_type="full",
+            reg_covar=1e-4,
+            random_state=seed,
+            means_init=means_init,
         ).fit(data)
         order = np.argsort(-np.linalg.norm(gmm.means_[:, :d], axis=1), kind="stable")
         s_xs, As, Ss = [], [], []
@@ -293,6 +310,63 @@ class SEDS:
         out: Array = np.asarray(-eig - margin, dtype=np.float64).ravel()
         return out
 
+    def _fit_gains(self, theta: Array, x: Array, v: Array, d: int) -> Array:
+        """``θ`` with its ``A_k`` the best stable ones for its gates, by the MSE.
+
+        With the priors, ``μ_ξ`` and ``Σ_ξ`` held, ``h_k(ξ)`` is fixed and ``f`` is linear
+        in the ``A_k``: a convex problem (least squares under ``A_k + A_kᵀ ≼ −margin I``),
+        which SLSQP solves to its optimum. The GMM's own ``A_k``, shifted into the feasible
+        set, can start the full fit so far off that it ends with the gates flattened, a
+        K-component fit no better than one linear DS.
+        """
+        K, t = self.n_components, d * (d + 1) // 2
+        i0 = K + K * d + K * t
+        i1 = i0 + K * d * d
+        pi, mu, sigma, _A = self._unpack(theta, d)
+        s_x = sigma[:, :d, :d]
+        diff = x[None] - mu[:, None, :d]
+        L = np.linalg.cholesky(s_x)
+        z = diff @ np.transpose(np.linalg.inv(L), (0, 2, 1))
+        logdet = 2.0 * np.log(np.diagonal(L, axis1=1, axis2=2)).sum(axis=1)
+        log_p = np.log(pi)[:, None] - 0.5 * (np.sum(z**2, axis=2) + logdet[:, None])
+        h = np.exp(log_p - _lse(log_p, 0))  # (K, n)
+        n = len(x)
+
+        def loss(a: Array) -> float:
+            r = np.einsum("kn,knd->nd", h, x[None] @ np.transpose(a.reshape(K, d, d), (0, 2, 1)))
+            return float(0.5 * np.mean(np.sum((r - v) ** 2, axis=1)))
+
+        def grad(a: Array) -> Array:
+            r = np.einsum("kn,knd->nd", h, x[None] @ np.transpose(a.reshape(K, d, d), (0, 2, 1)))
+            out: Array = np.einsum("kn,ni,nj->kij", h, r - v, x).ravel() / n
+            return out
+
+        def full(a: Array) -> Array:
+            out = theta.copy()
+            out[i0:i1] = a
+            return out
+
+        res = minimize(
+            loss,
+            theta[i0:i1],
+            jac=grad,
+            method="SLSQP",
+            constraints=[
+                {
+                    "type": "ineq",
+                    "fun": lambda a: self._stability(full(a), d, 2 * self.margin),
+                    "jac": lambda a: self._stability_jac(full(a), d, 2 * self.margin)[:, i0:i1],
+                }
+            ],
+            options={"maxiter": 3 * self.max_iter, "ftol": self.tol},
+        )
+        fitted = full(res.x)
+        if np.all(self._stability(fitted, d, self.margin) >= 0.0) and loss(res.x) < loss(
+            theta[i0:i1]
+        ):
+            return fitted
+        return theta
+
     # -- public -----------------------------------------------------------
     def fit(self, xi: Array, xi_dot: Array, name: str = "DS") -> SEDS:
         """Fit on samples ``ξ (n, d)`` m (attractor at 0) and ``ξ̇ (n, d)`` m/s.
@@ -315,9 +389,12 @@ class SEDS:
         x, v = xi[sel] / scale, xi_dot[sel] / scale
         best: tuple[float, Array, Array, int, bool] | None = None
         with threadpool_limits(limits=1):
-            for i in range(self.n_init):
-                theta0 = self._init(np.concatenate([x, v], axis=1), d, self.random_state + i)
+            for i in range(self.n_init + 1):
+                theta0 = self._init(
+                    np.concatenate([x, v], axis=1), d, self.random_state + i, i == self.n_init
+                )
                 s_tri = self._s_tri
+                theta0 = self._fit_gains(theta0, x, v, d)
                 res = minimize(
                     self._loss,
                     theta0,

@@ -54,6 +54,47 @@ def test_the_analytic_mse_gradient_matches_finite_differences() -> None:
     np.testing.assert_allclose(m._stability_jac(th, 3, 0.0), J, atol=1e-4)
 
 
+def _bell_demos(seed: int, duration_s: float = 1.5) -> tuple[np.ndarray, np.ndarray]:
+    """Three minimum-jerk motions to the origin (a cut's speed profile: slow, fast, slow)
+    with sensor noise: a motion no linear DS follows, whose gain must grow along the path."""
+    rng = np.random.default_rng(seed)
+    t = np.linspace(0.0, duration_s, 150)
+    s = t / duration_s
+    p = 10 * s**3 - 15 * s**4 + 6 * s**5
+    dp = (30 * s**2 - 60 * s**3 + 30 * s**4) / duration_s
+    xs, vs = [], []
+    for _ in range(3):
+        x0 = np.array([0.0, -0.10, -0.003]) + rng.normal(0.0, 0.005, 3)
+        xs.append(x0 * (1 - p[:, None]) + rng.normal(0.0, 2e-4, (len(t), 3)))
+        vs.append(-x0 * dp[:, None] + rng.normal(0.0, 0.01, (len(t), 3)))
+    return np.concatenate(xs), np.concatenate(vs)
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_more_components_fit_a_bell_shaped_motion_better(seed: int) -> None:
+    # A K-component SEDS contains every fit of fewer: its optimum is no worse. The GMM's
+    # own gains, shifted stable, used to start SLSQP where it flattened the gates: K = 2
+    # ended at K = 1's objective (seed 3) and K = 3 above K = 2 (seeds 1, 2).
+    xi, v = _bell_demos(seed)
+    f = {k: SEDS(k, "mse", margin=1 / 1.5).fit(xi, v).objective_ for k in (1, 2, 3)}
+    assert f[2] <= 0.5 * f[1]
+    assert f[3] <= 1.02 * f[2]
+
+
+def test_the_gain_stage_is_least_squares_when_the_constraint_is_slack() -> None:
+    # One component: h = 1, so the stage is min ||X Aᵀ - V||², whose closed form is lstsq.
+    X, V = _linear_demos()
+    V = V + 0.01 * np.random.default_rng(2).normal(size=V.shape)
+    scale = np.sqrt(np.mean(np.sum(X**2, axis=1)))  # as fit() scales: A is invariant
+    X, V = X / scale, V / scale
+    m = SEDS(1, "mse", margin=1e-3, n_init=1, tol=1e-12)
+    th = m._init(np.concatenate([X, V], axis=1), 3, 0)
+    A = m._fit_gains(th, X, V, 3)[1 + 3 + 6 : 1 + 3 + 6 + 9].reshape(3, 3)
+    A_ls = np.linalg.lstsq(X, V, rcond=None)[0].T
+    assert np.linalg.eigvalsh(A_ls + A_ls.T).max() < -0.1  # the constraint is slack there
+    np.testing.assert_allclose(A, A_ls, atol=1e-4)
+
+
 @pytest.fixture(scope="module")
 def models():
     art = write_aligned(Path(tempfile.mkdtemp()), aligned_arrays(0, 4, 250))

@@ -344,15 +344,20 @@ def test_a_held_knife_uses_the_papers_force_budget(tmp_path, sim) -> None:
 #: tank 0.747 J against 0.852). Both re-captured after issue 13h put the per-step arithmetic
 #: on Python floats (other sums and products, the same model): they moved by at most 7.4e-13
 #: relative (the peak force), the figures of seven trials of the sample skill (the five
-#: controllers, ±25 mm, a push) by at most 2.0e-11 relative.
+#: controllers, ±25 mm, a push) by at most 2.0e-11 relative. Both re-captured after issue
+#: 13k's SEDS fit (the gain stage and the start along the path; the skill's DS changed, the
+#: loop did not): ``ffbvi+dsmod+va`` 1328 steps against 1362, mean cut force 5.95 N against
+#: 4.89; ``fixed-impedance`` now stalls in the approach at 4.6 s, where it ran the whole
+#: 11.3 s at 0.1 N: DS2's end is slower (3.9 mm/s at 3.8 mm above its attractor, on the
+#: tissue at 0.12 N, under the 1 N of a contact).
 _BEFORE_13G = {
     "ffbvi+dsmod+va": (
-        1362, 4.886013800504837, 17.585848368786742, 0.7470540174512736, 0.2917461944649748,
-        98.2929833453996, 381.1962170952023, 15753.767660273956, 99.847277520152,
+        1328, 5.94826170649193, 19.404696817694113, 0.6584562394781507, 0.3689571698097335,
+        93.38530122635495, 464.1766459771518, 15432.418495638352, 100.03149871693918,
     ),
     "fixed-impedance": (
-        2254, 0.10422948404270395, 1.3192093843817767, 0.9968926670151342, 0.08952000539621029,
-        158.75810499124907, 57.51425478694855, 20387.181819598387, 102.30764612771618,
+        929, 0.0, 0.0, 1.0310105851604736, 0.10638149207620744,
+        60.78375812669327, 8.908978707126233, 8389.41552753385, 104.10365115599521,
     ),
 }  # fmt: skip
 
