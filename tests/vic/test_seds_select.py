@@ -118,8 +118,7 @@ def _fit_phase1(pd: PhasedDemos, window: float, k: int) -> dict[str, float]:
 def test_from_the_chosen_onset_a_ds_meets_its_demos_and_the_idle_head_is_counted() -> None:
     # demos that are a linear DS after an idle head: from the chosen onset a linear SEDS
     # follows them in time; with the idle head kept (the plain gradient's onset) it cannot
-    # wait. (K = 1, the DS's own: the GMM's BIC picks 2 here, and that SEDS fits worse, a
-    # local optimum; see docs/variable-impedance.md §2.)
+    # wait. (K = 1, the DS's own; see docs/variable-impedance.md §2.)
     pd = _still_then_linear_ds()
     onset, _band = onset_window_s(pd)
     cut, kept = _fit_phase1(pd, onset, 1), _fit_phase1(pd, 0.0, 1)
