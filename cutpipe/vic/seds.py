@@ -33,6 +33,8 @@ Positions and velocities are divided by one common scale during the fit
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 from numpy.typing import NDArray
 from scipy.optimize import minimize
@@ -51,6 +53,14 @@ def _lse(a: Array, axis: int) -> Array:
     m = a.max(axis=axis, keepdims=True)
     out: Array = m + np.log(np.exp(a - m).sum(axis=axis, keepdims=True))
     return out
+
+
+@functools.cache
+def _tril(d: int) -> tuple[NDArray[np.intp], NDArray[np.intp]]:
+    """``numpy.tril_indices(d)``, built once per ``d`` (the fit asks for it every step)."""
+    rows, cols = np.tril_indices(d)
+    rows.flags.writeable = cols.flags.writeable = False
+    return rows, cols
 
 
 def seds_velocity(priors: Array, means: Array, covariances: Array, xi: Array) -> Array:
@@ -151,7 +161,7 @@ class SEDS:
     # initialisation).
     def _chol(self, tri: Array, d: int) -> Array:
         K = tri.shape[0]
-        rows, cols = np.tril_indices(d)
+        rows, cols = _tril(d)
         L = np.zeros((K, d, d))
         L[:, rows, cols] = tri
         diag = np.arange(d)
@@ -163,7 +173,7 @@ class SEDS:
         L = np.linalg.cholesky(sigma)
         diag = np.arange(d)
         L[:, diag, diag] = np.log(L[:, diag, diag])
-        rows, cols = np.tril_indices(d)
+        rows, cols = _tril(d)
         out: Array = np.asarray(L[:, rows, cols], dtype=np.float64)
         return out
 
@@ -283,7 +293,7 @@ class SEDS:
         g_L = 2.0 * g_sig @ L
         diag = np.arange(d)
         g_L[:, diag, diag] *= L[:, diag, diag]
-        rows, cols = np.tril_indices(d)
+        rows, cols = _tril(d)
         g_raw = g_L[:, rows, cols]
         clipped = (raw[:, rows == cols] < -12.0) | (raw[:, rows == cols] > 6.0)
         g_raw[:, rows == cols] = np.where(clipped, 0.0, g_raw[:, rows == cols])
@@ -297,15 +307,16 @@ class SEDS:
         i0 = K + K * d + K * t
         A = theta[i0 : i0 + K * d * d].reshape(K, d, d)
         _w, V = np.linalg.eigh(A + np.transpose(A, (0, 2, 1)))
+        vv = -2.0 * np.einsum("kaj,kbj->kjab", V, V).reshape(K, d, d * d)  # row (k, j)
         jac = np.zeros((K * d, len(theta)))
         for k in range(K):
-            for j in range(d):
-                vv = -2.0 * np.outer(V[k][:, j], V[k][:, j])
-                jac[k * d + j, i0 + k * d * d : i0 + (k + 1) * d * d] = vv.ravel()
+            jac[k * d : (k + 1) * d, i0 + k * d * d : i0 + (k + 1) * d * d] = vv[k]
         return jac
 
     def _stability(self, theta: Array, d: int, margin: float) -> Array:
-        _pi, _mu, _sigma, A = self._unpack(theta, d)
+        K, t = self.n_components, d * (d + 1) // 2
+        i0 = K + K * d + K * t  # A alone: the rest of θ (unpacked) plays no part
+        A = theta[i0 : i0 + K * d * d].reshape(K, d, d)
         eig = np.linalg.eigvalsh(A + np.transpose(A, (0, 2, 1)))
         out: Array = np.asarray(-eig - margin, dtype=np.float64).ravel()
         return out
