@@ -78,17 +78,22 @@ def seds_velocity(priors: Array, means: Array, covariances: Array, xi: Array) ->
     xi_dot : array, shape (n, d), m/s
     """
     d = xi.shape[1]
-    mu = means[:, :d]
     s_x = covariances[:, :d, :d]
     A = np.einsum("kij,kjl->kil", covariances[:, d:, :d], np.linalg.inv(s_x))
+    h = _gates(priors, means[:, :d], s_x, xi)
+    ax = xi @ np.transpose(A, (0, 2, 1))  # (K, n, d)
+    out: Array = np.sum(h[..., None] * ax, axis=0)
+    return out
+
+
+def _gates(priors: Array, mu_x: Array, s_x: Array, xi: Array) -> Array:
+    """``h_k(ξ)``, shape (K, n): the components' posteriors over ``ξ`` alone."""
     L = np.linalg.cholesky(s_x)
-    diff = xi[None] - mu[:, None]  # (K, n, d)
+    diff = xi[None] - mu_x[:, None]  # (K, n, d)
     z = diff @ np.transpose(np.linalg.inv(L), (0, 2, 1))
     logdet = 2.0 * np.log(np.diagonal(L, axis1=1, axis2=2)).sum(axis=1)
     log_p = np.log(priors)[:, None] - 0.5 * (np.sum(z**2, axis=2) + logdet[:, None])
-    h = np.exp(log_p - _lse(log_p, 0))  # (K, n)
-    ax = xi @ np.transpose(A, (0, 2, 1))  # (K, n, d)
-    out: Array = np.sum(h[..., None] * ax, axis=0)
+    out: Array = np.exp(log_p - _lse(log_p, 0))
     return out
 
 
@@ -334,13 +339,7 @@ class SEDS:
         i0 = K + K * d + K * t
         i1 = i0 + K * d * d
         pi, mu, sigma, _A = self._unpack(theta, d)
-        s_x = sigma[:, :d, :d]
-        diff = x[None] - mu[:, None, :d]
-        L = np.linalg.cholesky(s_x)
-        z = diff @ np.transpose(np.linalg.inv(L), (0, 2, 1))
-        logdet = 2.0 * np.log(np.diagonal(L, axis1=1, axis2=2)).sum(axis=1)
-        log_p = np.log(pi)[:, None] - 0.5 * (np.sum(z**2, axis=2) + logdet[:, None])
-        h = np.exp(log_p - _lse(log_p, 0))  # (K, n)
+        h = _gates(pi, mu[:, :d], sigma[:, :d, :d], x)  # (K, n)
         n = len(x)
 
         def loss(a: Array) -> float:
