@@ -50,7 +50,8 @@ def _fit_rows(aligned, label: str, vic: list[str]) -> tuple[list[str], list[bool
             f"K {sel['components']} onset {sel['onset_s']:.3f} s "
             f"(tremor {sel['tremor_hz'][0]:.1f}-{sel['tremor_hz'][1]:.1f} Hz)"
             if sel
-            else f"K {params.components()} onset {params.seds_onset_s:g} s"
+            else f"K {params.components()} onset {rep['seds_onset']['onset_s']:.3f} s "
+            f"({rep['seds_onset']['how']})"
         )
         ok = all(acc[d]["pos_rmse_m"] <= pe for d in DS)
         conv = max(acc[d]["converged_max_m"] for d in DS)

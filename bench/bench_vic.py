@@ -163,6 +163,7 @@ def _like_for_like(aligned, arrays) -> None:  # type: ignore[no-untyped-def]
     from cutpipe.learn.demos import demo_set_from_table
     from cutpipe.learn.model import fit_latent_reference
     from cutpipe.vic.demos import phased_demos
+    from cutpipe.vic.fit import onset_seconds
     from cutpipe.vic.like_for_like import MEASURES, like_for_like
     from cutpipe.vic.motion import DS_OF_PHASE, PhaseDS, moving_part
 
@@ -171,8 +172,8 @@ def _like_for_like(aligned, arrays) -> None:  # type: ignore[no-untyped-def]
     x_ref = fit_latent_reference(demos, FitParams(), where).reference(demos.t_common)[0]
     ref_tree = cKDTree(x_ref)
     vp = VicParams()  # the default fit's samples: its onset and velocities
-    onset = (vp.seds_smooth_s, vp.seds_onset_s)
     pd = phased_demos(aligned, vp.phase_params())
+    onset = (vp.seds_smooth_s, onset_seconds(pd, vp)[0])
     models = {}
     for phase, name in DS_OF_PHASE.items():
         a = {k: arrays[f"{name}_{k}"] for k in ("priors", "means", "covariances", "attractor")}

@@ -18,7 +18,7 @@ from cutpipe.vic.io_models import fit_io_models
 from cutpipe.vic.like_for_like import va_pos_rmse
 from cutpipe.vic.motion import DS_OF_PHASE, ds_accuracy, fit_motion_model
 from cutpipe.vic.params import VicParams
-from cutpipe.vic.seds_select import select_seds
+from cutpipe.vic.seds_select import onset_window_s, select_seds
 
 __all__ = ["fit_vic"]
 
@@ -48,6 +48,18 @@ def _first_contact(pd: PhasedDemos, threshold: float) -> Array:
     return out
 
 
+def onset_seconds(pd: PhasedDemos, params: VicParams) -> tuple[float, dict[str, Any]]:
+    """The onset window ``[vic] seds_onset_s`` asks for, s, and how it was chosen (report).
+
+    ``"auto"``: :func:`cutpipe.vic.seds_select.onset_window_s`, the shortest
+    Savitzky–Golay window that hides the demos' tremor from the onset test.
+    """
+    if params.seds_onset_s != "auto":
+        return float(params.seds_onset_s), {"onset_s": float(params.seds_onset_s), "how": "set"}
+    onset, band = onset_window_s(pd)
+    return onset, {"onset_s": onset, "how": "auto", "tremor_hz": list(band)}
+
+
 def fit_vic(aligned: Artifact, params: VicParams) -> tuple[dict[str, Array], dict[str, Any]]:
     """The ``vic`` npz arrays and the report section of the variable-impedance skill.
 
@@ -58,10 +70,12 @@ def fit_vic(aligned: Artifact, params: VicParams) -> tuple[dict[str, Array], dic
     """
     pd = phased_demos(aligned, params.phase_params())
     damping = aligned_damping(aligned, pd.demos)
-    components, onset_s, selected = params.components(), params.seds_onset_s, None
+    components, selected = params.components(), None
+    onset_s, onset_auto = onset_seconds(pd, params)
     if params.seds_select:
         choice = select_seds(pd, params.random_state, params.seds_select)
         components, onset_s = choice.components, choice.onset_s
+        onset_auto = {"onset_s": onset_s, "how": f"seds_select = {params.seds_select}"}
         selected = {
             "components": list(choice.components),
             "onset_s": choice.onset_s,
@@ -138,6 +152,7 @@ def fit_vic(aligned: Artifact, params: VicParams) -> tuple[dict[str, Array], dic
         },
         "ds_accuracy": accuracy,
         "seds_selected": selected,
+        "seds_onset": onset_auto,
         "damping_source": io.damping_source,
         "io_test_rmse": io.test_rmse,
         "gmr_components": {"force": len(io.force.priors), "speed": len(io.speed.priors)},

@@ -9,7 +9,8 @@
     seds_components_per_phase = ""  # or "K1,K2,K3": phases 1, 2, 3 (DS2, DS1, DS3)
     seds_objective = "mse"  # or "likelihood"
     seds_smooth_s = 0.0     # > 0: Savitzky-Golay velocities over this window, s
-    seds_onset_s = 0.0      # > 0: the idle head cut at the onset of a speed smoothed so, s
+    seds_onset_s = "auto"   # the idle head cut at the motion's onset: "auto" (a window from
+                            # the demos' tremor), > 0 a window in s, 0 keeps the head
     seds_select = ""        # "data" / "cv": K by CV-BIC / CV position RMSE, onset from the tremor
     gain_a = 3.0            # a of eq. (14)
     v_max_m_s = 0.2         # the paper's speed limit
@@ -50,10 +51,14 @@ class VicParams:
         derivative over this window and the idle head cut at the motion's onset
         (:func:`cutpipe.vic.motion.moving_part`). Off by default: it fits the demos
         closer, but the closed loop is not yet validated with it (docs/variable-impedance.md).
-    seds_onset_s : float, s
+    seds_onset_s : "auto" or float, s
         > 0: each phase's idle head is cut at the motion's onset found on a Savitzky–Golay
         speed over this window, whatever ``seds_smooth_s`` (the SEDS toolbox trims the
-        demos' still parts too; the plain gradient's tremor hides the onset).
+        demos' still parts too; the plain gradient's tremor hides the onset). ``"auto"``
+        (the default): the shortest window that hides the demos' tremor
+        (:func:`cutpipe.vic.seds_select.onset_window_s`). 0: the idle head is kept (the
+        default until issue 13l: a first-order DS cannot wait, and the head's pause was
+        fitted as slowness).
     seds_select : "", "data" or "cv"
         ``"data"``: each phase's K by cross-validated BIC over 1..4 (``"cv"``: by
         leave-one-demo-out position RMSE) and the onset window from the demos' tremor band
@@ -84,7 +89,7 @@ class VicParams:
     seds_components_per_phase: str = ""
     seds_objective: str = "mse"
     seds_smooth_s: float = 0.0
-    seds_onset_s: float = 0.0
+    seds_onset_s: float | str = "auto"
     seds_select: str = ""
     gain_a: float = 3.0
     v_max_m_s: float = 0.2
@@ -130,6 +135,16 @@ def vic_params(config: Config) -> VicParams:
             known = ", ".join(f.name for f in fields(VicParams))
             raise ConfigError(f"{where}: [vic] {key}: unknown key; known keys: {known}")
         want = type(getattr(defaults, key))
+        if key == "seds_onset_s":
+            if value != "auto" and (
+                isinstance(value, bool) or not isinstance(value, int | float) or value < 0
+            ):
+                raise ConfigError(
+                    f'{where}: [vic] seds_onset_s: expected "auto" or a float >= 0 (s), '
+                    f"got {value!r}"
+                )
+            values[key] = value if value == "auto" else float(value)
+            continue
         ok = (
             isinstance(value, bool)
             if want is bool

@@ -143,3 +143,26 @@ def test_cross_validation_refuses_a_single_demo_and_scores_every_k() -> None:
     assert scores[1] < 1e-2  # the demos' own class, fitted to the other demo, held out
     with pytest.raises(VicError, match="ds2: 1 demo, too few to cross-validate"):
         choose_k_cv(parts[:1], "ds2")
+
+
+def test_the_default_fit_cuts_the_idle_head_at_the_onset_the_demos_tremor_gives(tmp_path) -> None:
+    """``[vic] seds_onset_s = "auto"`` (the default) is the window of ``onset_window_s`` on
+    the fit's own phased demos: the same DS as that window set by hand, and not the DS of
+    the idle head kept (``seds_onset_s = 0``, the default before issue 13l)."""
+    from cutpipe.core.artifacts import open_artifact
+    from cutpipe.vic.demos import phased_demos
+    from cutpipe.vic.fit import fit_vic
+    from cutpipe.vic.params import VicParams
+    from tests.learn.synthetic import aligned_arrays, write_aligned
+
+    aligned = open_artifact(write_aligned(tmp_path, aligned_arrays(7, 3, 300)).path)
+    auto_arrays, rep = fit_vic(aligned, VicParams())
+    window, band = onset_window_s(phased_demos(aligned, VicParams().phase_params()))
+    assert window > 0.0
+    assert rep["seds_onset"] == {"onset_s": window, "how": "auto", "tremor_hz": list(band)}
+    set_arrays, _ = fit_vic(aligned, VicParams(seds_onset_s=window))
+    kept_arrays, kept = fit_vic(aligned, VicParams(seds_onset_s=0.0))
+    for k in ("ds2_means", "ds1_means", "ds3_means"):
+        np.testing.assert_array_equal(auto_arrays[k], set_arrays[k])
+    assert not np.allclose(auto_arrays["ds2_means"], kept_arrays["ds2_means"])
+    assert kept["seds_onset"] == {"onset_s": 0.0, "how": "set"}

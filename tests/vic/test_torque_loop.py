@@ -349,15 +349,19 @@ def test_a_held_knife_uses_the_papers_force_budget(tmp_path, sim) -> None:
 #: loop did not): ``ffbvi+dsmod+va`` 1328 steps against 1362, mean cut force 5.95 N against
 #: 4.89; ``fixed-impedance`` now stalls in the approach at 4.6 s, where it ran the whole
 #: 11.3 s at 0.1 N: DS2's end is slower (3.9 mm/s at 3.8 mm above its attractor, on the
-#: tissue at 0.12 N, under the 1 N of a contact).
+#: tissue at 0.12 N, under the 1 N of a contact). Both re-captured after issue 13l made the
+#: fit cut each phase's idle head by default (``[vic] seds_onset_s = "auto"``; with
+#: ``seds_onset_s = 0`` the loop of 13l gives the figures of 13k to 1e-9):
+#: ``ffbvi+dsmod+va`` 1270 steps against 1328, ``fixed-impedance`` still stalls in the
+#: approach, at 4.4 s.
 _BEFORE_13G = {
     "ffbvi+dsmod+va": (
-        1328, 5.94826170649193, 19.404696817694113, 0.6584562394781507, 0.3689571698097335,
-        93.38530122635495, 464.1766459771518, 15432.418495638352, 100.03149871693918,
+        1270, 4.924847684085737, 14.45121914212821, 0.653685642260087, 0.35902263842672916,
+        89.48686079532266, 369.9934207779913, 14553.567209974275, 99.88990629296269,
     ),
     "fixed-impedance": (
-        929, 0.0, 0.0, 1.0310105851604736, 0.10638149207620744,
-        60.78375812669327, 8.908978707126233, 8389.41552753385, 104.10365115599521,
+        883, 0.0, 0.0, 1.0633206906388157, 0.07426488566338267,
+        58.034406612670494, 24.269529720112555, 8028.5804510807175, 104.14735807347333,
     ),
 }  # fmt: skip
 

@@ -22,9 +22,16 @@ def test_bad_per_phase_components_are_refused_in_one_line(bad: str) -> None:
         vic_params(config_from_dict({"vic": {"seds_components_per_phase": bad}}, "c.toml"))
 
 
-def test_a_negative_onset_window_is_refused() -> None:
-    with pytest.raises(ConfigError, match=r"\[vic\] seds_onset_s: expected float >= 0"):
-        vic_params(config_from_dict({"vic": {"seds_onset_s": -0.1}}, "c.toml"))
+@pytest.mark.parametrize("bad", [-0.1, "0.2", "tremor", True])
+def test_an_onset_window_other_than_auto_or_a_non_negative_number_is_refused(bad) -> None:
+    with pytest.raises(ConfigError, match=r'c.toml: \[vic\] seds_onset_s: expected "auto" or a'):
+        vic_params(config_from_dict({"vic": {"seds_onset_s": bad}}, "c.toml"))
+
+
+def test_the_onset_window_defaults_to_auto_and_takes_zero() -> None:
+    assert VicParams().seds_onset_s == "auto"
+    assert vic_params(config_from_dict({}, "c")).seds_onset_s == "auto"
+    assert vic_params(config_from_dict({"vic": {"seds_onset_s": 0}}, "c")).seds_onset_s == 0.0
 
 
 def test_seds_select_takes_data_or_cv_and_refuses_the_rest() -> None:
