@@ -17,7 +17,7 @@ comma list of fit, table1, table3, fig12, rate (default all). Prints
   ``"seds_components_per_phase=1,3,3;seds_onset_s=0.2"``;
 * table1: the five controllers on two tissue hardnesses (toughness G = 100
   and 200 N/m), N randomised trials each (G ± 10 %, surface ± 1 mm): cut depth
-  %, cut length %, peak approach force, success rate; Table II: per-trial peak
+  %, cut length %, peak penetration force, success rate; Table II: per-trial peak
   and mean ± std normal force in the cut for ffbvi and the full method;
 * table3: the surface 25 mm above, at and 25 mm below the expected height, with
   (ffbvi+dsmod+va) and without VA (ffbvi+dsmod): peak approach force, success;

@@ -56,7 +56,7 @@ def vic_html(v: dict[str, Any] | None, fmt: Fmt) -> str:
         out.append("</table>")
     if v["table1"]:
         out.append("<h3>Table I: the five controllers on two tissues (means over the trials; "
-                   "peak: the largest in the approach)</h3>")  # fmt: skip
+                   "peak: the largest in the approach and penetration)</h3>")  # fmt: skip
         out.append(_head(TABLE1, ("controller", "hardness G, N/m"), "all passive"))
         for r in v["table1"]:
             lead = (r["controller"], f"{r['hardness_n_m']:.0f}")
@@ -74,7 +74,7 @@ def vic_html(v: dict[str, Any] | None, fmt: Fmt) -> str:
         out.append("<h3>Table III: the surface above, at and below the expected height, with "
                    "(ffbvi+dsmod+va) and without VA (ffbvi+dsmod)</h3>")  # fmt: skip
         out.append("<table class='num'><tr><th>controller</th><th>surface, mm</th>"
-                   "<th>peak approach force per trial, N</th><th>success, %</th>"
+                   "<th>peak penetration force per trial, N</th><th>success, %</th>"
                    "<th>largest peak / at the expected height</th></tr>")  # fmt: skip
         for r in v["table3"]:
             peaks = " ".join("fail" if p is None else fmt(float(p), "N") for p in r["peak_n"])

@@ -69,7 +69,7 @@ from scipy.linalg import lapack
 
 from cutpipe.sim.contact import ContactModel
 from cutpipe.sim.robot import Robot
-from cutpipe.sim.vic_controller import STUCK_S, Plan, VicController
+from cutpipe.sim.vic_controller import STALL_M_S, STUCK_S, Plan, VicController
 
 __all__ = ["MODES", "LoopParams", "Push", "TorqueRun", "run_torque_loop"]
 
@@ -180,7 +180,15 @@ def run_torque_loop(
     params: LoopParams,
     push: Push | None = None,
 ) -> TorqueRun:
-    """Run one trial until the coupled DS is done, the time is up or the force limit is hit."""
+    """Run one trial until the coupled DS is done, the time is up or the force limit is hit.
+
+    ``peak_approach_force_n`` is the paper's "maximum force during penetration", the largest
+    vertical force of phase 1, the approach and the penetration: from the start until, out
+    of the approach and in contact, the knife has sunk into the tissue (``ẋ·n`` at least the
+    stall speed) and first stops sinking, or it leaves. With VA the approach ends at the
+    first contact (1 N) and the knife sinks in as the cut starts: the approach alone
+    misses the penetration's force (issue 13l).
+    """
     model, data, fid = robot.model, robot.data, robot.fid
     p_base = robot.T_world_base.translation  # the base's axes are W's (Robot)
     dt = 1.0 / params.rate_hz
@@ -190,6 +198,8 @@ def run_torque_loop(
     tr: dict[str, list[Any]] = {k: [] for k in ("t", "x", "f", "s", "l1", "m")}
     injected, inj_max, s_min, s_max = 0.0, 0.0, np.inf, -np.inf
     peak_approach, cut_fz, stop = 0.0, [], ""
+    penetrating, sunk = True, False  # phase 1: the approach, then the knife sinking in
+    n0, n1, n2 = ctrl.n.tolist()  # the surface normal, into the tissue
     push_from: float | None = None
     entered: dict[str, float] = {}  # when the knife first entered each mode, s
     rot = _Rotation(robot.fk(q0).rotation.copy(), R_d, min(1.0, dt / params.rot_tau_s))
@@ -255,9 +265,16 @@ def run_torque_loop(
         dq = dq + dt * ddq
         q = pin.integrate(model, q, dt * dq)
         mode = ctrl.ds.mode
-        if mode == "approach":
+        if penetrating and mode == "leave":
+            penetrating = False
+        elif penetrating and mode != "approach" and ctrl.contacted:
+            # out of the approach, in contact, the knife sinks into the tissue; the
+            # penetration ends when it first stops sinking
+            sinks = v0 * n0 + v1 * n1 + v2 * n2 >= STALL_M_S
+            penetrating, sunk = sinks or not sunk, sunk or sinks
+        if penetrating:
             peak_approach = max(peak_approach, fr2)
-        elif mode == "cut":
+        if mode == "cut":
             cut_fz.append(fr2)
         if k % params.trace_every == 0:
             tr["t"].append(t)

@@ -19,7 +19,7 @@ from numpy.typing import NDArray
 from cutpipe.sim.contact import ContactModel
 from cutpipe.sim.robot import Robot
 from cutpipe.sim.torque_loop import MODES, LoopParams, Push, TorqueRun
-from cutpipe.sim.vic_controller import STUCK_S, VicController
+from cutpipe.sim.vic_controller import STALL_M_S, STUCK_S, VicController
 
 __all__ = ["run_torque_loop_reference"]
 
@@ -47,6 +47,7 @@ def run_torque_loop_reference(
     tr: dict[str, list[Any]] = {k: [] for k in ("t", "x", "f", "s", "l1", "m")}
     injected, inj_max, s_min, s_max = 0.0, 0.0, np.inf, -np.inf
     peak_approach, cut_fz, stop = 0.0, [], ""
+    penetrating, sunk = True, False  # phase 1: the approach, then the knife sinking in
     push_from: float | None = None
     entered: dict[str, float] = {}  # when the knife first entered each mode, s
     R_t = robot.fk(q0).rotation.copy()  # the target turns to R_d with rot_tau_s
@@ -94,9 +95,14 @@ def run_torque_loop_reference(
         dq = dq + np.linalg.solve(M + dt * B, dt * (M @ ddq - B @ dq))
         q = pin.integrate(model, q, dt * dq)
         mode = ctrl.ds.mode
-        if mode == "approach":
+        if penetrating and mode == "leave":
+            penetrating = False
+        elif penetrating and mode != "approach" and ctrl.contacted:
+            sinks = float(v @ ctrl.n) >= STALL_M_S  # n: the surface normal, into the tissue
+            penetrating, sunk = sinks or not sunk, sunk or sinks
+        if penetrating:
             peak_approach = max(peak_approach, float(f_r[2]))
-        elif mode == "cut":
+        if mode == "cut":
             cut_fz.append(float(f_r[2]))
         if k % params.trace_every == 0:
             tr["t"].append(t)

@@ -16,7 +16,7 @@ Column = tuple[str, str, str]
 RUNS: tuple[Column, ...] = (
     ("cut_length_pct", "cut length", "%"),
     ("cut_depth_pct", "depth", "%"),
-    ("peak_approach_force_n", "peak approach force", "N"),
+    ("peak_approach_force_n", "peak penetration force", "N"),
     ("cut_force_mean_n", "cut force mean", "N"),
     ("cut_force_std_n", "std", "N"),
     ("tank_min_j", "tank min", "J"),

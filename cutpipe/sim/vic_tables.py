@@ -38,8 +38,9 @@ def _rows(rows: Sequence[dict[str, Any]], exp: str) -> list[dict[str, Any]]:
 def table1(rows: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
     """Table I: per controller and hardness, mean depth and length %, peak force, success %.
 
-    The peak contact force is the largest vertical force in the approach
-    (the penetration), as the paper reports it; ``passive`` and ``tank_min_j``
+    The peak contact force is the largest vertical force of phase 1, the approach and the
+    penetration (the paper's "maximum force during penetration",
+    :func:`cutpipe.sim.torque_loop.run_torque_loop`); ``passive`` and ``tank_min_j``
     cover every trial of the cell.
     """
     t1 = _rows(rows, "table1")
@@ -73,7 +74,7 @@ def table2(rows: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
 
 
 def table3(rows: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
-    """Table III: per controller and surface offset, every trial's peak approach force or a failure.
+    """Table III: per controller and surface offset, each trial's peak penetration force or a fail.
 
     ``peak_n`` holds None for a failed trial; ``ratio`` is the largest successful
     peak over that at the expected height (None when either has none).

@@ -50,7 +50,7 @@ def vic_markdown(v: dict[str, Any]) -> str:
             out.append("| " + " | ".join(cells) + " |")
         out.append("")
     if v["table3"]:
-        out += ["## Table III", "", "| controller | surface mm | peak approach F per trial N | "
+        out += ["## Table III", "", "| controller | surface mm | peak penetration F per trial N | "
                 "success % |", "|---|---|---|---|"]  # fmt: skip
         out += [
             f"| {r['controller']} | {r['offset_m'] * 1e3:+.0f} | "

@@ -21,10 +21,10 @@ from cutpipe.core.artifacts import Store
 from cutpipe.core.config import Config
 from cutpipe.learn.run import run_fit
 from cutpipe.sim.params import SimParams
-from cutpipe.sim.torque_loop import LoopParams, Push, run_torque_loop
+from cutpipe.sim.torque_loop import MODES, LoopParams, Push, run_torque_loop
 from cutpipe.sim.torque_loop_ref import run_torque_loop_reference
 from cutpipe.sim.torque_stability import spectral_radius, step_matrix
-from cutpipe.sim.vic_controller import VicController
+from cutpipe.sim.vic_controller import STALL_M_S, VicController
 from cutpipe.sim.vic_models import GmrField, SedsField
 from cutpipe.sim.vic_setup import _contact, vic_sim
 from cutpipe.vic.gmr_nd import gmr_condition
@@ -122,6 +122,8 @@ def test_the_fast_loop_at_the_references_settings_is_the_reference(sim) -> None:
     np.testing.assert_allclose(fast.tank_j, ref.tank_j, atol=1e-9)
     assert np.array_equal(fast.mode, ref.mode)
     np.testing.assert_allclose(cm_fast.z_cut, cm_ref.z_cut, atol=1e-9)
+    for key in ("peak_approach_force_n", "cut_force_peak_n"):
+        assert fast.figures[key] == pytest.approx(ref.figures[key], abs=1e-6)
 
 
 def _path_error(a: np.ndarray, b: np.ndarray) -> float:
@@ -381,3 +383,25 @@ def test_the_loop_gives_what_it_gave_before_its_speed_up(sim, ctrl: str) -> None
     )  # fmt: skip
     assert got[0] == _BEFORE_13G[ctrl][0]
     np.testing.assert_allclose(got[1:], _BEFORE_13G[ctrl][1:], rtol=1e-9, atol=1e-12)
+
+
+def test_the_penetration_peak_covers_the_knife_sinking_into_the_tissue(sim) -> None:
+    """Tables I and III report the paper's "maximum force during penetration": the largest
+    vertical force of phase 1 (approach and penetration). With VA the approach ends at the
+    first contact (1 N) and the knife sinks into the tissue as the cut starts. The peak is
+    the trace's largest vertical force up to where the knife, out of the approach and in
+    contact, first stops sinking (the trace's descent speed, 5 mm/s); the approach's alone
+    (the measure before issue 13l: under 1 N with VA) is far below it."""
+    run, _cm = _run(sim, run_torque_loop, LoopParams(trace_every=1))
+    fz, mode = run.force_world[:, 2], run.mode
+    approach = mode == MODES.index("approach")
+    sink = -np.gradient(run.x[:, 2], run.t)  # n is straight down
+    touched = np.maximum.accumulate(np.linalg.norm(run.force_world, axis=1) > 1.0)
+    after = ~approach & touched
+    k_sink = int(np.argmax(after & (sink >= STALL_M_S)))
+    k_end = k_sink + int(np.argmax(sink[k_sink:] < STALL_M_S))
+    assert k_sink > 0 and k_end > k_sink
+    want = float(fz[: k_end + 1].max())
+    got = run.figures["peak_approach_force_n"]
+    assert got == pytest.approx(want, rel=0.02), (got, want, run.t[k_sink], run.t[k_end])
+    assert got > fz[approach].max() + 2.0
