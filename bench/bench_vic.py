@@ -17,7 +17,7 @@ comma list of fit, table1, table3, fig12, rate (default all). Prints
   ``"seds_components_per_phase=1,3,3;seds_onset_s=0.2"``;
 * table1: the five controllers on two tissue hardnesses (toughness G = 100
   and 200 N/m), N randomised trials each (G ± 10 %, surface ± 1 mm): cut depth
-  %, cut length %, peak approach force, success rate; Table II: per-trial peak
+  %, cut length %, peak penetration force, success rate; Table II: per-trial peak
   and mean ± std normal force in the cut for ffbvi and the full method;
 * table3: the surface 25 mm above, at and 25 mm below the expected height, with
   (ffbvi+dsmod+va) and without VA (ffbvi+dsmod): peak approach force, success;
@@ -163,6 +163,7 @@ def _like_for_like(aligned, arrays) -> None:  # type: ignore[no-untyped-def]
     from cutpipe.learn.demos import demo_set_from_table
     from cutpipe.learn.model import fit_latent_reference
     from cutpipe.vic.demos import phased_demos
+    from cutpipe.vic.fit import onset_seconds
     from cutpipe.vic.like_for_like import MEASURES, like_for_like
     from cutpipe.vic.motion import DS_OF_PHASE, PhaseDS, moving_part
 
@@ -171,8 +172,8 @@ def _like_for_like(aligned, arrays) -> None:  # type: ignore[no-untyped-def]
     x_ref = fit_latent_reference(demos, FitParams(), where).reference(demos.t_common)[0]
     ref_tree = cKDTree(x_ref)
     vp = VicParams()  # the default fit's samples: its onset and velocities
-    onset = (vp.seds_smooth_s, vp.seds_onset_s)
     pd = phased_demos(aligned, vp.phase_params())
+    onset = (vp.seds_smooth_s, onset_seconds(pd, vp)[0])
     models = {}
     for phase, name in DS_OF_PHASE.items():
         a = {k: arrays[f"{name}_{k}"] for k in ("priors", "means", "covariances", "attractor")}
