@@ -270,8 +270,10 @@ def run_torque_loop(
         elif penetrating and mode != "approach" and ctrl.contacted:
             # out of the approach, in contact, the knife sinks into the tissue; the
             # penetration ends when it first stops sinking
-            sinks = v0 * n0 + v1 * n1 + v2 * n2 >= STALL_M_S
-            penetrating, sunk = sinks or not sunk, sunk or sinks
+            if v0 * n0 + v1 * n1 + v2 * n2 >= STALL_M_S:
+                sunk = True
+            elif sunk:
+                penetrating = False
         if penetrating:
             peak_approach = max(peak_approach, fr2)
         if mode == "cut":

@@ -98,8 +98,10 @@ def run_torque_loop_reference(
         if penetrating and mode == "leave":
             penetrating = False
         elif penetrating and mode != "approach" and ctrl.contacted:
-            sinks = float(v @ ctrl.n) >= STALL_M_S  # n: the surface normal, into the tissue
-            penetrating, sunk = sinks or not sunk, sunk or sinks
+            if float(v @ ctrl.n) >= STALL_M_S:  # n: the surface normal, into the tissue
+                sunk = True
+            elif sunk:
+                penetrating = False
         if penetrating:
             peak_approach = max(peak_approach, float(f_r[2]))
         if mode == "cut":

@@ -56,6 +56,7 @@ from cutpipe.sim.vic_models import GmrField, GprField, SedsField, in_plane
 from cutpipe.sim.vic_plan import Plan, capped, frame_times, norm_times
 from cutpipe.sim.vic_terms import END_M, HOLD_S, STALL_M_S, STALL_S, STUCK_S, ControllerTerms
 from cutpipe.vic.coupled import CoupledDS, CoupledParams
+from cutpipe.vic.gpr import GPRModel
 
 __all__ = [
     "END_M",
@@ -145,10 +146,7 @@ class VicController(ControllerTerms):
         self._normal_v = vec3(self._normal)
         self._n = vec3(self.n)
         self._start, self._end = vec3(self.ds.cut_start), vec3(self.ds.cut_end)
-        self._gpr = GprField(
-            v["gpr_x_train"], v["gpr_y_train"], float(v["gpr_constant"]),
-            v["gpr_length_scale"], float(v["gpr_noise"]), v["gpr_y_mean"], v["gpr_y_std"],
-        )  # fmt: skip
+        self._gpr = GprField(GPRModel.from_arrays(v, "gpr"))
         self._at_f_r: tuple[Vec3, Vec3] | None = None  # the GPR mean at the last F_r
         self._speed_at: tuple[Vec3, float] | None = None  # VA's speed at the last F_r
 

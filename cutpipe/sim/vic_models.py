@@ -26,7 +26,7 @@ from collections.abc import Sequence
 import numpy as np
 from numpy.typing import NDArray
 
-from cutpipe.vic.gpr import training_solve
+from cutpipe.vic.gpr import GPRModel, training_solve
 
 __all__ = ["GmrField", "GprField", "SedsField", "in_plane"]
 
@@ -166,24 +166,15 @@ class GprField:
     skill: a relative 1e-12 in the kernel at 40 N).
     """
 
-    def __init__(
-        self,
-        x_train: Array,
-        y_train: Array,
-        constant: float,
-        length_scale: Array,
-        noise: float,
-        y_mean: Array,
-        y_std: Array,
-    ) -> None:
-        X = np.asarray(x_train, dtype=np.float64)
-        _L, alpha = training_solve(X, y_train, constant, length_scale, noise, y_mean, y_std)
-        self._inv_ls: list[float] = (1.0 / np.asarray(length_scale, dtype=np.float64)).tolist()
-        xs = X / length_scale
-        b = np.log(constant) - 0.5 * np.sum(xs * xs, axis=1)
+    def __init__(self, model: GPRModel) -> None:
+        X, ls = np.asarray(model.x_train, dtype=np.float64), model.length_scale
+        _L, alpha = training_solve(model)
+        self._inv_ls: list[float] = (1.0 / np.asarray(ls, dtype=np.float64)).tolist()
+        xs = X / ls
+        b = np.log(model.constant) - 0.5 * np.sum(xs * xs, axis=1)
         self._train: Array = np.vstack([xs.T, b[None], np.ones((1, len(X)))])
-        self._alpha: Array = alpha * y_std  # σ_y folded in
-        self._y_mean: Array = np.asarray(y_mean, dtype=np.float64)
+        self._alpha: Array = alpha * model.y_std  # σ_y folded in
+        self._y_mean: Array = np.asarray(model.y_mean, dtype=np.float64)
 
     def rows(self, us: Sequence[Sequence[float]]) -> Array:
         """The mean (m, q) at the inputs ``us`` (m sequences of p floats)."""

@@ -71,11 +71,10 @@ def fit_vic(aligned: Artifact, params: VicParams) -> tuple[dict[str, Array], dic
     pd = phased_demos(aligned, params.phase_params())
     damping = aligned_damping(aligned, pd.demos)
     components, selected = params.components(), None
-    onset_s, onset_auto = onset_seconds(pd, params)
-    if params.seds_select:
+    if params.seds_select:  # its own onset window, the same rule as "auto"
         choice = select_seds(pd, params.random_state, params.seds_select)
         components, onset_s = choice.components, choice.onset_s
-        onset_auto = {"onset_s": onset_s, "how": f"seds_select = {params.seds_select}"}
+        onset_report = {"onset_s": onset_s, "how": f"seds_select = {params.seds_select}"}
         selected = {
             "components": list(choice.components),
             "onset_s": choice.onset_s,
@@ -83,6 +82,8 @@ def fit_vic(aligned: Artifact, params: VicParams) -> tuple[dict[str, Array], dic
             "how": params.seds_select,
             "score_by_k": {DS_OF_PHASE[p]: s for p, s in choice.bic_by_k.items()},
         }
+    else:
+        onset_s, onset_report = onset_seconds(pd, params)
     models = fit_motion_model(
         pd, components, params.seds_objective, params.random_state,
         params.seds_smooth_s, onset_s,
@@ -108,14 +109,8 @@ def fit_vic(aligned: Artifact, params: VicParams) -> tuple[dict[str, Array], dic
     arrays.update(_gmr("force_gmr", io.force))
     arrays.update(_gmr("speed_gmr", io.speed))
     g = io.damping
+    arrays.update(g.arrays("gpr"))
     arrays.update(
-        gpr_x_train=g.x_train,
-        gpr_y_train=g.y_train,
-        gpr_constant=_f(g.constant),
-        gpr_length_scale=g.length_scale,
-        gpr_noise=_f(g.noise),
-        gpr_y_mean=g.y_mean,
-        gpr_y_std=g.y_std,
         cut_dir=pd.cut_dir_world,
         surface_normal=np.array([0.0, 0.0, -1.0]),
         start=pd.demos.x_world[:, 0].mean(axis=0),
@@ -152,7 +147,7 @@ def fit_vic(aligned: Artifact, params: VicParams) -> tuple[dict[str, Array], dic
         },
         "ds_accuracy": accuracy,
         "seds_selected": selected,
-        "seds_onset": onset_auto,
+        "seds_onset": onset_report,
         "damping_source": io.damping_source,
         "io_test_rmse": io.test_rmse,
         "gmr_components": {"force": len(io.force.priors), "speed": len(io.speed.priors)},

@@ -11,7 +11,8 @@ and the predictive variance — are recomputed with numpy alone
 from __future__ import annotations
 
 import warnings
-from dataclasses import dataclass
+from collections.abc import Mapping
+from dataclasses import dataclass, fields
 
 import numpy as np
 from numpy.typing import NDArray
@@ -34,21 +35,13 @@ def _rbf(a: Array, b: Array, scale: Array) -> Array:
     return out
 
 
-def training_solve(
-    x_train: Array,
-    y_train: Array,
-    constant: float,
-    length_scale: Array,
-    noise: float,
-    y_mean: Array,
-    y_std: Array,
-) -> tuple[Array, Array]:
+def training_solve(m: GPRModel) -> tuple[Array, Array]:
     """The training kernel's Cholesky factor ``L`` (n, n) and ``α = K⁻¹ ỹ`` (n, q), ``ỹ`` the
     normalised outputs: what every prediction of the GPR reuses."""
-    K = constant * _rbf(x_train, x_train, length_scale)
-    K[np.diag_indices_from(K)] += noise + JITTER
+    K = m.constant * _rbf(m.x_train, m.x_train, m.length_scale)
+    K[np.diag_indices_from(K)] += m.noise + JITTER
     L: Array = np.asarray(np.linalg.cholesky(K), dtype=np.float64)
-    yn = (y_train - y_mean) / y_std
+    yn = (m.y_train - m.y_mean) / m.y_std
     alpha: Array = np.linalg.solve(L.T, np.linalg.solve(L, yn))
     return L, alpha
 
@@ -65,7 +58,8 @@ def gpr_mean(
 ) -> tuple[Array, Array]:
     """Posterior mean (n, q) and predictive variance (n, q) at ``x (n, p)`` (as sklearn's:
     the variance of a new observation, white noise included)."""
-    L, alpha = training_solve(x_train, y_train, constant, length_scale, noise, y_mean, y_std)
+    m = GPRModel(x_train, y_train, constant, length_scale, noise, y_mean, y_std)
+    L, alpha = training_solve(m)
     Ks = constant * _rbf(x, x_train, length_scale)
     mean = Ks @ alpha * y_std + y_mean
     v = np.linalg.solve(L, Ks.T)
@@ -103,6 +97,25 @@ class GPRModel:
             self.y_mean, self.y_std, np.atleast_2d(x),
         )  # fmt: skip
         return (mean, var) if return_var else mean
+
+    def arrays(self, prefix: str = "gpr") -> dict[str, Array]:
+        """The skill file's arrays, ``{prefix}_{field}`` (the scalars as 0-d arrays)."""
+        return {
+            f"{prefix}_{f.name}": np.asarray(getattr(self, f.name), dtype=np.float64)
+            for f in fields(self)
+        }
+
+    @classmethod
+    def from_arrays(cls, arrays: Mapping[str, Array], prefix: str = "gpr") -> GPRModel:
+        """The model :meth:`arrays` wrote (the scalars back as floats)."""
+
+        def get(name: str) -> Array:
+            return np.asarray(arrays[f"{prefix}_{name}"], dtype=np.float64)
+
+        return cls(
+            get("x_train"), get("y_train"), float(get("constant")), get("length_scale"),
+            float(get("noise")), get("y_mean"), get("y_std"),
+        )  # fmt: skip
 
 
 def fit_gpr(

@@ -56,7 +56,7 @@ def test_the_models_at_one_point_are_the_models_to_rounding(seed: int) -> None:
     functions, to 1e-12 relative (the GPR 1e-9: its exponent rounds to ~1e-16 of
     ‖x/ℓ‖², forces of tens of N over ℓ ~ 0.4 N)."""
     from cutpipe.sim.vic_models import GprField
-    from cutpipe.vic.gpr import gpr_mean
+    from cutpipe.vic.gpr import GPRModel, gpr_mean
 
     rng = np.random.default_rng(seed)
     pri, mu, cov = _gmm(rng, 1 + seed, 6)
@@ -71,7 +71,7 @@ def test_the_models_at_one_point_are_the_models_to_rounding(seed: int) -> None:
     X = rng.uniform(-30.0, 30.0, (60, 3))
     y = np.column_stack([np.abs(X[:, 0]), X[:, 1] ** 2 / 30.0, np.sin(X[:, 2])])
     ls, ym, ys = np.array([0.4, 0.5, 0.6]) * (1 + seed), y.mean(0), y.std(0)
-    g = GprField(X, y, 2.0, ls, 1e-3, ym, ys)
+    g = GprField(GPRModel(X, y, 2.0, ls, 1e-3, ym, ys))
     F = np.vstack([X[:3] + 0.1, rng.uniform(-40.0, 40.0, (3, 3))])
     want = gpr_mean(X, y, 2.0, ls, 1e-3, ym, ys, F)[0]
     np.testing.assert_allclose(g(F), want, rtol=1e-9, atol=1e-12)
