@@ -306,25 +306,40 @@ class SEDS:
         g_a = gs - pi * gs.sum()
         return np.concatenate([g_a, g_mu.ravel(), g_raw.ravel(), g_A.ravel()])
 
-    def _stability_jac(self, theta: Array, d: int, margin: float) -> Array:
-        """Jacobian of :meth:`_stability`: ``−dλ_i/dA = −2 v_i v_iᵀ`` (symmetric eigenvectors)."""
+    def _a_slice(self, d: int) -> slice:
+        """Where the ``A_k`` (K, d, d) lie in ``θ`` (after the priors, ``μ_ξ`` and ``Σ_ξ``)."""
         K, t = self.n_components, d * (d + 1) // 2
         i0 = K + K * d + K * t
-        A = theta[i0 : i0 + K * d * d].reshape(K, d, d)
-        _w, V = np.linalg.eigh(A + np.transpose(A, (0, 2, 1)))
-        vv = -2.0 * np.einsum("kaj,kbj->kjab", V, V).reshape(K, d, d * d)  # row (k, j)
-        jac = np.zeros((K * d, len(theta)))
-        for k in range(K):
-            jac[k * d : (k + 1) * d, i0 + k * d * d : i0 + (k + 1) * d * d] = vv[k]
-        return jac
+        return slice(i0, i0 + K * d * d)
 
-    def _stability(self, theta: Array, d: int, margin: float) -> Array:
-        K, t = self.n_components, d * (d + 1) // 2
-        i0 = K + K * d + K * t  # A alone: the rest of θ (unpacked) plays no part
-        A = theta[i0 : i0 + K * d * d].reshape(K, d, d)
+    def _gain_constraint(self, a: Array, d: int, margin: float) -> Array:
+        """``−λ_i(A_k + A_kᵀ) − margin`` (K·d,), ≥ 0 when stable, of the flat gains ``a``."""
+        A = a.reshape(self.n_components, d, d)
         eig = np.linalg.eigvalsh(A + np.transpose(A, (0, 2, 1)))
         out: Array = np.asarray(-eig - margin, dtype=np.float64).ravel()
         return out
+
+    def _gain_constraint_jac(self, a: Array, d: int) -> Array:
+        """Its Jacobian in ``a``, (K·d, K·d²): ``−dλ_i/dA = −2 v_i v_iᵀ`` (symmetric
+        eigenvectors), block-diagonal over the components."""
+        K = self.n_components
+        A = a.reshape(K, d, d)
+        _w, V = np.linalg.eigh(A + np.transpose(A, (0, 2, 1)))
+        vv = -2.0 * np.einsum("kaj,kbj->kjab", V, V).reshape(K, d, d * d)  # row (k, j)
+        jac = np.zeros((K * d, K * d * d))
+        for k in range(K):
+            jac[k * d : (k + 1) * d, k * d * d : (k + 1) * d * d] = vv[k]
+        return jac
+
+    def _stability(self, theta: Array, d: int, margin: float) -> Array:
+        return self._gain_constraint(theta[self._a_slice(d)], d, margin)  # A alone plays a part
+
+    def _stability_jac(self, theta: Array, d: int, margin: float) -> Array:
+        """Jacobian of :meth:`_stability` in ``θ``: :meth:`_gain_constraint_jac` at ``A``."""
+        sl = self._a_slice(d)
+        jac = np.zeros((self.n_components * d, len(theta)))
+        jac[:, sl] = self._gain_constraint_jac(theta[sl], d)
+        return jac
 
     def _fit_gains(self, theta: Array, x: Array, v: Array, d: int) -> Array:
         """``θ`` with its ``A_k`` the best stable ones for its gates, by the MSE.
@@ -335,45 +350,42 @@ class SEDS:
         set, can start the full fit so far off that it ends with the gates flattened, a
         K-component fit no better than one linear DS.
         """
-        K, t = self.n_components, d * (d + 1) // 2
-        i0 = K + K * d + K * t
-        i1 = i0 + K * d * d
+        K, sl = self.n_components, self._a_slice(d)
         pi, mu, sigma, _A = self._unpack(theta, d)
         h = _gates(pi, mu[:, :d], sigma[:, :d, :d], x)  # (K, n)
         n = len(x)
 
-        def loss(a: Array) -> float:
-            r = np.einsum("kn,knd->nd", h, x[None] @ np.transpose(a.reshape(K, d, d), (0, 2, 1)))
-            return float(0.5 * np.mean(np.sum((r - v) ** 2, axis=1)))
-
-        def grad(a: Array) -> Array:
-            r = np.einsum("kn,knd->nd", h, x[None] @ np.transpose(a.reshape(K, d, d), (0, 2, 1)))
-            out: Array = np.einsum("kn,ni,nj->kij", h, r - v, x).ravel() / n
+        def residual(a: Array) -> Array:  # f(ξ) − ξ̇ (n, d) with the gains a
+            f = np.einsum("kn,knd->nd", h, x[None] @ np.transpose(a.reshape(K, d, d), (0, 2, 1)))
+            out: Array = f - v
             return out
 
-        def full(a: Array) -> Array:
-            out = theta.copy()
-            out[i0:i1] = a
+        def loss(a: Array) -> float:
+            return float(0.5 * np.mean(np.sum(residual(a) ** 2, axis=1)))
+
+        def grad(a: Array) -> Array:
+            out: Array = np.einsum("kn,ni,nj->kij", h, residual(a), x).ravel() / n
             return out
 
         res = minimize(
             loss,
-            theta[i0:i1],
+            theta[sl],
             jac=grad,
             method="SLSQP",
             constraints=[
                 {
                     "type": "ineq",
-                    "fun": lambda a: self._stability(full(a), d, 2 * self.margin),
-                    "jac": lambda a: self._stability_jac(full(a), d, 2 * self.margin)[:, i0:i1],
+                    "fun": lambda a: self._gain_constraint(a, d, 2 * self.margin),
+                    "jac": lambda a: self._gain_constraint_jac(a, d),
                 }
             ],
             options={"maxiter": 3 * self.max_iter, "ftol": self.tol},
         )
-        fitted = full(res.x)
-        if np.all(self._stability(fitted, d, self.margin) >= 0.0) and loss(res.x) < loss(
-            theta[i0:i1]
+        if np.all(self._gain_constraint(res.x, d, self.margin) >= 0.0) and loss(res.x) < loss(
+            theta[sl]
         ):
+            fitted = theta.copy()
+            fitted[sl] = res.x
             return fitted
         return theta
 
