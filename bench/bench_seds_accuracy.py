@@ -66,7 +66,7 @@ def _fit_rows(aligned, label: str, vic: list[str]) -> tuple[list[str], list[bool
                 f"  from start {a['pos_rmse_start_m'] * 1e3:6.2f}"
                 f"  held {a['pos_rmse_held_m'] * 1e3:6.2f}"
                 f"  aligned {a['aligned_mean_m'] * 1e3:5.2f}"
-                f"  converged {a['converged_max_m'] * 1e3:.4f}  fit {a['fit_s']:.2f} s"
+                f"  converged {a['converged_max_m'] * 1e3:.4f}  fit {rep['seds_fit_s'][d]:.2f} s"
                 f"  {'<=' if a['pos_rmse_m'] <= pe else '> '} PE_avg"
             )
     return rows, met

@@ -101,7 +101,7 @@ def _print_fit(rep, dmp, t_dmp, t_vic) -> None:  # type: ignore[no-untyped-def]
     for ds, ph in (("ds2", 1), ("ds1", 2), ("ds3", 3)):
         a = rep["ds_accuracy"][ds]
         print(
-            f"  {ds}  {ph}      {a['fit_s']:5.2f}  {a['pos_rmse_m'] * 1e3:10.2f} "
+            f"  {ds}  {ph}      {rep['seds_fit_s'][ds]:5.2f}  {a['pos_rmse_m'] * 1e3:10.2f} "
             f"({a['pos_rmse_start_m'] * 1e3:5.1f} / {a['pos_rmse_held_m'] * 1e3:5.1f})  "
             f"{a['path_m'] * 1e3:7.2f}  {a['aligned_mean_m'] * 1e3:10.2f} / "
             f"{a['aligned_rmse_m'] * 1e3:6.2f}  {a['vel_rmse_m_s'] * 1e3:12.2f}  "

@@ -68,7 +68,10 @@ def _verified(folder: Path, content_hash: str | None) -> dict[str, bytes]:
     for name in sorted(names):
         f = folder / name
         data[name] = b"" if f.is_symlink() or not f.is_file() else f.read_bytes()
-    whole = sha256(json.dumps(files, sort_keys=True, separators=(",", ":")).encode()).hexdigest()
+    ins = {n: r.get("content_hash") for n, r in (m.get("inputs") or {}).items()}
+    part = dict(files=files, inputs=ins, params=m.get("params", {}), report=m.get("report", {}))
+    part = part if m.get("content_hash_covers") else files  # another program's: files alone
+    whole = sha256(json.dumps(part, sort_keys=True, separators=(",", ":")).encode()).hexdigest()
     if any(sha256(b).hexdigest() != files[n] for n, b in data.items()) or (
         m.get("content_hash") != whole
     ):

@@ -55,6 +55,7 @@ __all__ = [
     "ArtifactData",
     "InputRef",
     "DATA_SUFFIXES",
+    "HASHED_FIELDS",
     "Store",
     "artifacts_written",
     "canonical_json",
@@ -96,6 +97,14 @@ class ArtifactData:
     tables: dict[str, pa.Table] = field(default_factory=dict)
     arrays: dict[str, dict[str, np.ndarray]] = field(default_factory=dict)
     report: dict[str, Any] = field(default_factory=dict)
+    #: Wall-clock figures (seconds a part took): in the manifest for people to read, outside
+    #: the content hash, never read by a computation.
+    timing: dict[str, Any] = field(default_factory=dict)
+
+
+#: The manifest fields the content hash covers besides the data files' digests. A later
+#: stage reads results only from the data files and these (docs/data-safety.md).
+HASHED_FIELDS = ("inputs", "params", "report")
 
 
 def _key(kind: str, params: Mapping[str, Any], inputs: Mapping[str, InputRef]) -> str:
@@ -212,21 +221,50 @@ def open_artifact(path: Path, kind: str | Collection[str] | None = None) -> Arti
                 f"got {spec.kind}"
             )
     files = verified_files(path, manifest, MANIFEST)
-    content = _content_hash(files)
-    if "content_hash" in manifest and manifest["content_hash"] != content:
-        raise ArtifactError(
-            f"{path}: the manifest's content_hash does not match its data files (modified?)"
-        )
+    try:
+        content = _content_hash(files, manifest)
+    except ArtifactError as err:
+        raise ArtifactError(f"{mfile}: {err}") from None
+    covers = manifest.get("content_hash_covers")
+    if "content_hash" in manifest:
+        # a manifest without content_hash_covers (another program's, or an older cutpipe's)
+        # hashes its data files alone; it is read, never reused as a cached result, and its
+        # content hash is recomputed over its fields all the same
+        want = content if covers is not None else _content_hash(files, None)
+        if covers not in (None, list(HASHED_FIELDS)) or manifest["content_hash"] != want:
+            raise ArtifactError(
+                f"{path}: the manifest's content_hash does not match its data files and its "
+                f"{', '.join(HASHED_FIELDS)} (modified?)"
+            )
     # A manifest written by another program may give only kind and schema version.
-    hashed_here = "content_hash" not in manifest or "files" not in manifest
+    hashed_here = "content_hash" not in manifest or "files" not in manifest or covers is None
     manifest["content_hash"] = content
     art = Artifact(path, manifest, spec)
     art.hashed_here = hashed_here
     return art
 
 
-def _content_hash(files: Mapping[str, str]) -> str:
-    return hashlib.sha256(canonical_json(dict(files)).encode()).hexdigest()
+def _content_hash(files: Mapping[str, str], manifest: Mapping[str, Any] | None) -> str:
+    """sha256 of the data files' digests and the manifest's :data:`HASHED_FIELDS` (the
+    inputs by their content hashes alone: a path is where a file was, not what it held);
+    ``manifest=None``: of the digests alone (another program's minimal manifest)."""
+    if manifest is None:
+        return hashlib.sha256(canonical_json(dict(files)).encode()).hexdigest()
+    inputs = manifest.get("inputs", {})
+    whole = {
+        "files": dict(files),
+        "inputs": {
+            str(n): (ref.get("content_hash") if isinstance(ref, dict) else ref)
+            for n, ref in (inputs.items() if isinstance(inputs, dict) else ())
+        },
+        "params": manifest.get("params", {}),
+        "report": manifest.get("report", {}),
+    }
+    try:
+        blob = canonical_json(whole)
+    except (TypeError, ValueError) as err:
+        raise ArtifactError(f"manifest fields that cannot be hashed ({err})") from err
+    return hashlib.sha256(blob.encode()).hexdigest()
 
 
 class Store:
@@ -281,7 +319,12 @@ class Store:
             found = self.lookup(kind, key)
             if found is not None:
                 return found, True
-            data = compute()
+            # One BLAS/OpenMP thread inside every stage's numerics: a parallel reduction's
+            # order changes the last bits, and a fit can follow them (docs/data-safety.md).
+            from threadpoolctl import threadpool_limits
+
+            with threadpool_limits(limits=1):
+                data = compute()
             if data.kind != kind:
                 raise TypeError(f"stage returned a {data.kind} artifact, expected {kind}")
             return self.write(data, key=key, params=params, inputs=inputs), False
@@ -336,21 +379,24 @@ class Store:
                 check_arrays(arrays, spec, name, f"{data.kind} npz {name!r}")
                 npz[name] = [a.describe() for a in spec.npz_spec(name).arrays if a.name in arrays]
             files = data_file_hashes(tmp)
-            content = _content_hash(files)
-            manifest = {
+            manifest: dict[str, Any] = {
                 "kind": data.kind,
                 "schema_version": spec.version,
                 "cutpipe_version": cutpipe.__version__,
                 "created": datetime.now(UTC).isoformat(timespec="seconds"),
                 "key": key,
-                "content_hash": content,
                 "params": dict(params),
                 "inputs": {n: vars(ref) for n, ref in sorted(inputs.items())},
                 "files": files,
                 "tables": tables,
                 "npz": npz,
                 "report": data.report,
+                "timing": data.timing,
+                "content_hash_covers": list(HASHED_FIELDS),
             }
+            # the hash of the manifest as it reads back (JSON: tuples become lists)
+            manifest = json.loads(json.dumps(manifest, allow_nan=False))
+            manifest["content_hash"] = _content_hash(files, manifest)
             text = json.dumps(manifest, indent=2, sort_keys=True, allow_nan=False) + "\n"
             (tmp / MANIFEST).write_text(text)
             (tmp / OWNER).unlink()

@@ -48,9 +48,21 @@ def manifest_json_schema() -> dict[str, Any]:
             "key": {**sha, "description": "hash of kind, version, params and input hashes"},
             "content_hash": {
                 **sha,
-                "description": "hash of the data files (not the manifest): sha256 of the "
-                "JSON of 'files' with sorted keys and no whitespace; recomputed and "
-                "compared on every read",
+                "description": "hash of the data files and of the manifest's inputs, "
+                "params and report: sha256 of the JSON (sorted keys, no whitespace) of "
+                "{files, inputs: {name: content_hash}, params, report}; with no "
+                "content_hash_covers (another program's manifest) of the JSON of 'files' "
+                "alone; recomputed and compared on every read",
+            },
+            "content_hash_covers": {
+                "type": "array",
+                "items": {"enum": ["inputs", "params", "report"]},
+                "description": "the manifest fields content_hash covers besides 'files'",
+            },
+            "timing": {
+                "type": "object",
+                "description": "wall-clock seconds of parts of the stage; not hashed, "
+                "never read by a computation",
             },
             "params": {"type": "object"},
             "inputs": {

@@ -83,6 +83,7 @@ def fit(aligned: Artifact, params: FitParams, vic: VicParams | None = None) -> A
     where = str(aligned.path)
     demos = demo_set_from_table(aligned.table("aligned"), where)
     warnings: list[str] = []
+    timing: dict[str, Any] = {}
     if demos.n_demos == 1:
         warnings.append(
             f"a single demo ({demos.names[0]}): the reference is that demo, smoothed; "
@@ -159,8 +160,9 @@ def fit(aligned: Artifact, params: FitParams, vic: VicParams | None = None) -> A
     if vic is not None and vic.enabled:
         try:
             npz["vic"], report["vic"] = fit_vic(aligned, vic)
+            timing["seds_fit_s"] = report["vic"].pop("seds_fit_s")
         except VicError as err:
             if vic.required:
                 raise
             warnings.append(f"no variable-impedance skill: {err}")
-    return ArtifactData("skill", {}, npz, report)
+    return ArtifactData("skill", {}, npz, report, timing)

@@ -227,6 +227,7 @@ def simulate(
                 on_run(ctrl, off)
     tick = None if on_run is None else lambda pl: on_run(pl.trial.controller, pl.offset_m)
     vic_tables, vic_report = simulate_vic(skill, params, tick)
+    timing = vic_report.pop("timing", {})
     runs_table = (
         pa.table({k: [r[k] for r in runs] for k in runs[0]})
         if runs
@@ -261,4 +262,4 @@ def simulate(
         "kerf": _concat(kerfs, "kerf"),
         **vic_tables,
     }
-    return ArtifactData("simulation", tables, {}, report)
+    return ArtifactData("simulation", tables, {}, report, timing)

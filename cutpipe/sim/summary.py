@@ -96,8 +96,11 @@ def vic_summary(art: Artifact) -> dict[str, Any] | None:
         return None
     rows = art.table("vic_runs").to_pylist()
     rep = art.report.get("vic", {}) if isinstance(art.report, dict) else {}
+    timing = art.manifest.get("timing")
+    wall = timing.get("vic_wall_s") if isinstance(timing, dict) else None
     return {
         **rep,
+        "wall_s": wall if isinstance(wall, dict) else {},
         "runs": [r for r in rows if r["experiment"] == "run"],
         "table1": table1(rows),
         "table2": table2(rows),

@@ -150,9 +150,9 @@ def simulate_vic(
             "trials": p.trials,
             "hardness_n_m": list(p.hardness_n_m),
             "experiments": list(p.experiments),
-            "wall_s": wall,
             "passive": all(r["passive"] for r in rows),
             "tank_min_j": min(r["tank_min_j"] for r in rows),
         }
     }
+    report["timing"] = {"vic_wall_s": wall}  # the stage moves it out of the hashed report
     return {"vic_runs": runs, "vic_traces": traces}, report

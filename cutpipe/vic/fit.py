@@ -152,5 +152,7 @@ def fit_vic(aligned: Artifact, params: VicParams) -> tuple[dict[str, Array], dic
         "io_test_rmse": io.test_rmse,
         "gmr_components": {"force": len(io.force.priors), "speed": len(io.speed.priors)},
         "gpr_points": len(g.x_train),
+        # wall-clock seconds: moved into the manifest's unhashed timing by the stage
+        "seds_fit_s": {DS_OF_PHASE[p]: m.fit_s for p, m in models.items()},
     }
     return {k: np.asarray(v, dtype=np.float64) for k, v in arrays.items()}, report

@@ -228,9 +228,8 @@ def ds_accuracy(
     ``vel_rmse_m_s`` (``f(x)`` at the demo's samples against its velocity),
     ``dtw_m`` (``dtaidistance.dtw_ndim`` distance between rollout and demo,
     mean over demos), ``converged_max_m`` (largest distance to the attractor
-    after rolling out from each demo's start for 20 phase durations) and
-    ``fit_s``; and ``path_m``, the time-free counterpart of ``pos_rmse_m``: the mean
-    distance of each demo sample to the nearest point of the rollout from the demo's
+    after rolling out from each demo's start for 20 phase durations); and ``path_m``,
+    the time-free counterpart of ``pos_rmse_m``: the mean distance of each demo sample to the nearest point of the rollout from the demo's
     start run to convergence (20 phase durations; a SEDS is time-invariant, and a
     time-indexed error also counts how far the rollout runs ahead of or behind the demo);
     ``aligned_mean_m`` and ``aligned_rmse_m``, the DTW-aligned counterparts (mean and RMS
@@ -272,6 +271,5 @@ def ds_accuracy(
             "path_m": float(np.mean(np.concatenate(path))),
             "aligned_mean_m": aligned_mean,
             "aligned_rmse_m": aligned_rmse,
-            "fit_s": m.fit_s,
         }
     return res
