@@ -8,8 +8,9 @@ function (the stages import their heavy libraries lazily), relative or absolute,
 and so does every string constant that names a cutpipe module (the registries'
 ``"cutpipe.sim.pps:run_pps"``, the packages' lazy-attribute maps). A module that
 calls ``importlib.import_module`` on a computed name depends on every module of
-its package (this module's own names of the entry modules aside). Data files (``.urdf``, ``.toml``, ``.json``) in the folder of a
-module of the closure are hashed with it. The versions of the distributions
+its package (this module's own names of the entry modules aside). Data files
+(``.urdf``, ``.toml``, ``.json``) in the folder of a module of the closure are
+hashed with it. The versions of the distributions
 whose modules the closure imports enter the fingerprint too (pyarrow always:
 it writes every table).
 

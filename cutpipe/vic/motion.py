@@ -229,7 +229,8 @@ def ds_accuracy(
     ``dtw_m`` (``dtaidistance.dtw_ndim`` distance between rollout and demo,
     mean over demos), ``converged_max_m`` (largest distance to the attractor
     after rolling out from each demo's start for 20 phase durations); and ``path_m``,
-    the time-free counterpart of ``pos_rmse_m``: the mean distance of each demo sample to the nearest point of the rollout from the demo's
+    the time-free counterpart of ``pos_rmse_m``: the mean distance of each demo sample
+    to the nearest point of the rollout from the demo's
     start run to convergence (20 phase durations; a SEDS is time-invariant, and a
     time-indexed error also counts how far the rollout runs ahead of or behind the demo);
     ``aligned_mean_m`` and ``aligned_rmse_m``, the DTW-aligned counterparts (mean and RMS
