@@ -10,6 +10,7 @@ phase 1 (and the return to a disturbance), DS1 phase 2, DS3 phase 3.
 
 from __future__ import annotations
 
+import functools
 import time
 from dataclasses import dataclass
 
@@ -20,7 +21,7 @@ from scipy.signal import savgol_filter
 
 from cutpipe.vic.demos import PhasedDemos
 from cutpipe.vic.errors import VicError
-from cutpipe.vic.seds import SEDS, seds_velocity
+from cutpipe.vic.seds import SEDS, SedsField, fit_auto
 from cutpipe.vic.trajectory_error import dtw_aligned_error, summary
 
 __all__ = [
@@ -62,12 +63,15 @@ class PhaseDS:
     A: Array
     fit_s: float
 
+    @functools.cached_property
+    def field(self) -> SedsField:
+        """The model's ``f(ξ)`` with its factors computed once."""
+        return SedsField(self.priors, self.means, self.covariances)
+
     def velocity(self, x_world: Array, attractor: Array | None = None) -> Array:
         """Desired velocity (n, 3) m/s at ``x_world (n, 3)`` (optionally another attractor)."""
         target = self.attractor if attractor is None else attractor
-        return seds_velocity(
-            self.priors, self.means, self.covariances, np.atleast_2d(x_world) - target
-        )
+        return self.field(np.atleast_2d(x_world) - target)
 
     def rollout(self, x0: Array, dt: float, n_steps: int, attractor: Array | None = None) -> Array:
         """Euler rollouts from ``x0 (3,)`` or ``(m, 3)`` (attractor (3,) or (m, 3)).
@@ -167,14 +171,15 @@ def stability_margin(durations: list[float]) -> float:
 
 def fit_motion_model(
     pd: PhasedDemos,
-    n_components: int | tuple[int, int, int],
+    n_components: int | str | tuple[int, int, int],
     objective: str,
     random_state: int = 0,
     smooth_s: float = 0.0,
     onset_s: float = 0.0,
 ) -> dict[int, PhaseDS]:
     """One SEDS per phase, keyed by phase (1, 2, 3), on :func:`moving_part` (``smooth_s``,
-    ``onset_s``), of ``n_components`` each, or of ``n_components[phase - 1]``.
+    ``onset_s``), of ``n_components`` each, or of ``n_components[phase - 1]``; ``"auto"``
+    (the ``"convex"`` objective): :func:`cutpipe.vic.seds.fit_auto`'s K per phase.
 
     Raises
     ------
@@ -185,10 +190,16 @@ def fit_motion_model(
     for phase in (1, 2, 3):
         xi, xi_dot, attractor, durations = phase_samples(pd, phase, smooth_s, onset_s)
         t0 = time.perf_counter()
-        k = n_components if isinstance(n_components, int) else n_components[phase - 1]
-        m = SEDS(k, objective, margin=stability_margin(durations), random_state=random_state).fit(
-            xi, xi_dot, name=f"phase {phase} ({DS_OF_PHASE[phase]})"
-        )
+        name, margin = f"phase {phase} ({DS_OF_PHASE[phase]})", stability_margin(durations)
+        if n_components == "auto":
+            if objective != "convex":
+                raise VicError(f'{name}: seds_components = "auto" needs the "convex" objective')
+            m, _scores = fit_auto(xi, xi_dot, margin, random_state, name)
+        else:
+            k = n_components if isinstance(n_components, int) else n_components[phase - 1]
+            m = SEDS(int(k), objective, margin=margin, random_state=random_state).fit(
+                xi, xi_dot, name=name
+            )
         out[phase] = PhaseDS(
             m.priors_, m.means_, m.covariances_, attractor, m.A_, time.perf_counter() - t0
         )
@@ -251,7 +262,9 @@ def ds_accuracy(
             roll = m.rollout(x[0], dt, len(t) - 1, attractor=end)
             pos.append(np.mean(np.sum((roll - x) ** 2, axis=1)))
             vel.append(np.mean(np.sum((m.velocity(x, end) - v) ** 2, axis=1)))
-            dtw.append(dtw_ndim.distance(np.ascontiguousarray(roll), np.ascontiguousarray(x)))
+            dtw.append(
+                dtw_ndim.distance(np.ascontiguousarray(roll), np.ascontiguousarray(x), use_c=True)
+            )
             full = m.rollout(x[0], dt, 20 * len(t), attractor=end)
             path.append(cKDTree(full).query(x)[0])
             aligned.append(dtw_aligned_error(x, full))

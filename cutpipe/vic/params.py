@@ -5,9 +5,9 @@
     [vic]
     enabled = true          # fit it beside the DMP skill when the demos allow
     required = false        # true: refuse (exit 1) when it cannot be fitted
-    seds_components = 2
+    seds_components = "auto"  # or K: the fewest of 1-8 within 10 % of the best velocity MSE
     seds_components_per_phase = ""  # or "K1,K2,K3": phases 1, 2, 3 (DS2, DS1, DS3)
-    seds_objective = "mse"  # or "likelihood"
+    seds_objective = "convex"  # position gates + convex gains; "mse"/"likelihood": joint SLSQP
     seds_smooth_s = 0.0     # > 0: Savitzky-Golay velocities over this window, s
     seds_onset_s = "auto"   # the idle head cut at the motion's onset: "auto" (a window from
                             # the demos' tremor), > 0 a window in s, 0 keeps the head
@@ -41,11 +41,19 @@ class VicParams:
         Fit the skill; refuse the fit when it cannot be (else a warning).
     contact_force_n, min_contact_s, smooth_s, min_phase_samples, depth_fraction
         The phase segmentation (:class:`cutpipe.vic.phases.PhaseParams`).
-    seds_components : int
+    seds_components : "auto" or int
+        ``"auto"`` (the default): per phase the fewest components of
+        :data:`cutpipe.vic.seds.K_AUTO` whose velocity MSE is within
+        :data:`cutpipe.vic.seds.K_BAND` of the least (:func:`cutpipe.vic.seds.fit_auto`;
+        the ``"convex"`` objective only).
     seds_components_per_phase : str
         ``"K1,K2,K3"``: the components of phases 1, 2, 3 (DS2, DS1, DS3), each ≥ 1;
         empty: ``seds_components`` for all three. See :meth:`components`.
-    seds_objective : "mse" or "likelihood"
+    seds_objective : "convex", "mse" or "likelihood"
+        The SEDS fit (:class:`cutpipe.vic.seds.SEDS`): ``"convex"`` (the default) fits the
+        gates to the positions and the gains as the one solution of a convex problem, so
+        the skill does not move with the last bits of the arithmetic; ``"mse"`` and
+        ``"likelihood"`` are the paper's joint fit, whose result can.
     seds_smooth_s : float, s
         0: the DS data's velocities by ``numpy.gradient``; > 0: a Savitzky–Golay
         derivative over this window and the idle head cut at the motion's onset
@@ -85,9 +93,9 @@ class VicParams:
     smooth_s: float = 0.1
     min_phase_samples: int = 5
     depth_fraction: float = 0.75
-    seds_components: int = 2
+    seds_components: int | str = "auto"
     seds_components_per_phase: str = ""
-    seds_objective: str = "mse"
+    seds_objective: str = "convex"
     seds_smooth_s: float = 0.0
     seds_onset_s: float | str = "auto"
     seds_select: str = ""
@@ -105,8 +113,8 @@ class VicParams:
     tank_s0_j: float = 1.5
     random_state: int = 0
 
-    def components(self) -> int | tuple[int, int, int]:
-        """The SEDS components: one K for all phases, or (DS2, DS1, DS3)'s."""
+    def components(self) -> int | str | tuple[int, int, int]:
+        """The SEDS components: ``"auto"``, one K for all phases, or (DS2, DS1, DS3)'s."""
         if not self.seds_components_per_phase:
             return self.seds_components
         k = tuple(int(v) for v in self.seds_components_per_phase.split(","))
@@ -145,6 +153,16 @@ def vic_params(config: Config) -> VicParams:
                 )
             values[key] = value if value == "auto" else float(value)
             continue
+        if key == "seds_components":
+            if value != "auto" and (
+                isinstance(value, bool) or not isinstance(value, int) or not 1 <= value <= 8
+            ):
+                raise ConfigError(
+                    f'{where}: [vic] seds_components: expected "auto" or an integer 1-8, '
+                    f"got {value!r}"
+                )
+            values[key] = value
+            continue
         ok = (
             isinstance(value, bool)
             if want is bool
@@ -163,10 +181,19 @@ def vic_params(config: Config) -> VicParams:
                 + f", got {value!r}"
             )
         values[key] = float(value) if want is float else value
-    if values.get("seds_objective", "mse") not in ("mse", "likelihood"):
+    if values.get("seds_objective", "convex") not in ("convex", "mse", "likelihood"):
         raise ConfigError(
-            f"{where}: [vic] seds_objective: expected 'mse' or 'likelihood', "
+            f"{where}: [vic] seds_objective: expected 'convex', 'mse' or 'likelihood', "
             f"got {values['seds_objective']!r}"
+        )
+    if (
+        values.get("seds_components", "auto") == "auto"
+        and values.get("seds_objective", "convex") != "convex"
+        and not values.get("seds_components_per_phase")
+    ):
+        raise ConfigError(
+            f'{where}: [vic] seds_components = "auto" needs seds_objective = "convex"; '
+            "set seds_components to an integer for the joint fit"
         )
     if values.get("seds_select", "") not in ("", "data", "cv"):
         raise ConfigError(

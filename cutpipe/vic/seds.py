@@ -34,16 +34,24 @@ Positions and velocities are divided by one common scale during the fit
 from __future__ import annotations
 
 import functools
+import warnings
 
 import numpy as np
 from numpy.typing import NDArray
 from scipy.optimize import minimize
+from sklearn.exceptions import ConvergenceWarning
 from sklearn.mixture import GaussianMixture
 from threadpoolctl import threadpool_limits
 
 from cutpipe.vic.errors import VicError
 
-__all__ = ["SEDS", "seds_velocity"]
+__all__ = ["OBJECTIVES", "SEDS", "SedsField", "convex_gains", "fit_auto", "seds_velocity"]
+
+#: The fits :class:`SEDS` knows (its ``objective``).
+OBJECTIVES = ("convex", "mse", "likelihood")
+#: ``n_components = "auto"``: the K tried, and the band within which the fewest win.
+K_AUTO = (1, 2, 3, 4, 6, 8)
+K_BAND = 0.10
 
 Array = NDArray[np.float64]
 
@@ -86,6 +94,32 @@ def seds_velocity(priors: Array, means: Array, covariances: Array, xi: Array) ->
     return out
 
 
+class SedsField:
+    """``f(ξ)`` of a SEDS model with its gains and gate factors computed once: what
+    :func:`seds_velocity` gives (to rounding), for the many small calls of a rollout."""
+
+    def __init__(self, priors: Array, means: Array, covariances: Array) -> None:
+        d = means.shape[1] // 2
+        s_x = covariances[:, :d, :d]
+        self.d = d
+        self.A_T = np.transpose(
+            np.einsum("kij,kjl->kil", covariances[:, d:, :d], np.linalg.inv(s_x)), (0, 2, 1)
+        )
+        L = np.linalg.cholesky(s_x)
+        self.mu = means[:, :d]
+        self.Li_T = np.transpose(np.linalg.inv(L), (0, 2, 1))
+        logdet = 2.0 * np.log(np.diagonal(L, axis1=1, axis2=2)).sum(axis=1)
+        self.bias = (np.log(priors) - 0.5 * logdet)[:, None]
+
+    def __call__(self, xi: Array) -> Array:
+        """``ξ̇ (n, d)`` m/s at ``ξ (n, d)`` m."""
+        z = (xi[None] - self.mu[:, None]) @ self.Li_T
+        log_p = self.bias - 0.5 * np.sum(z**2, axis=2)
+        h = np.exp(log_p - _lse(log_p, 0))
+        out: Array = np.sum(h[..., None] * (xi @ self.A_T), axis=0)
+        return out
+
+
 def _gates(priors: Array, mu_x: Array, s_x: Array, xi: Array) -> Array:
     """``h_k(ξ)``, shape (K, n): the components' posteriors over ``ξ`` alone."""
     L = np.linalg.cholesky(s_x)
@@ -103,7 +137,15 @@ class SEDS:
     Parameters
     ----------
     n_components : int
-    objective : "likelihood" or "mse"
+    objective : "convex", "mse" or "likelihood"
+        ``"convex"`` (the default): the gates fitted to the positions alone (EM to
+        convergence, started from K bands of equal count along the distance to the
+        attractor), then the gains the one solution of a strictly convex problem (the
+        velocity MSE plus a ridge of weight ``ridge`` towards the phase's best isotropic
+        gain, under the stability constraint): a fit that moves with its data, not with
+        the last bits of the arithmetic. ``"mse"`` and ``"likelihood"``: the joint
+        SLSQP fit of the paper (gates and gains together; it stops at ``max_iter``
+        before it converges, where rounding can steer it to another optimum).
     margin : float, 1/s
         ``A_k + A_kᵀ ≼ −margin I``.
     max_iter : int
@@ -120,6 +162,8 @@ class SEDS:
         side, a K-component fit no better than one of fewer); the best feasible fit is kept.
     tol : float
         SLSQP's ``ftol``.
+    ridge : float
+        ``"convex"``: the ridge's weight (scaled units, positions of RMS 1).
 
     Attributes
     ----------
@@ -138,7 +182,7 @@ class SEDS:
     def __init__(
         self,
         n_components: int = 3,
-        objective: str = "mse",
+        objective: str = "convex",
         margin: float = 1e-3,
         max_iter: int = 100,
         max_samples: int = 200,
@@ -146,6 +190,7 @@ class SEDS:
         random_state: int = 0,
         n_init: int = 3,
         tol: float = 1e-7,
+        ridge: float = 1e-3,
     ) -> None:
         self.n_components = n_components
         self.objective = objective
@@ -156,6 +201,7 @@ class SEDS:
         self.random_state = random_state
         self.n_init = n_init
         self.tol = tol
+        self.ridge = ridge
 
     # -- parameterisation -------------------------------------------------
     # θ = [log π (K), μ_ξ (K d), chol Σ_ξ (K t), A (K d²), chol S (K t)] with
@@ -398,8 +444,10 @@ class SEDS:
         VicError
             Fewer samples than 5 per parameter block, or no feasible fit.
         """
-        if self.objective not in ("mse", "likelihood"):
-            raise VicError(f"{name}: SEDS objective {self.objective!r}, expected mse or likelihood")
+        if self.objective not in OBJECTIVES:
+            raise VicError(
+                f"{name}: SEDS objective {self.objective!r}, expected one of {OBJECTIVES}"
+            )
         n, d = xi.shape
         if n < 10 * self.n_components:
             raise VicError(
@@ -409,6 +457,8 @@ class SEDS:
         sel = np.unique(np.linspace(0, n - 1, min(n, self.max_samples)).round().astype(int))
         scale = float(np.sqrt(np.mean(np.sum(xi**2, axis=1)))) or 1.0
         x, v = xi[sel] / scale, xi_dot[sel] / scale
+        if self.objective == "convex":
+            return self._fit_convex(x, v, scale, name)
         best: tuple[float, Array, Array, int, bool] | None = None
         with threadpool_limits(limits=1):
             for i in range(self.n_init + 1):
@@ -453,6 +503,52 @@ class SEDS:
         self.success_ = success
         return self
 
+    def _fit_convex(self, x: Array, v: Array, scale: float, name: str) -> SEDS:
+        """The ``"convex"`` fit on scaled samples (see the class)."""
+        K, (n, d) = self.n_components, x.shape
+        with threadpool_limits(limits=1):
+            r = np.linalg.norm(x, axis=1)
+            band = np.minimum((np.argsort(np.argsort(r, kind="stable")) * K) // n, K - 1)
+            gmm = GaussianMixture(
+                K,
+                covariance_type="full",
+                reg_covar=1e-4,
+                random_state=self.random_state,
+                means_init=np.array([x[band == k].mean(axis=0) for k in range(K)]),
+                tol=1e-6,
+                max_iter=300,
+            )
+            with warnings.catch_warnings():  # a slow EM ridge: its gates are near still
+                warnings.simplefilter("ignore", ConvergenceWarning)
+                gmm.fit(x)
+            order = np.argsort(-np.linalg.norm(gmm.means_, axis=1), kind="stable")
+            pi, mu_x, s_x = gmm.weights_[order], gmm.means_[order], gmm.covariances_[order]
+            h = _gates(pi, mu_x, s_x, x)
+            A, _loss, nit = convex_gains(h, x, v, self.margin, self.ridge)
+        f = np.einsum("kn,knd->nd", h, np.einsum("kij,nj->kni", A, x))
+        res = v - f
+        S = np.einsum("kn,ni,nj->kij", h, res, res) / np.maximum(h.sum(axis=1), 1e-12)[
+            :, None, None
+        ] + 1e-4 * np.eye(d)
+        s_vx = A @ s_x
+        sigma = np.concatenate(
+            [
+                np.concatenate([s_x, np.transpose(s_vx, (0, 2, 1))], axis=2),
+                np.concatenate([s_vx, s_vx @ np.transpose(A, (0, 2, 1)) + S], axis=2),
+            ],
+            axis=1,
+        )
+        self.priors_ = pi
+        self.means_ = np.concatenate([mu_x, (A @ mu_x[..., None])[..., 0]], axis=1) * scale
+        self.covariances_ = sigma * scale**2
+        self.A_ = A
+        self.objective_ = float(0.5 * np.mean(np.sum(res**2, axis=1)))
+        self.n_iter_ = nit
+        self.success_ = True
+        if not np.all(self._gain_constraint(A.ravel(), d, self.margin) >= 0.0):
+            raise VicError(f"{name}: SEDS found no stable fit")  # pragma: no cover
+        return self
+
     def predict(self, xi: Array) -> Array:
         """``ξ̇ = f(ξ)``, shape (n, d), m/s, for ``ξ (n, d)`` m in the attractor's frame."""
         return seds_velocity(self.priors_, self.means_, self.covariances_, np.atleast_2d(xi))
@@ -464,3 +560,83 @@ class SEDS:
         for i in range(n_steps):
             out[i + 1] = out[i] + dt * self.predict(out[i][None])[0]
         return out
+
+
+def convex_gains(
+    h: Array, x: Array, v: Array, margin: float, ridge: float, max_iter: int = 2000
+) -> tuple[Array, float, int]:
+    """The gains ``A_k (K, d, d)`` of the gates ``h (K, n)``: the minimiser of ::
+
+        ½ mean‖Σ_k h_k A_k ξ − ξ̇‖² + ½ ridge Σ_k ‖A_k + c I‖²_F
+        s.t. A_k + A_kᵀ ≼ −2 margin I,
+
+    ``c = max(−Σ ξ·ξ̇ / Σ ξ·ξ, margin)`` the best isotropic gain (feasible itself). The
+    objective is strictly convex and the set convex: one solution, which SLSQP reaches
+    (``ftol`` 1e-15). Without the ridge a gate that sees a straight stretch of the path
+    leaves its gain across the path free, and where the solver stops there (so the DS off
+    the path) would depend on rounding. Returns the gains, the objective and SLSQP's
+    iterations; when SLSQP ends outside the constraint, the feasible ``−c I`` is kept.
+    """
+    K, (n, d) = h.shape[0], x.shape
+    c = max(-float(np.sum(x * v)) / max(float(np.sum(x * x)), 1e-300), margin)
+    ref = np.tile(-c * np.eye(d), (K, 1, 1)).ravel()
+    tool = SEDS(K, margin=margin)
+
+    def residual(a: Array) -> Array:
+        f = np.einsum("kn,knd->nd", h, np.einsum("kij,nj->kni", a.reshape(K, d, d), x))
+        out: Array = f - v
+        return out
+
+    def loss(a: Array) -> float:
+        return float(0.5 * np.mean(np.sum(residual(a) ** 2, axis=1))) + 0.5 * ridge * float(
+            np.sum((a - ref) ** 2)
+        )
+
+    def grad(a: Array) -> Array:
+        out: Array = np.einsum("kn,ni,nj->kij", h, residual(a), x).ravel() / n
+        return out + ridge * (a - ref)
+
+    res = minimize(
+        loss,
+        ref,
+        jac=grad,
+        method="SLSQP",
+        constraints=[
+            {
+                "type": "ineq",
+                "fun": lambda a: tool._gain_constraint(a, d, 2 * margin),
+                "jac": lambda a: tool._gain_constraint_jac(a, d),
+            }
+        ],
+        options={"maxiter": max_iter, "ftol": 1e-15},
+    )
+    a = res.x if np.all(tool._gain_constraint(res.x, d, margin) >= 0.0) else ref
+    return a.reshape(K, d, d), loss(a), int(res.nit)
+
+
+def fit_auto(
+    xi: Array, xi_dot: Array, margin: float, random_state: int = 0, name: str = "DS"
+) -> tuple[SEDS, dict[int, float]]:
+    """The ``"convex"`` SEDS of the fewest components in :data:`K_AUTO` whose velocity MSE
+    is within :data:`K_BAND` of the least, and every K's MSE (scaled units).
+
+    A K whose fit the samples cannot carry (fewer than 10 per component) is not tried.
+
+    Raises
+    ------
+    VicError
+        Too few samples for one component.
+    """
+    fits: dict[int, SEDS] = {}
+    for k in K_AUTO:
+        if len(xi) < 10 * k:
+            break
+        fits[k] = SEDS(k, "convex", margin=margin, random_state=random_state).fit(
+            xi, xi_dot, name=name
+        )
+    if not fits:
+        SEDS(1, "convex", margin=margin).fit(xi, xi_dot, name=name)  # raises: too few
+    scores = {k: m.objective_ for k, m in fits.items()}
+    best = min(scores.values())
+    k = min(k for k, s in scores.items() if s <= (1.0 + K_BAND) * best)
+    return fits[k], scores

@@ -134,7 +134,7 @@ def choose_k_cv(
             if len(xi) < 10 * k:
                 break
             margin = stability_margin([float(ts[-1] - ts[0]) for ts, _xs, _vs in rest])
-            m = SEDS(k, "mse", margin=margin, random_state=random_state).fit(
+            m = SEDS(k, "convex", margin=margin, random_state=random_state).fit(
                 xi, np.concatenate([vs for _t, _xs, vs in rest]), name=name
             )
             roll = m.rollout(x[0] - x[-1], float(np.median(np.diff(t))), len(t) - 1) + x[-1]
