@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import os
 import signal
 import subprocess
@@ -12,6 +13,26 @@ from pathlib import Path
 from tests.safety.test_workers import _group
 
 DEMO = Path(__file__).resolve().parents[2] / "sample_data" / "demos" / "demo_seed7_00.mcap"
+
+
+def _workers(pgid: int) -> list[int]:
+    """The multiprocessing workers of a process group (not its resource tracker)."""
+    out = []
+    for pid in _group(pgid):
+        try:
+            if b"spawn_main" in Path(f"/proc/{pid}/cmdline").read_bytes():
+                out.append(pid)
+        except OSError:
+            continue
+    return out
+
+
+def _ignores_sigint(pid: int) -> bool:
+    """Whether process ``pid`` ignores SIGINT now (its ``SigIgn`` mask in /proc)."""
+    for line in Path(f"/proc/{pid}/status").read_text().splitlines():
+        if line.startswith("SigIgn:"):
+            return bool(int(line.split()[1], 16) & (1 << (signal.SIGINT - 1)))
+    return False
 
 
 def test_ctrl_c_of_ingest_is_one_line_and_leaves_nothing(tmp_path: Path) -> None:
@@ -35,15 +56,25 @@ def test_ctrl_c_of_ingest_is_one_line_and_leaves_nothing(tmp_path: Path) -> None
         env=env,
         start_new_session=True,
     )
+    workers: list[int] = []
     try:
         deadline = time.monotonic() + 120
-        while len(_group(proc.pid)) < 3:  # the parent and its workers: detection is running
+        while len(_workers(proc.pid)) < 2:  # the pool's two workers: detection is running
             assert proc.poll() is None and time.monotonic() < deadline
-            time.sleep(0.1)
-        # Soon after the workers appear: past their spawn (the parent ignores SIGINT while it
-        # forks them), well before the run ends (detection of this demo takes ~1 s on 2 workers)
-        time.sleep(0.2)
+            time.sleep(0.05)
+        # Hold the workers, so the run cannot finish before the signal whatever the machine's
+        # speed, and wait until the stage takes Ctrl-C again: it ignores SIGINT while it
+        # spawns them (its own state, read from /proc, not a guess of how long that takes).
+        workers = _workers(proc.pid)
+        for pid in workers:
+            os.kill(pid, signal.SIGSTOP)
+        while _ignores_sigint(proc.pid):
+            assert proc.poll() is None and time.monotonic() < deadline
+            time.sleep(0.02)
         os.killpg(proc.pid, signal.SIGINT)  # as a terminal does: the whole foreground group
+        for pid in workers:
+            with contextlib.suppress(ProcessLookupError):
+                os.kill(pid, signal.SIGCONT)
         _, err = proc.communicate(timeout=60)
         text = err.decode(errors="replace")
         assert proc.returncode == 130, text
