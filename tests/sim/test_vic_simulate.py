@@ -237,7 +237,7 @@ def test_a_version_2_simulation_still_reads_and_reports(vic_sim: Artifact, tmp_p
         del m["tables"][name], m["files"][f"{name}.parquet"]
         (copy / f"{name}.parquet").unlink()
     m["report"].pop("vic")
-    m["content_hash"] = _content_hash(m["files"])
+    m["content_hash"] = _content_hash(m["files"], m)
     (copy / "manifest.json").write_text(json.dumps(m))
     old = open_artifact(copy, "simulation")
     assert summarize(old)["vic"] is None

@@ -126,6 +126,7 @@ def test_a_version_1_skill_still_loads_without_a_vic_part(skill, tmp_path) -> No
     m = json.loads((old / "manifest.json").read_text())
     m["schema_version"] = 1
     m["files"] = {"skill.npz": m["files"]["skill.npz"]}  # as a v1 skill's manifest has them
+    del m["content_hash_covers"]  # and its content hash over the files alone
     whole = json.dumps(m["files"], sort_keys=True, separators=(",", ":")).encode()
     m["content_hash"] = hashlib.sha256(whole).hexdigest()
     (old / "manifest.json").write_text(json.dumps(m))
