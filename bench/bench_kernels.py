@@ -11,8 +11,8 @@ The aligned sets are written once, in this process: the sample's (``--store``, t
 ``1 + 1e-12 · N(0, 1)``. Each variant (``OPENBLAS_CORETYPE`` × ``OPENBLAS_NUM_THREADS``, and the
 perturbed sets under the machine's own kernel) fits every set in a fresh process (``--code``
 puts another checkout first on its path: the same bench on older code) and simulates it
-(:data:`TRIALS`, :func:`cutpipe.sim.vic_setup.run_trial`). A kernel this CPU cannot run (SkylakeX without
-AVX-512) is reported and skipped.
+(:data:`TRIALS`, :func:`cutpipe.sim.vic_setup.run_trial`). A kernel this CPU cannot run
+(SkylakeX without AVX-512) is reported and skipped.
 
 Printed per variant against the reference (the machine's kernel, 1 thread, the sets as
 written): the largest difference of the DMP rollout and the GMR reference (m), of the SEDS
