@@ -14,7 +14,7 @@ from cutpipe.vic.demos import phased_demos
 from cutpipe.vic.errors import VicError
 from cutpipe.vic.motion import ds_accuracy, fit_motion_model, moving_part, stability_margin
 from cutpipe.vic.phases import PhaseParams
-from cutpipe.vic.seds import SEDS
+from cutpipe.vic.seds import SEDS, SedsField, convex_gains, fit_auto, seds_velocity
 from tests.learn.synthetic import aligned_arrays, write_aligned
 
 A_TRUE = np.array([[-1.0, 0.5, 0.0], [-0.5, -2.0, 0.0], [0.0, 0.0, -1.5]])
@@ -93,6 +93,55 @@ def test_the_gain_stage_is_least_squares_when_the_constraint_is_slack() -> None:
     A_ls = np.linalg.lstsq(X, V, rcond=None)[0].T
     assert np.linalg.eigvalsh(A_ls + A_ls.T).max() < -0.1  # the constraint is slack there
     np.testing.assert_allclose(A, A_ls, atol=1e-4)
+
+
+@pytest.mark.parametrize("ridge", [0.0, 1e-2])
+def test_the_convex_gains_are_the_ridge_least_squares_solution(ridge: float) -> None:
+    """Two gates, the constraint slack: the gains solve the normal equations of the
+    ridge-regularised least squares (towards −c I) to 1e-6."""
+    X, V = _linear_demos()
+    V = V + 0.01 * np.random.default_rng(2).normal(size=V.shape)
+    X, V = X / 0.05, V / 0.05
+    h = np.stack([1 / (1 + np.exp(-X[:, 0] * 20)), 1 - 1 / (1 + np.exp(-X[:, 0] * 20))])
+    A, _f, _nit = convex_gains(h, X, V, margin=1e-3, ridge=ridge)
+    c = max(-float(np.sum(X * V)) / float(np.sum(X * X)), 1e-3)
+    Phi = np.concatenate([h[k][:, None] * X for k in range(2)], axis=1)  # (n, 2d)
+    n = len(X)
+    G = Phi.T @ Phi / n + ridge * np.eye(6)
+    ref = np.concatenate([-c * np.eye(3), -c * np.eye(3)], axis=1).T  # (2d, d): Aᵀ stacked
+    B = np.linalg.solve(G, Phi.T @ V / n + ridge * ref)
+    want = np.stack([B[:3].T, B[3:].T])
+    assert all(np.linalg.eigvalsh(a + a.T).max() < -0.01 for a in want)  # slack
+    np.testing.assert_allclose(A, want, atol=1e-6)
+
+
+def test_the_convex_fit_moves_with_its_data_not_with_rounding() -> None:
+    """A 1e-12 relative perturbation of the samples moves the default fit's field by as
+    little (well under 1e-6 of its speed); the joint fit's can move by far more."""
+    art = write_aligned(Path(tempfile.mkdtemp()), aligned_arrays(7, 3, 300))
+    pd = phased_demos(art, PhaseParams())
+    xi, v, *_rest = (np.concatenate(p) for p in zip(*[
+        (x - x[-1], np.gradient(x, t, axis=0)) for t, x, _w in pd.segment(1) if len(t) > 3
+    ], strict=True))  # fmt: skip
+    rng = np.random.default_rng(1)
+    noisy = [a * (1 + 1e-12 * rng.standard_normal(a.shape)) for a in (xi, v)]
+    m0, _ = fit_auto(xi, v, margin=0.2)
+    m1, _ = fit_auto(*noisy, margin=0.2)
+    assert len(m0.priors_) == len(m1.priors_)
+    f0, f1 = m0.predict(xi), m1.predict(xi)
+    assert np.abs(f0 - f1).max() < 1e-6 * np.abs(v).max()
+
+
+def test_the_cached_field_is_seds_velocity() -> None:
+    art = write_aligned(Path(tempfile.mkdtemp()), aligned_arrays(3, 3, 200))
+    pd = phased_demos(art, PhaseParams())
+    t, x, _w = next(iter(pd.segment(2)))
+    m = SEDS(3).fit(x - x[-1], np.gradient(x, t, axis=0))
+    xi = x - x[-1] + np.random.default_rng(0).normal(scale=0.01, size=x.shape)
+    want = seds_velocity(m.priors_, m.means_, m.covariances_, xi)
+    np.testing.assert_allclose(
+        SedsField(m.priors_, m.means_, m.covariances_)(xi), want, rtol=1e-12, atol=1e-15
+    )
 
 
 @pytest.fixture(scope="module")
