@@ -81,7 +81,10 @@ def _write_sets(out: Path, store: Path | None) -> dict[str, str]:
             cols[f.name] = col
         data = ArtifactData(
             "aligned_set",
-            tables={"aligned": pa.table(cols, schema=table.schema), "paths": art.table("paths")},
+            tables={
+                "aligned": pa.table(cols, schema=table.schema),
+                **({"paths": art.table("paths")} if art.has_table("paths") else {}),
+            },
             report=art.report,
         )
         refs = {"source": InputRef(path, art.content_hash)}
