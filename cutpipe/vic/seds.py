@@ -515,8 +515,8 @@ class SEDS:
                 reg_covar=1e-4,
                 random_state=self.random_state,
                 means_init=np.array([x[band == k].mean(axis=0) for k in range(K)]),
-                tol=1e-6,
-                max_iter=300,
+                tol=1e-5,
+                max_iter=100,
             )
             with warnings.catch_warnings():  # a slow EM ridge: its gates are near still
                 warnings.simplefilter("ignore", ConvergenceWarning)

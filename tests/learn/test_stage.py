@@ -129,7 +129,11 @@ def test_fit_config_is_validated_key_by_key() -> None:
         fit_params(Config(), latent_dim="two")
 
 
-def test_cli_fit_then_rollout_writes_the_columns(tmp_path: Path, aligned4: Artifact) -> None:
+def test_cli_fit_then_rollout_writes_the_columns(
+    tmp_path: Path, aligned4: Artifact, skill4: Artifact
+) -> None:
+    import shutil
+
     import typer
 
     from cutpipe.cli.fit_cmd import fit
@@ -138,9 +142,11 @@ def test_cli_fit_then_rollout_writes_the_columns(tmp_path: Path, aligned4: Artif
     app = typer.Typer()
     app.command("fit")(fit)
     app.command("rollout")(rollout)
+    shutil.copytree(skill4.path, tmp_path / skill4.path.name)  # the session's fit, found by key
     r = CliRunner().invoke(app, ["fit", str(aligned4.path), "--out", str(tmp_path), "-q", "--json"])
     assert r.exit_code == 0, r.output
     path = json.loads(r.output)["path"]
+    assert path == str(tmp_path / skill4.path.name)
     out = tmp_path / "r.parquet"
     r = CliRunner().invoke(app, ["rollout", path, "--tau", "4", "--out", str(out)])
     assert r.exit_code == 0, r.output
@@ -168,7 +174,8 @@ def test_default_components_bring_the_reference_within_a_millimetre_of_the_mean(
     assert all(r["gmr_vs_mean_m"] > 1e-3 for r in slices[:-1] + em[:-1])
     assert slices[-1]["gmr_vs_mean_m"] <= 1e-3 and em[-1]["gmr_vs_mean_m"] <= 1e-3
     assert s["rollout_rmse_m"] < 0.15e-3 and s["goal_error_m"] < 0.01e-3
-    art, _ = run_fit(store, aligned4.path, Config(), components="paper")
+    no_vic = config_from_dict({"vic": {"enabled": False}})  # the DMP's GMM alone is tested
+    art, _ = run_fit(store, aligned4.path, no_vic, components="paper")
     paper = summarize(art)
     assert paper["n_components"] == 10 and paper["gmm_method"] == "kmeans_em"
     assert paper["components_rule"] == "paper" and 1e-3 < paper["gmr_vs_mean_m"] < 5e-3
@@ -212,7 +219,8 @@ def test_fit_with_the_height_rule_writes_the_demos_stiffness(
 
     d = demo_set_from_table(aligned4.table("aligned"), "aligned4")
     h = height_stiffness(d.x_world, d.quat_wxyz, d.wrench_flange, 0.03)
-    cfg = config_from_dict({"fit": {"admittance": {"K": "height"}}})
+    no_vic = {"vic": {"enabled": False}}  # the admittance alone is tested
+    cfg = config_from_dict({"fit": {"admittance": {"K": "height"}}, **no_vic})
     skill, _ = run_fit(Store(tmp_path / "s"), aligned4.path, cfg)
     K = skill.arrays("skill")["admittance_K"]
     want = np.array([500.0, 500.0, 500.0, 20.0, 20.0, 20.0])
@@ -221,7 +229,7 @@ def test_fit_with_the_height_rule_writes_the_demos_stiffness(
     rep = skill.report["admittance"]
     assert rep["spec"] == "height" and rep["normal_axis"] == h.axis
     assert np.isclose(rep["sigma_f_n"], h.sigma_f_n) and rep["height_uncertainty_m"] == 0.03
-    cfg = config_from_dict({"fit": {"admittance": {"K": "demos"}}})
+    cfg = config_from_dict({"fit": {"admittance": {"K": "demos"}}, **no_vic})
     skill, _ = run_fit(Store(tmp_path / "d"), aligned4.path, cfg)
     k_s = demo_stiffness(d.x_world, d.quat_wxyz, d.wrench_flange)
     assert np.allclose(skill.arrays("skill")["admittance_K"], [*k_s, 20.0, 20.0, 20.0])
@@ -232,7 +240,7 @@ def test_the_height_rule_on_a_single_demo_keeps_the_default_with_a_warning(
 ) -> None:
     keep = arrays4["demo"] == "demo_02"
     art = write_aligned(tmp_path / "one", {k: v[keep] for k, v in arrays4.items()})
-    cfg = config_from_dict({"fit": {"admittance": {"K": "height"}}})
+    cfg = config_from_dict({"fit": {"admittance": {"K": "height"}}, "vic": {"enabled": False}})
     skill, _ = run_fit(Store(tmp_path / "s"), art.path, cfg)
     assert np.allclose(skill.arrays("skill")["admittance_K"], [500.0] * 3 + [20.0] * 3)
     assert any("kept the default numbers" in w for w in summarize(skill)["warnings"])
