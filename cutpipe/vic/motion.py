@@ -21,7 +21,7 @@ from scipy.signal import savgol_filter
 
 from cutpipe.vic.demos import PhasedDemos
 from cutpipe.vic.errors import VicError
-from cutpipe.vic.seds import SEDS, SedsField, fit_auto
+from cutpipe.vic.seds import SEDS, SedsVelocity, fit_auto
 from cutpipe.vic.trajectory_error import dtw_aligned_error, summary
 
 __all__ = [
@@ -64,9 +64,9 @@ class PhaseDS:
     fit_s: float
 
     @functools.cached_property
-    def field(self) -> SedsField:
+    def field(self) -> SedsVelocity:
         """The model's ``f(ξ)`` with its factors computed once."""
-        return SedsField(self.priors, self.means, self.covariances)
+        return SedsVelocity(self.priors, self.means, self.covariances)
 
     def velocity(self, x_world: Array, attractor: Array | None = None) -> Array:
         """Desired velocity (n, 3) m/s at ``x_world (n, 3)`` (optionally another attractor)."""

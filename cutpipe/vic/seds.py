@@ -45,7 +45,7 @@ from threadpoolctl import threadpool_limits
 
 from cutpipe.vic.errors import VicError
 
-__all__ = ["OBJECTIVES", "SEDS", "SedsField", "convex_gains", "fit_auto", "seds_velocity"]
+__all__ = ["OBJECTIVES", "SEDS", "SedsVelocity", "convex_gains", "fit_auto", "seds_velocity"]
 
 #: The fits :class:`SEDS` knows (its ``objective``).
 OBJECTIVES = ("convex", "mse", "likelihood")
@@ -94,7 +94,7 @@ def seds_velocity(priors: Array, means: Array, covariances: Array, xi: Array) ->
     return out
 
 
-class SedsField:
+class SedsVelocity:
     """``f(ξ)`` of a SEDS model with its gains and gate factors computed once: what
     :func:`seds_velocity` gives (to rounding), for the many small calls of a rollout."""
 

@@ -14,7 +14,7 @@ from cutpipe.vic.demos import phased_demos
 from cutpipe.vic.errors import VicError
 from cutpipe.vic.motion import ds_accuracy, fit_motion_model, moving_part, stability_margin
 from cutpipe.vic.phases import PhaseParams
-from cutpipe.vic.seds import SEDS, SedsField, convex_gains, fit_auto, seds_velocity
+from cutpipe.vic.seds import SEDS, SedsVelocity, convex_gains, fit_auto, seds_velocity
 from tests.learn.synthetic import aligned_arrays, write_aligned
 
 A_TRUE = np.array([[-1.0, 0.5, 0.0], [-0.5, -2.0, 0.0], [0.0, 0.0, -1.5]])
@@ -140,7 +140,7 @@ def test_the_cached_field_is_seds_velocity() -> None:
     xi = x - x[-1] + np.random.default_rng(0).normal(scale=0.01, size=x.shape)
     want = seds_velocity(m.priors_, m.means_, m.covariances_, xi)
     np.testing.assert_allclose(
-        SedsField(m.priors_, m.means_, m.covariances_)(xi), want, rtol=1e-12, atol=1e-15
+        SedsVelocity(m.priors_, m.means_, m.covariances_)(xi), want, rtol=1e-12, atol=1e-15
     )
 
 

@@ -8,8 +8,8 @@
   every step, θ = 0.25) within the tolerances docs/torque-loop.md states (a
   20 Hz controller or θ = 1 at 100 Hz fails them, and so, on the seed-7 skill,
   does a 100 Hz controller: mean cut force +4.1 %);
-* the default trials' figures against those captured before the loop's speed-ups (issues 13g,
-  13h), to rounding.
+* the default trials' figures on the seed-7 skill within the one-key tolerance (2 %), which
+  holds on every BLAS kernel (bench/bench_kernels.py).
 """
 
 from __future__ import annotations
