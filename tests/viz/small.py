@@ -22,7 +22,12 @@ CALIBRATION = CalibrationParams(
     n_poses=15, dwell_s=1.0, move_s=0.5, camera_rate_hz=6.0, wrench_rate_hz=200.0, scale=0.4
 )
 DEMOS = DemoParams(duration_s=2.5, pad_s=0.3, camera_rate_hz=10.0, wrench_rate_hz=200.0, scale=0.4)
-FIT = "[ingest]\nworkers = 1\n[fit]\ncomponents = 4\nn_basis = 30\nlatent_dim = 1\n"
+#: The small pipeline's config: the plumbing of every stage, not the variable-impedance fit
+#: (tests/vic and tests/sim/test_vic_simulate fit and simulate that on their own sets).
+FIT = (
+    "[ingest]\nworkers = 1\n[fit]\ncomponents = 4\nn_basis = 30\nlatent_dim = 1\n"
+    "[vic]\nenabled = false\n"
+)
 
 
 def write_recordings(out: Path) -> Path:
