@@ -31,6 +31,7 @@ def _recording_summary(path: Path) -> dict[str, Any]:
                 t: {"type": i.msgtype, "encoding": i.encoding, "count": i.count}
                 for t, i in sorted(rec.topics.items())
             },
+            "not_readable": dict(sorted(rec.refused.items())),
         }
 
 
@@ -107,6 +108,8 @@ def inspect(
         typer.echo(f"recording {path}")
         for t, i in summary["topics"].items():
             typer.echo(f"  {t}  {i['type']}  ({i['encoding']})  {i['count']} messages")
+        for t, why in summary["not_readable"].items():
+            typer.echo(f"  {t}  {why}")
         return
     typer.echo(
         f"{summary['kind']} artifact (schema v{summary['schema_version']}, "

@@ -7,7 +7,14 @@ storage, with a ``metadata.yaml``). :func:`open_recording` picks the reader:
 - a standalone ``.mcap`` is read with the ``mcap`` library (rosbags would
   misread ros1-encoded MCAP); types come from the schema names, ROS 1 names
   ``pkg/Type`` are normalised to ``pkg/msg/Type``;
-- ``.bag`` files and bag directories are read with ``rosbags``.
+- ``.bag`` files and bag directories are read with ``rosbags``' readers
+  (``rosbags.rosbag1.Reader``, ``rosbags.rosbag2.Reader``), each topic with the
+  typestore of its own embedded definition (or ROS 2 Humble / ROS 1 Noetic's
+  where the bag has none).
+
+A topic whose definition cannot be parsed (a ROS 2 service event's or an
+action's, any definition rosbags cannot read) or that mixes types is listed in
+``Recording.refused`` and never read: only the topics asked for must parse.
 
 Every failure of the container itself (missing, empty, foreign bytes,
 truncated, corrupt, also when found only mid-iteration) is an
@@ -17,9 +24,13 @@ truncated, corrupt, also when found only mid-iteration) is an
 from __future__ import annotations
 
 from collections.abc import Collection, Iterator
+from itertools import groupby
 from pathlib import Path
 
-from rosbags.highlevel import AnyReader
+from rosbags.interfaces import Connection, MessageDefinitionFormat
+from rosbags.rosbag1 import Reader as Rosbag1Reader
+from rosbags.rosbag2 import Reader as Rosbag2Reader
+from rosbags.typesys.store import Typestore
 
 from cutpipe.core.errors import IngestError, library_reason
 from cutpipe.ingest.mcap_recording import McapRecording
@@ -30,6 +41,7 @@ from cutpipe.ingest.recording import (
     TopicInfo,
     default_typestore,
     normalize_msgtype,
+    typestore_from_definition,
 )
 
 __all__ = [
@@ -79,16 +91,15 @@ def open_recording(path: Path) -> Recording:
 
 
 class _RosbagsRecording(Recording):
-    """ROS 1 bags and ROS 2 bag directories, through ``rosbags.highlevel.AnyReader``."""
+    """ROS 1 bags and ROS 2 bag directories, through ``rosbags``' readers."""
 
     def __init__(self, path: Path, encoding: Encoding) -> None:
         super().__init__(path)
         self._kind = "ROS 1 bag" if encoding == "ros1" else "ROS 2 bag"
-        default = default_typestore(encoding)
         try:
-            self._reader = AnyReader([path], default_typestore=default)
+            self._reader = Rosbag1Reader(path) if encoding == "ros1" else Rosbag2Reader(path)
             self._reader.open()
-        except Exception as err:  # AnyReaderError, ReaderError, sqlite3, yaml, zstd, ...
+        except Exception as err:  # ReaderError, sqlite3, yaml, zstd, ...
             why = library_reason(err)
             if why.startswith("YAML: ") and path.is_dir():
                 raise IngestError(
@@ -96,20 +107,50 @@ class _RosbagsRecording(Recording):
                     "rewrite it with ros2 bag reindex"
                 ) from err
             raise IngestError(f"{self.name}: not a readable {self._kind} ({why})") from err
-        for topic, info in self._reader.topics.items():
-            if info.msgtype is None:
-                self._refused[topic] = "connections of different message types"
-                continue
-            self.topics[topic] = TopicInfo(topic, info.msgtype, encoding, info.msgcount)
-            known = info.msgtype in self._reader.typestore.types
-            self._stores[topic] = self._reader.typestore if known else default
+        self._connections: dict[str, list[Connection]] = {}
+        conns = sorted(self._reader.connections, key=lambda c: c.topic)
+        for topic, group in groupby(conns, key=lambda c: c.topic):
+            self._connections[topic] = list(group)
+            self._describe(topic, self._connections[topic], encoding)
+
+    def _describe(self, topic: str, conns: list[Connection], encoding: Encoding) -> None:
+        """List ``topic`` in ``topics`` with its typestore, or in ``refused`` with the reason."""
+        types = {c.msgtype for c in conns}
+        if len(types) != 1:
+            self._refused[topic] = f"connections of different message types {sorted(types)}"
+            return
+        msgtype = types.pop()
+        store: Typestore | None = None
+        defs = [c.msgdef for c in conns if c.msgdef.format != MessageDefinitionFormat.NONE]
+        if defs:
+            idl = defs[0].format == MessageDefinitionFormat.IDL
+            try:
+                store = typestore_from_definition(idl, defs[0].data, msgtype)
+            except Exception as err:  # TypesysError, ValueError
+                fmt = "idl" if idl else "msg"
+                self._refused[topic] = (
+                    f"not readable: its {fmt} definition of {msgtype} cannot be parsed "
+                    f"({library_reason(err)})"
+                )
+                return
+        elif msgtype in default_typestore(encoding).types:
+            store = default_typestore(encoding)
+        else:
+            self._refused[topic] = (
+                f"not readable: no message definition of {msgtype} in the bag, and it is not a "
+                f"{'ROS 1 Noetic' if encoding == 'ros1' else 'ROS 2 Humble'} type"
+            )
+            return
+        count = sum(c.msgcount for c in conns)
+        self.topics[topic] = TopicInfo(topic, msgtype, encoding, count)
+        self._stores[topic] = store
 
     def close(self) -> None:
         self._reader.close()
 
     def raw_messages(self, topics: Collection[str]) -> Iterator[tuple[str, int, Raw]]:
         self._check_topics(topics)
-        conns = [c for c in self._reader.connections if c.topic in topics]
+        conns = [c for t in topics for c in self._connections.get(t, [])]
         if not conns:
             return
         try:

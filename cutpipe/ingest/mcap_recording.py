@@ -3,9 +3,13 @@
 ROS 2 (``cdr``) and ROS 1 (``ros1``) message encodings are both read here:
 rosbags' own MCAP reader would take ros1-encoded channels for CDR. Message
 types come from the schema names (ROS 1 ``pkg/Type`` becomes ``pkg/msg/Type``),
-the typestore of each topic from its embedded schema. A file without footer
-or summary is read through; if it is cut short, its complete CRC-valid chunks
-are recovered (:mod:`cutpipe.ingest.mcap_recover`) and the loss is reported.
+the typestore of each topic from its embedded schema. A topic whose schema
+cannot be parsed (a ROS 2 service event's ``---``, any definition rosbags
+cannot read) is listed in ``refused`` as not readable and never read. A file
+without footer or summary is read through, and one whose summary does not
+repeat its channels or schemas (legal) takes them from the data section; if it
+is cut short, its complete CRC-valid chunks are recovered
+(:mod:`cutpipe.ingest.mcap_recover`) and the loss is reported.
 """
 
 from __future__ import annotations
@@ -16,20 +20,24 @@ from pathlib import Path
 from typing import IO
 
 from mcap.data_stream import ReadDataStream
-from mcap.reader import McapReader, make_reader
-from mcap.records import Channel, Chunk, ChunkIndex, Message, Schema
+from mcap.reader import McapReader, NonSeekingReader, make_reader
+from mcap.records import Channel, Chunk, ChunkIndex, Message
 from mcap.stream_reader import breakup_chunk
 from mcap.summary import Summary
-from rosbags.typesys import Stores, get_types_from_idl, get_types_from_msg, get_typestore
-from rosbags.typesys.store import Typestore
 
 from cutpipe.core.errors import IngestError, library_reason
 from cutpipe.ingest.mcap_recover import recover
-from cutpipe.ingest.recording import Encoding, Raw, Recording, TopicInfo, normalize_msgtype
+from cutpipe.ingest.recording import (
+    Encoding,
+    Raw,
+    Recording,
+    TopicInfo,
+    normalize_msgtype,
+    typestore_from_definition,
+)
 
 __all__ = ["McapRecording"]
 
-_IDL_SEP = "=" * 80 + "\n"
 _MAGIC = b"\x89MCAP0\r\n"
 
 
@@ -63,6 +71,12 @@ class McapRecording(Recording):
         except Exception:  # no readable footer or summary: a recorder that was cut short
             summary = None
         if summary is not None and summary.chunk_indexes:
+            if self._unlisted(summary):
+                # The summary need not repeat the channels: take them from the data section.
+                scanned, counts = self._scan()
+                summary.channels.update(scanned.channels)
+                summary.schemas.update(scanned.schemas)
+                return summary, counts, True
             return summary, self._counts(summary), True
         try:
             scanned, counts = self._scan()
@@ -83,11 +97,22 @@ class McapRecording(Recording):
     def close(self) -> None:
         self._file.close()
 
+    @staticmethod
+    def _unlisted(summary: Summary) -> bool:
+        """Whether the chunks hold channels (or their schemas) the summary does not list."""
+        ids = {c for index in summary.chunk_indexes for c in index.message_index_offsets}
+        if not summary.channels or not ids <= summary.channels.keys():
+            return True
+        return any(
+            c.schema_id and c.schema_id not in summary.schemas for c in summary.channels.values()
+        )
+
     def _scan(self) -> tuple[Summary, dict[int, int]]:
-        """Channels, schemas and counts of an MCAP without summary, by reading it through."""
+        """Channels, schemas and counts from the data section, by reading it through."""
         summary, counts = Summary(), dict[int, int]()
         self._file.seek(0)
-        for schema, channel, message in make_reader(self._file).iter_messages(log_time_order=False):
+        reader = NonSeekingReader(self._file, validate_crcs=True)
+        for schema, channel, message in reader.iter_messages(log_time_order=False):
             summary.channels[channel.id] = channel
             if schema is not None:
                 summary.schemas[schema.id] = schema
@@ -124,27 +149,18 @@ class McapRecording(Recording):
                 continue
             enc: Encoding = "cdr" if encoding == "cdr" else "ros1"
             count = sum(counts.get(c.id, 0) for c in channels)
-            self.topics[topic] = TopicInfo(topic, msgtype, enc, count)
             if (schema := schemas[0]) is not None and schema.data:
-                self._stores[topic] = self._typestore(topic, msgtype, schema)
-
-    def _typestore(self, topic: str, msgtype: str, schema: Schema) -> Typestore:
-        """A typestore from the schema embedded for ``topic``."""
-        store = get_typestore(Stores.EMPTY)
-        try:
-            text = schema.data.decode()
-            if schema.encoding == "ros2idl":
-                parts = text.split(_IDL_SEP)[1:] if text.startswith(_IDL_SEP) else [text]
-                for part in parts:
-                    store.register(get_types_from_idl(part.split("\n", 1)[-1]))
-            else:
-                store.register(get_types_from_msg(text, msgtype))
-        except Exception as err:  # TypesysError, UnicodeDecodeError
-            why = library_reason(err)
-            msg = f"{topic} in {self.name}: unreadable {schema.encoding} schema of {msgtype} "
-            msg += f"({why})"
-            raise IngestError(msg) from err
-        return store
+                try:
+                    self._stores[topic] = typestore_from_definition(
+                        schema.encoding == "ros2idl", schema.data.decode(), msgtype
+                    )
+                except Exception as err:  # TypesysError, UnicodeDecodeError, ValueError
+                    self._refused[topic] = (
+                        f"not readable: its {schema.encoding} definition of {msgtype} cannot be "
+                        f"parsed ({library_reason(err)})"
+                    )
+                    continue
+            self.topics[topic] = TopicInfo(topic, msgtype, enc, count)
 
     def raw_messages(self, topics: Collection[str]) -> Iterator[tuple[str, int, Raw]]:
         self._check_topics(topics)
@@ -156,7 +172,7 @@ class McapRecording(Recording):
                 yield from self._iter_indexed(wanted)
             else:
                 self._file.seek(0)
-                for _, channel, message in make_reader(self._file).iter_messages(
+                for _, channel, message in NonSeekingReader(self._file).iter_messages(
                     topics=list(topics), log_time_order=True
                 ):
                     yield channel.topic, message.log_time, message.data

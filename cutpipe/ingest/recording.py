@@ -14,18 +14,28 @@ from pathlib import Path
 from types import TracebackType
 from typing import Any, Literal, Self
 
-from rosbags.typesys import Stores, get_typestore
+from rosbags.typesys import Stores, get_types_from_idl, get_types_from_msg, get_typestore
 from rosbags.typesys.store import Typestore
 
 from cutpipe.core.errors import IngestError, library_reason
 
-__all__ = ["Encoding", "Raw", "Recording", "TopicInfo", "default_typestore", "normalize_msgtype"]
+__all__ = [
+    "Encoding",
+    "Raw",
+    "Recording",
+    "TopicInfo",
+    "default_typestore",
+    "normalize_msgtype",
+    "typestore_from_definition",
+]
 
 Encoding = Literal["cdr", "ros1"]
 #: A serialized message as the container hands it out.
 Raw = bytes | memoryview
 #: What :func:`open_recording` accepts, for error messages.
 _DEFAULT_STORES: dict[Encoding, Stores] = {"cdr": Stores.ROS2_HUMBLE, "ros1": Stores.ROS1_NOETIC}
+#: The separator of the definitions in a concatenated ROS 2 IDL schema.
+_IDL_SEP = "=" * 80 + "\n"
 
 
 @dataclass(frozen=True)
@@ -59,6 +69,42 @@ def normalize_msgtype(name: str) -> str:
     """``pkg/Type`` (ROS 1) to ``pkg/msg/Type``; ROS 2 names are returned unchanged."""
     parts = name.split("/")
     return f"{parts[0]}/msg/{parts[1]}" if len(parts) == 2 else name
+
+
+def typestore_from_definition(idl: bool, text: str, msgtype: str) -> Typestore:
+    """A typestore of ``msgtype`` from the message definition a container embeds.
+
+    Parameters
+    ----------
+    idl : bool
+        True for a ROS 2 IDL definition (``ros2idl``, possibly several, each after a
+        line of ``=`` and an ``IDL: name`` header), False for ``.msg`` text (ROS 2
+        ``ros2msg`` or a ROS 1 definition with its ``MSG:`` sections).
+    text : str
+    msgtype : str
+        ``pkg/msg/Type``; the definition must define it.
+
+    Raises
+    ------
+    TypesysError
+        rosbags cannot parse the definition (a service's ``---``, an unknown syntax).
+    ValueError
+        The definition parses but does not define ``msgtype``.
+    """
+    store = get_typestore(Stores.EMPTY)
+    if idl:
+        parts = (
+            [p.split("\n", 1)[-1] for p in text.split(_IDL_SEP)[1:]]
+            if text.startswith(_IDL_SEP)
+            else [text]
+        )
+        for part in parts:
+            store.register(get_types_from_idl(part))
+    else:
+        store.register(get_types_from_msg(text, msgtype))
+    if msgtype not in store.types:
+        raise ValueError(f"the definition does not define {msgtype}")
+    return store
 
 
 class Recording:
@@ -100,7 +146,12 @@ class Recording:
 
     @property
     def refused(self) -> dict[str, str]:
-        """Topics that are in the recording but cannot be read, and why."""
+        """Topics that are in the recording but cannot be read, and why.
+
+        Such a topic (an unparseable message definition, e.g. a ROS 2 service event's;
+        an unsupported encoding; mixed types) is listed here and never read; only a
+        request for it (:meth:`raw_messages`, :meth:`deserialize`) is refused.
+        """
         return dict(self._refused)
 
     def _check_topics(self, topics: Collection[str]) -> None:

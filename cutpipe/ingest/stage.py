@@ -6,7 +6,9 @@ stream, in which the images go to the parallel detector as they are read and
 nothing else is held but the raw wrench bytes.
 
 Fatal (IngestError): an unreadable container, no topic of the map present, a
-required role absent, a topic of an unexpected type, a camera without
+required role absent, a topic of the map that cannot be read (its definition
+does not parse; topics of no role are never read), a topic of an unexpected
+type, a camera without
 camera_info, two different samples with one stamp, NaN or infinite samples.
 Counted: images without the marker, images that do not decode, wrench gaps,
 and per topic the samples that arrived out of stamp order (sorted) and the
@@ -28,10 +30,12 @@ from cutpipe.core.config import Config
 from cutpipe.core.errors import IngestError
 from cutpipe.core.frames import continuous_quat_signs
 from cutpipe.core.progress import Progress
-from cutpipe.ingest import checks, decode, plausible
+from cutpipe.ingest import decode, plausible
 from cutpipe.ingest.containers import Recording, open_recording
 from cutpipe.ingest.damping import damping_table
 from cutpipe.ingest.detect_pool import DetectionRow, detect_jobs
+from cutpipe.ingest.roles import lookalikes as _lookalikes
+from cutpipe.ingest.roles import present_roles as _present_roles
 
 __all__ = ["INGEST_VERSION", "Detector", "Progress", "ingest_params", "ingest_recording"]
 
@@ -56,54 +60,6 @@ def ingest_params(config: Config) -> dict[str, Any]:
         "version": INGEST_VERSION,
     }
     return params
-
-
-def _role_topics(config: Config) -> dict[str, str]:
-    t = config.topics
-    return {
-        "wrench": t.wrench,
-        "flange_pose": t.flange_pose,
-        "joint_states": t.joint_states,
-        "arm_damping": t.arm_damping,
-        "cam1": t.cam1_image,
-        "cam2": t.cam2_image,
-    }
-
-
-def _present_roles(rec: Recording, config: Config, where: str) -> dict[str, str]:
-    roles = {r: topic for r, topic in _role_topics(config).items() if topic in rec.topics}
-    for role, topic in roles.items():
-        decode.check_type(rec.topics[topic], f"{role}_image" if role in CAMERAS else role, where)
-    missing = [r for r in config.ingest.require if r not in roles]
-    if missing or not roles:
-        wanted = missing or list(_role_topics(config))
-        names = ", ".join(f"{_role_topics(config)[r]} ({r})" for r in wanted)
-        have = ", ".join(sorted(rec.topics)) or "none"
-        raise IngestError(f"{where}: topic {names} not in the recording; it has: {have}")
-    return roles
-
-
-def _lookalikes(rec: Recording, config: Config, roles: dict[str, str]) -> list[str]:
-    """Warnings for absent roles whose topic is there but unreadable, or that have a topic of
-    their type under another name (renamed, or a damaged topic record)."""
-    used = set(roles.values())
-    out = []
-    for role, topic in _role_topics(config).items():
-        if role in roles:
-            continue
-        if topic in rec.refused:
-            out.append(
-                f"{role}: topic {topic} is in the recording but unreadable: {rec.refused[topic]}"
-            )
-            continue
-        types = checks.expected_types[f"{role}_image" if role in CAMERAS else role]
-        alike = sorted(t for t, i in rec.topics.items() if i.msgtype in types and t not in used)
-        if alike:
-            out.append(
-                f"{role}: configured topic {topic} is not in the recording, but "
-                f"{', '.join(alike)} of its type is (renamed, or a damaged recording?)"
-            )
-    return out
 
 
 def _camera_models(
@@ -213,6 +169,7 @@ def ingest_recording(
             "source": str(path),
             "topics": {t: {"type": i.msgtype, "count": i.count} for t, i in rec.topics.items()},
             "roles_present": sorted(roles),
+            "not_readable": sorted(rec.refused),
             "warnings": [*rec.warnings, *_lookalikes(rec, config, roles)],
         }
         if rec.recovery is not None:
