@@ -117,6 +117,7 @@ def camera_streams(
     T_world_cam: dict[str, Array],
     T_marker_flange: Array,
     size_m: float,
+    pnp_size_m: float | None = None,
 ) -> list[CameraStream]:
     """The detections of each camera that has a calibrated pose, as flange poses in W.
 
@@ -130,7 +131,10 @@ def camera_streams(
         ``{"cam1": T_world_cam1, ...}``; a camera missing here is left out.
     T_marker_flange : array, shape (4, 4)
     size_m : float
-        Side of the marker square, m.
+        Side of the marker square the calibration's transforms are for, m.
+    pnp_size_m : float, optional
+        The side the recording's PnP poses were solved with (``[marker] size_m``), m;
+        their translations are scaled by ``size_m / pnp_size_m``. Default ``size_m``.
     """
     cams = observations.column("camera").to_numpy(zero_copy_only=False)
     detected = observations.column("detected").to_numpy(zero_copy_only=False).astype(bool)
@@ -144,6 +148,7 @@ def camera_streams(
         frames = cams == cam
         m = frames & detected
         p = np.column_stack([_column(observations, c)[m] for c in ("x", "y", "z")])
+        p *= size_m / (pnp_size_m or size_m)  # a PnP translation scales with the side
         q = np.column_stack([_column(observations, c)[m] for c in ("qw", "qx", "qy", "qz")])
         finite = np.all(np.isfinite(p), axis=1) & np.all(np.isfinite(q), axis=1)
         T_cam_marker = transform_from_pq(

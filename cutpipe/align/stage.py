@@ -164,6 +164,7 @@ def align_demo(
         recording.table("camera_info"),
         T_world_cam,
         cal["T_marker_flange"],
+        float(np.asarray(cal.get("marker_size_m", config.marker.size_m))),
         config.marker.size_m,
     )
     # Camera stamps onto the robot clock (the offsets calibrate estimated).

@@ -6,7 +6,10 @@ start (``calibrateRobotWorldHandEye``, AX = ZB with A = T_marker_camK,
 X = T_camK_world, Z = T_marker_flange, B = T_flange_world; and
 ``calibrateHandEye`` in its eye-to-hand form, ``T_flange_world`` in place of
 the gripper pose, which returns T_world_camK), and one joint reprojection
-refinement (:mod:`cutpipe.calibrate.refine`) finishes.
+refinement (:mod:`cutpipe.calibrate.refine`) finishes. The marker's side is then
+estimated with the transforms (:mod:`cutpipe.calibrate.marker_size`); the
+transforms returned are those of the configured side unless asked for the
+estimate's (and it is observable).
 """
 
 from __future__ import annotations
@@ -19,6 +22,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.spatial.transform import Rotation
 
+from cutpipe.calibrate.marker_size import MarkerSizeEstimate, estimate_marker_size
 from cutpipe.calibrate.refine import CameraDetections, project_corners, refine_hand_eye
 from cutpipe.calibrate.static import Observations, StaticWindow, mean_transform
 from cutpipe.core.camera import CameraModel
@@ -68,6 +72,10 @@ class HandEyeResult:
         RMS over windows of ``T_world_camK · T_camK_marker · T_marker_flange`` against
         ``T_world_flange``: translation (mm) and rotation (deg).
     n_poses, n_detections : dict camera -> int
+    marker_size : MarkerSizeEstimate or None
+        The side the robot's motion gives, with its standard error and observability.
+    size_m : float, m
+        The side the transforms are for: the configured one, or the estimate.
     """
 
     T_world_cam: dict[str, Array]
@@ -79,6 +87,8 @@ class HandEyeResult:
     pose_residual_deg: dict[str, float] = field(default_factory=dict)
     n_poses: dict[str, int] = field(default_factory=dict)
     n_detections: dict[str, int] = field(default_factory=dict)
+    marker_size: MarkerSizeEstimate | None = None
+    size_m: float = 0.0
 
 
 def rotation_spread_deg(R_world_flange: Array) -> Array:
@@ -179,6 +189,7 @@ def calibrate_hand_eye(
     cameras: Mapping[str, tuple[CameraModel, Observations]],
     size_m: float,
     robust_scale_px: float = 1.0,
+    use_estimated_size: bool = False,
 ) -> HandEyeResult:
     """Calibrate every given camera and ``T_marker_flange`` from static windows.
 
@@ -189,8 +200,11 @@ def calibrate_hand_eye(
     cameras : dict camera -> (CameraModel, Observations)
         The cameras to calibrate; each must see the marker in >= 3 windows.
     size_m : float, m
-        Marker side.
+        Marker side (``[marker] size_m``; the PnP poses were solved with it).
     robust_scale_px : float, px
+    use_estimated_size : bool
+        Return the transforms of the estimated side when it is observable
+        (``[calibrate] marker_size = "estimate"``); else those of ``size_m``.
 
     Returns
     -------
@@ -243,24 +257,36 @@ def calibrate_hand_eye(
     z0 = start_z[int(np.argmin(costs))]
 
     ref = refine_hand_eye(T_wf, dets, start_cam, z0, size_m, robust_scale_px)
+    est = estimate_marker_size(
+        T_wf, dets, ref.T_world_cam, ref.T_marker_flange, size_m, robust_scale_px
+    )
+    side, T_wc, T_mf = size_m, ref.T_world_cam, ref.T_marker_flange
+    if use_estimated_size and est.observable:
+        side, T_wc, T_mf = est.est_m, est.T_world_cam, est.T_marker_flange
 
     pose_mm: dict[str, float] = {}
     pose_deg: dict[str, float] = {}
+    reproj: dict[str, float] = {}
     for cam, (T_wf_c, T_cm) in pairs.items():
-        T_pred = ref.T_world_cam[cam] @ T_cm @ ref.T_marker_flange
+        T_cm = T_cm.copy()
+        T_cm[:, :3, 3] *= side / size_m  # a PnP translation scales with the side
+        T_pred = T_wc[cam] @ T_cm @ T_mf
         dp = np.linalg.norm(T_pred[:, :3, 3] - T_wf_c[:, :3, 3], axis=1)
         dR = np.einsum("nji,njk->nik", T_pred[:, :3, :3], T_wf_c[:, :3, :3])
         ang = Rotation.from_matrix(dR).magnitude()
         pose_mm[cam] = float(np.sqrt(np.mean(dp**2)) * 1e3)
         pose_deg[cam] = float(np.rad2deg(np.sqrt(np.mean(ang**2))))
+        reproj[cam] = _rms(_reproj(T_wc[cam], T_mf, T_wf, dets[cam], side))
     return HandEyeResult(
-        T_world_cam=ref.T_world_cam,
-        T_marker_flange=ref.T_marker_flange,
+        T_world_cam=T_wc,
+        T_marker_flange=T_mf,
         closed_forms=closed,
         start=", ".join(names),
-        reproj_rms_px={c: _rms(r) for c, r in ref.residuals_px.items()},
+        reproj_rms_px=reproj,
         pose_residual_mm=pose_mm,
         pose_residual_deg=pose_deg,
         n_poses={c: len(p[0]) for c, p in pairs.items()},
         n_detections={c: int(d.window.size) for c, d in dets.items()},
+        marker_size=est,
+        size_m=float(side),
     )

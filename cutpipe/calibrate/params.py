@@ -49,6 +49,10 @@ class CalibrateParams:
     max_time_offset_s : float, s
         Bound of the search for each camera's clock offset; 0 turns the
         estimate off (offsets 0).
+    marker_size : {"configured", "estimate"}
+        The side the transforms are for: ``[marker] size_m`` (default; the side the
+        robot's motion gives is estimated, reported and checked against it), or the
+        estimate where it is observable (:mod:`cutpipe.calibrate.marker_size`).
     """
 
     max_speed_m_s: float | None = None
@@ -63,6 +67,7 @@ class CalibrateParams:
     max_condition: float = 50.0
     robust_scale_px: float = 1.0
     max_time_offset_s: float = 0.2
+    marker_size: str = "configured"
 
     def as_dict(self) -> dict[str, Any]:
         """The parameters as plain JSON data (for manifests and hashing)."""
@@ -70,6 +75,8 @@ class CalibrateParams:
 
 
 _INTS = ("min_poses_hand_eye", "min_poses_gravity")
+#: Values of ``[calibrate] marker_size``.
+MARKER_SIZES = ("configured", "estimate")
 
 #: Ranges a type cannot say (see :func:`cutpipe.core.config.check_params`).
 BOUNDS = {
@@ -97,6 +104,14 @@ def calibrate_params(config: Config) -> CalibrateParams:
     for key, value in raw.items():
         if key not in known:
             raise ConfigError(f"{where}: [calibrate] {key}: {unknown_key(key, known)}")
+        if key == "marker_size":
+            if value not in MARKER_SIZES:
+                raise ConfigError(
+                    f"{where}: [calibrate] marker_size: expected one of "
+                    f"{', '.join(map(repr, MARKER_SIZES))}, got {value!r}"
+                )
+            values[key] = value
+            continue
         if key in _INTS:
             if isinstance(value, bool) or not isinstance(value, int) or value < 3:
                 raise ConfigError(

@@ -131,7 +131,11 @@ def run_hand_eye(
         )
     used = [i for i in seen if any(windows[i].n_detections(c) for c in cams)]
     res = calibrate_hand_eye(
-        [windows[i] for i in used], cams, config.marker.size_m, params.robust_scale_px
+        [windows[i] for i in used],
+        cams,
+        config.marker.size_m,
+        params.robust_scale_px,
+        use_estimated_size=params.marker_size == "estimate",
     )
     return res, used
 

@@ -24,7 +24,7 @@ from scipy.spatial.transform import Rotation
 from cutpipe.core.camera import CameraModel, marker_corners
 from cutpipe.core.frames import invert_transform, transform_from_rt
 
-__all__ = ["CameraDetections", "project_corners", "refine_hand_eye"]
+__all__ = ["CameraDetections", "perturb", "project_corners", "refine_hand_eye"]
 
 Array = NDArray[np.float64]
 IntArray = NDArray[np.int64]
@@ -77,7 +77,7 @@ def project_corners(
     return np.asarray(uv, dtype=np.float64).reshape(-1, 4, 2)
 
 
-def _perturb(T: Array, delta: Array) -> Array:
+def perturb(T: Array, delta: Array) -> Array:
     R = Rotation.from_rotvec(delta[:3]).as_matrix() @ T[:3, :3]
     return transform_from_rt(R, T[:3, 3] + delta[3:])
 
@@ -128,8 +128,8 @@ def refine_hand_eye(
     T_flange_marker0 = invert_transform(T_marker_flange0)
 
     def unpack(x: Array) -> tuple[Array, dict[str, Array]]:
-        T_fm = _perturb(T_flange_marker0, x[:6])
-        T_cw = {c: _perturb(T_cam_world0[c], x[6 + 6 * i : 12 + 6 * i]) for i, c in enumerate(cams)}
+        T_fm = perturb(T_flange_marker0, x[:6])
+        T_cw = {c: perturb(T_cam_world0[c], x[6 + 6 * i : 12 + 6 * i]) for i, c in enumerate(cams)}
         return T_fm, T_cw
 
     def residuals(x: Array) -> dict[str, Array]:

@@ -26,6 +26,7 @@ from typing import Any
 import numpy as np
 
 from cutpipe.calibrate.inputs import SessionData, read_session, source_name
+from cutpipe.calibrate.marker_size import describe, size_warning
 from cutpipe.calibrate.params import CalibrateParams
 from cutpipe.calibrate.parts import never_still, run_gravity, run_hand_eye, windows_table
 from cutpipe.calibrate.static import find_static_windows
@@ -176,7 +177,9 @@ def calibrate(
     if run_he:
         he, he_used = run_hand_eye(windows, data, config, params, where, warnings)
         if params.max_time_offset_s > 0:
-            offsets = time_offsets(data, he.T_world_cam, he.T_marker_flange, config, params)
+            offsets = time_offsets(
+                data, he.T_world_cam, he.T_marker_flange, config, params, he.size_m
+            )
             if any(abs(o.offset_s) > REDO_OFFSET_S for o in offsets.values()):
                 # Again with the detections on the robot clock.
                 search = find_static_windows(
@@ -201,6 +204,18 @@ def calibrate(
             arrays[f"T_world_{cam}"] = T
             residuals[f"reproj_rms_px_{cam}"] = he.reproj_rms_px[cam]
         arrays["T_marker_flange"] = he.T_marker_flange
+        arrays["marker_size_m"] = np.array(he.size_m)
+        if (est := he.marker_size) is not None:
+            arrays["marker_size_est_m"] = np.array(est.est_m)
+            arrays["marker_size_se_m"] = np.array(est.se_m)
+            arrays["marker_size_observability"] = np.array(est.observability)
+            report["marker_size"] = {
+                **est.as_dict(),
+                "used_m": he.size_m,
+                "text": describe(est, he.size_m),
+            }
+            if (line := size_warning(est)) is not None:
+                warnings.append(line)
         n = he.n_poses
         mm = np.sqrt(sum(he.pose_residual_mm[c] ** 2 * n[c] for c in n) / sum(n.values()))
         deg = np.sqrt(sum(he.pose_residual_deg[c] ** 2 * n[c] for c in n) / sum(n.values()))

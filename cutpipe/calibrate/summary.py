@@ -23,8 +23,11 @@ SUMMARY_KEYS = (
     "com_sensor_m",
     "time_offset_s_cam1",
     "time_offset_s_cam2",
+    "marker_size",
     "residuals",
 )
+#: The keys that are arrays of the calibration.
+_ARRAY_KEYS = SUMMARY_KEYS[:-2]
 
 
 def summarize(art: Artifact) -> dict[str, Any]:
@@ -41,20 +44,24 @@ def summarize(art: Artifact) -> dict[str, Any]:
         Exactly :data:`SUMMARY_KEYS`: transforms as 4x4 nested lists (m), biases
         as 3-lists (N, N·m, in S), ``mass_kg`` a float, ``com_sensor_m`` a 3-list
         (m, in S), ``time_offset_s_camK`` floats (s; 0 for a calibration written
-        before offsets were estimated), ``residuals`` an object of named figures; ``None`` for what
+        before offsets were estimated), ``marker_size`` the side the transforms are for and
+        the one the robot's motion gives (``used_m``, ``est_m``, ``se_m`` m, ``observability``,
+        ``observable``, ``text``), ``residuals`` an object of named figures; ``None`` for what
         the session could not calibrate (the report says why).
     """
     if art.kind != "calibration":
         raise ArtifactError(f"{art.path}: expected a calibration artifact, got {art.kind}")
     arrays = art.arrays("calibration")
     out: dict[str, Any] = {}
-    for key in SUMMARY_KEYS[:-1]:
+    for key in _ARRAY_KEYS:
         a = arrays.get(key)
         out[key] = None if a is None else (float(a) if a.ndim == 0 else np.asarray(a).tolist())
     for k in (1, 2):
         key = f"time_offset_s_cam{k}"
         if out[key] is None and f"T_world_cam{k}" in arrays:
             out[key] = 0.0
+    size = art.report.get("marker_size")
+    out["marker_size"] = dict(size) if isinstance(size, dict) else None
     residuals = dict(art.report.get("residuals", {}))
     out["residuals"] = residuals
     return out

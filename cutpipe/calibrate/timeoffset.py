@@ -187,8 +187,10 @@ def time_offsets(
     T_marker_flange: np.ndarray,
     config: Config,
     params: CalibrateParams,
+    size_m: float | None = None,
 ) -> dict[str, TimeOffset]:
-    """The offset of every calibrated camera."""
+    """The offset of every calibrated camera (``size_m``: the side the transforms are
+    for, default ``[marker] size_m``)."""
     assert data.flange_t_ns is not None and data.T_world_flange is not None
     return {
         cam: estimate_time_offset(
@@ -198,7 +200,7 @@ def time_offsets(
             data.T_world_flange,
             T,
             T_marker_flange,
-            config.marker.size_m,
+            size_m or config.marker.size_m,
             params.max_time_offset_s,
             params.robust_scale_px,
         )  # fmt: skip

@@ -75,6 +75,8 @@ def calibrate(
     lines += [f"    {n} x {reason}" for reason, n in w.get("reasons", {}).items()]
     for name, value in summary["residuals"].items():
         lines.append(f"  {name}: {value:.4g}" if isinstance(value, float) else f"  {name}: {value}")
+    if summary["marker_size"] is not None:
+        lines.append(f"  marker side: {summary['marker_size']['text']}")
     if summary["mass_kg"] is not None:
         lines.append(f"  mass: {summary['mass_kg']:.4f} kg")
     lines += [f"  not calibrated: {p} ({why})" for p, why in report.get("missing", {}).items()]

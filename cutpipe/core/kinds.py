@@ -209,6 +209,14 @@ CALIBRATION_V2 = replace(
                     )
                     for k in (1, 2)
                 ),
+                _scalar("marker_size_m", "m", "the marker side the transforms are for"),
+                _scalar("marker_size_est_m", "m", "the marker side the robot's motion gives"),
+                _scalar("marker_size_se_m", "m", "standard error of marker_size_est_m"),
+                _scalar(
+                    "marker_size_observability",
+                    "",
+                    "sine between the side's Jacobian column and the transforms' (0: none)",
+                ),
             ),
         ),
     ),

@@ -82,7 +82,15 @@ def make_session(
     pose_rate_hz: float = 100.0,
     size_m: float = 0.06,
     camera_offset_s: tuple[float, float] = (0.0, 0.0),
+    pnp_size_m: float | None = None,
+    pivot: bool = False,
 ) -> Session:
+    """A session of ``n_poses`` static poses; the marker's true side is ``size_m``.
+
+    ``pnp_size_m`` is the side ingest solves the PnP poses with (the config's; default
+    the true side). ``pivot`` rotates the flange about the marker's centre, fixed in the
+    world (a remote centre of motion: the marker's side is then unobservable).
+    """
     rng = np.random.default_rng(seed)
     center = np.array([0.55, 0.0, 0.35])
     cams = {
@@ -115,6 +123,8 @@ def make_session(
         if len(poses) == n_poses:
             break
         x, R = _pose_candidates(rng, center, R_nom, tilt_deg, 0.25, translate_only)
+        if pivot:  # the marker's centre stays at ``center``
+            x = center - R @ invert_transform(T_marker_flange)[:3, 3]
         T_wf = transform_from_rt(R, x)
         T_wm = T_wf @ invert_transform(T_marker_flange)
         ok = True
@@ -188,6 +198,7 @@ def make_session(
         rows = []
         info = []
         obj = marker_corners(size_m)
+        obj_pnp = marker_corners(pnp_size_m or size_m)
         for c in cams:
             m = model[c]
             info.append(
@@ -213,7 +224,9 @@ def make_session(
                     pc = obj @ T_cm[i, :3, :3].T + T_cm[i, :3, 3]
                     uv, _ = cv2.projectPoints(pc, np.zeros(3), np.zeros(3), m.K, m.D)
                     uv = uv.reshape(4, 2) + rng.normal(0, noise_px, (4, 2))
-                    ok, rvec, tvec = cv2.solvePnP(obj, uv, m.K, m.D, flags=cv2.SOLVEPNP_IPPE_SQUARE)
+                    ok, rvec, tvec = cv2.solvePnP(
+                        obj_pnp, uv, m.K, m.D, flags=cv2.SOLVEPNP_IPPE_SQUARE
+                    )
                     R_cm = Rotation.from_rotvec(rvec.ravel()).as_matrix()
                     Tp = transform_from_rt(R_cm, tvec.ravel())
                     pp, qq = pq_from_transform(Tp)
