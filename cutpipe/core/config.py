@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import difflib
 import math
+import re
 import tomllib
 from collections.abc import Iterable, Iterator, Mapping
 from dataclasses import asdict, dataclass, field, fields, replace
@@ -268,6 +269,10 @@ def _topics(c: _Checker, doc: Mapping[str, Any]) -> TopicMap:
     raw = c.table(doc, "topics", names)
     values = {k: c.string("topics", k, v) for k, v in raw.items()}
     for k, v in values.items():
+        if k == "flange_pose" and v.startswith("tf:"):  # a frame chain on /tf, /tf_static
+            if not re.fullmatch(r"tf:[^\s>]+->[^\s>]+", v):
+                raise c.fail("topics", k, f"expected a topic or tf:<base>-><tool>, got {v!r}")
+            continue
         if not v.startswith("/"):
             raise c.fail("topics", k, f"topic names start with '/', got {v!r}")
     return TopicMap(**values)

@@ -37,6 +37,7 @@ expected_types: Mapping[str, tuple[str, ...]] = {
     "cam2_info": _INFO,
     "wrench": ("geometry_msgs/msg/WrenchStamped",),
     "flange_pose": ("geometry_msgs/msg/PoseStamped",),
+    "flange_pose_tf": ("tf2_msgs/msg/TFMessage",),  # a frame chain on /tf
     "joint_states": ("sensor_msgs/msg/JointState",),
     "arm_damping": ("geometry_msgs/msg/Vector3Stamped",),
 }

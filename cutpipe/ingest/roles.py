@@ -11,21 +11,32 @@ from cutpipe.core.config import Config
 from cutpipe.core.errors import IngestError
 from cutpipe.ingest import checks, decode
 from cutpipe.ingest.recording import Recording
+from cutpipe.ingest.tf import TF_TOPICS, parse_chain
 
-__all__ = ["lookalikes", "present_roles", "role_topics"]
+__all__ = ["lookalikes", "present_roles", "role_topics", "type_key"]
 
 
 def role_topics(config: Config) -> dict[str, str]:
-    """Role -> its configured topic (``cam1``/``cam2``: the image topics)."""
+    """Role -> its configured topic (``cam1``/``cam2``: the image topics; a flange pose
+    from a frame chain ``tf:<base>-><tool>``: ``/tf``, with ``/tf_static`` beside it)."""
     t = config.topics
     return {
         "wrench": t.wrench,
-        "flange_pose": t.flange_pose,
+        "flange_pose": TF_TOPICS[0] if parse_chain(t.flange_pose) else t.flange_pose,
         "joint_states": t.joint_states,
         "arm_damping": t.arm_damping,
         "cam1": t.cam1_image,
         "cam2": t.cam2_image,
     }
+
+
+def type_key(role: str, config: Config) -> str:
+    """The key of :data:`~cutpipe.ingest.checks.expected_types` of a role."""
+    if role in CAMERAS:
+        return f"{role}_image"
+    if role == "flange_pose" and parse_chain(config.topics.flange_pose):
+        return "flange_pose_tf"
+    return role
 
 
 def present_roles(rec: Recording, config: Config, where: str) -> dict[str, str]:
@@ -43,7 +54,7 @@ def present_roles(rec: Recording, config: Config, where: str) -> dict[str, str]:
             raise IngestError(f"{topic} ({role}) in {where}: {rec.refused[topic]}")
     roles = {r: topic for r, topic in role_topics(config).items() if topic in rec.topics}
     for role, topic in roles.items():
-        decode.check_type(rec.topics[topic], f"{role}_image" if role in CAMERAS else role, where)
+        decode.check_type(rec.topics[topic], type_key(role, config), where)
     missing = [r for r in config.ingest.require if r not in roles]
     if missing or not roles:
         wanted = missing or list(role_topics(config))
@@ -61,7 +72,7 @@ def lookalikes(rec: Recording, config: Config, roles: dict[str, str]) -> list[st
     for role, topic in role_topics(config).items():
         if role in roles:
             continue
-        types = checks.expected_types[f"{role}_image" if role in CAMERAS else role]
+        types = checks.expected_types[type_key(role, config)]
         alike = sorted(t for t, i in rec.topics.items() if i.msgtype in types and t not in used)
         if alike:
             out.append(

@@ -36,6 +36,7 @@ from cutpipe.ingest.damping import damping_table
 from cutpipe.ingest.detect_pool import DetectionRow, detect_jobs
 from cutpipe.ingest.roles import lookalikes as _lookalikes
 from cutpipe.ingest.roles import present_roles as _present_roles
+from cutpipe.ingest.tf import TF_TOPICS, compose_chain, parse_chain
 
 __all__ = ["INGEST_VERSION", "Detector", "Progress", "ingest_params", "ingest_recording"]
 
@@ -128,20 +129,26 @@ def ingest_recording(
         roles = _present_roles(rec, config, where)
         cameras = _camera_models(rec, config, roles, where)
         topic_role = {topic: role for role, topic in roles.items()}
+        chain = parse_chain(config.topics.flange_pose) if "flange_pose" in roles else None
+        if chain is not None and TF_TOPICS[1] in rec.topics:
+            topic_role[TF_TOPICS[1]] = "tf_static"
         raw_wrench: list[bytes | memoryview] = []
         poses: list[Any] = []
+        tf_static: list[Any] = []
         joints: list[Any] = []
         damping: list[Any] = []
         n_images = sum(rec.topics[roles[c]].count for c in cameras)
         progress.start("detecting markers", n_images)
 
         def images() -> Iterator[ImageJob]:
-            for topic, _, raw in rec.raw_messages(list(roles.values())):
+            for topic, _, raw in rec.raw_messages(list(topic_role)):
                 role = topic_role[topic]
                 if role == "wrench":
                     raw_wrench.append(raw)
                 elif role == "flange_pose":
                     poses.append(rec.deserialize(raw, topic))
+                elif role == "tf_static":
+                    tf_static.append(rec.deserialize(raw, topic))
                 elif role == "joint_states":
                     joints.append(rec.deserialize(raw, topic))
                 elif role == "arm_damping":
@@ -188,11 +195,25 @@ def ingest_recording(
                 k: report["wrench"][k] for k in ("out_of_order", "duplicates")
             }
         if "flange_pose" in roles:
-            tables["flange_pose"], timing[roles["flange_pose"]], dropped = _pose_table(
-                poses, roles["flange_pose"], where, limits
-            )
+            if chain is not None:
+                tf = compose_chain(poses, tf_static, config.topics.flange_pose, where)
+                tf_pose = (tf.t_ns, tf.p, tf.quat_wxyz, np.ones(len(tf.t_ns)))
+                tables["flange_pose"], timing[roles["flange_pose"]], dropped = _pose_rows(
+                    *tf_pose, config.topics.flange_pose, where, limits
+                )
+            else:
+                tables["flange_pose"], timing[roles["flange_pose"]], dropped = _pose_table(
+                    poses, roles["flange_pose"], where, limits
+                )
             report["flange_pose"] = {"samples": tables["flange_pose"].num_rows, "dropped": dropped}
             _warn_dropped(report, roles["flange_pose"], dropped)
+            if chain is not None:
+                report["flange_pose"]["tf"] = tf.report
+                if n := tf.report["left_out_gaps"]:
+                    report["warnings"].append(
+                        f"/tf: {n} stamps of the chain {tf.report['chain']} left out (a transform "
+                        f"missing for more than {tf.report['max_gap_s']:g} s around them)"
+                    )
         if "joint_states" in roles:
             tables["joint_states"], timing[roles["joint_states"]] = _joint_table(
                 joints, roles["joint_states"], where
@@ -278,13 +299,26 @@ def _pose_table(
     msgs: list[Any], topic: str, where: str, limits: plausible.Limits
 ) -> tuple[pa.Table, dict[str, int], dict[str, int]]:
     t_ns, p, q = decode.decode_pose_stamped(msgs, topic=topic, path=where)
+    o = [m.pose.orientation for m in msgs]
+    norm = np.linalg.norm(np.array([(a.x, a.y, a.z, a.w) for a in o]).reshape(-1, 4), axis=1)
+    return _pose_rows(t_ns, p, q, norm, topic, where, limits)
+
+
+def _pose_rows(
+    t_ns: np.ndarray,
+    p: np.ndarray,
+    q: np.ndarray,
+    norm: np.ndarray,
+    topic: str,
+    where: str,
+    limits: plausible.Limits,
+) -> tuple[pa.Table, dict[str, int], dict[str, int]]:
+    """The ``flange_pose`` table: checked, in stamp order, implausible samples dropped."""
     decode.check_finite(
         np.hstack([p, q]), ("x", "y", "z", "qw", "qx", "qy", "qz"), topic, where, t_ns=t_ns
     )
     order = decode.order_stamps(t_ns, np.hstack([p, q]), topic, where)
     idx = order.index
-    o = [m.pose.orientation for m in msgs]
-    norm = np.linalg.norm(np.array([(a.x, a.y, a.z, a.w) for a in o]).reshape(-1, 4), axis=1)
     t_ns, p, q, norm = t_ns[idx], p[idx], q[idx], norm[idx]
     keep, dropped = _plausible(p, np.full(3, limits.position_range_m), limits, norm)
     t_ns, p = t_ns[keep], p[keep]

@@ -62,6 +62,10 @@ class CalibrationParams:
         Standard deviation of the white wrench noise.
     inertial : bool
         Add the inertial load ``−m a`` during the moves.
+    flange_pose_tf : bool
+        The robot publishes the flange as a frame chain on ``/tf`` and ``/tf_static``
+        (:mod:`cutpipe.synth.tfchain`, read with ``[topics] flange_pose =
+        "tf:base_link->tool0"``) instead of ``/robot/flange_pose``; same truth.
     """
 
     n_poses: int = 18
@@ -78,6 +82,7 @@ class CalibrationParams:
     force_noise_n: float = 0.05
     torque_noise_nm: float = 0.002
     inertial: bool = True
+    flange_pose_tf: bool = False
 
     @property
     def duration_s(self) -> float:
@@ -192,6 +197,7 @@ def generate_calibration(
         render=ImageRenderParams(jpeg_quality=p.jpeg_quality),
         inertial=p.inertial,
         flange_pose_topic=True,
+        flange_pose_tf=p.flange_pose_tf,
         timing=timing or TimingParams(),
     )
     name = stem or f"calibration_seed{seed}"

@@ -17,7 +17,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from cutpipe.core.camera import CAMERAS
-from cutpipe.core.frames import continuous_quat_signs, quat_from_matrix
+from cutpipe.core.frames import continuous_quat_signs, quat_from_matrix, transform_from_pq
 from cutpipe.synth.motion import Motion, acceleration_world
 from cutpipe.synth.scene import Scene
 from cutpipe.synth.sensors import (
@@ -36,6 +36,7 @@ from cutpipe.synth.writers import (
     CAMERA_INFO,
     IMAGE,
     POSE,
+    TF,
     WRENCH,
     CameraInfoPayload,
     ImagePayload,
@@ -82,6 +83,10 @@ class SessionSpec:
         Add ``−m a`` to the sensor load.
     flange_pose_topic : bool
         Publish ``/robot/flange_pose`` (calibration sessions).
+    flange_pose_tf : bool
+        ... as a frame chain on ``/tf`` and ``/tf_static`` instead
+        (:mod:`cutpipe.synth.tfchain`; read with ``[topics] flange_pose =
+        "tf:base_link->tool0"``).
     occluded : callable or None
         ``(camera index, t_ns (n,)) -> bool (n,)``: frames hidden by a hand
         (true robot-clock times).
@@ -102,6 +107,7 @@ class SessionSpec:
     contact_force_world: ForceFn | None = None
     inertial: bool = False
     flange_pose_topic: bool = False
+    flange_pose_tf: bool = False
     occluded: OcclusionFn | None = None
     timing: TimingParams = TimingParams()
 
@@ -209,9 +215,18 @@ def record_session(
         p_ns = _times(spec, spec.pose_rate_hz, 0.0, 1, 0.0, 0.0)
         px, pR = spec.motion.pose(_seconds(p_ns, spec.t0_ns))
         pq = continuous_quat_signs(quat_from_matrix(pR))
-        pose_items = (PosePayload(px[i], pq[i]) for i in range(len(p_ns)))
-        p_items = _delivered(spec, _items(p_ns, pose_items), 1)
-        streams.append(Stream("/robot/flange_pose", POSE, "world", p_items))
+        if spec.flange_pose_tf:
+            from cutpipe.synth.tfchain import tf_streams
+
+            tf_items, tf_static = tf_streams(
+                spec.t0_ns, p_ns, _seconds(p_ns, spec.t0_ns), transform_from_pq(px, pq)
+            )
+            streams.append(tf_static)
+            streams.append(Stream("/tf", TF, "", _delivered(spec, tf_items, 1)))
+        else:
+            pose_items = (PosePayload(px[i], pq[i]) for i in range(len(p_ns)))
+            p_items = _delivered(spec, _items(p_ns, pose_items), 1)
+            streams.append(Stream("/robot/flange_pose", POSE, "world", p_items))
 
     # Cameras: own phase each, asynchronous.
     phase_rng = np.random.default_rng([*spec.key, 1])

@@ -25,7 +25,7 @@ from numpy.typing import NDArray
 from rosbags.rosbag1 import Writer as Bag1Writer
 from rosbags.rosbag2 import StoragePlugin
 from rosbags.rosbag2 import Writer as Bag2Writer
-from rosbags.typesys import Stores, get_typestore
+from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 from rosbags.typesys.msg import denormalize_msgtype
 from rosbags.typesys.store import Typestore
 
@@ -39,6 +39,7 @@ __all__ = [
     "PosePayload",
     "Vector3Payload",
     "Stream",
+    "TFPayload",
     "WrenchPayload",
     "recording_path",
     "write_recording",
@@ -51,6 +52,7 @@ WRENCH: Final = "geometry_msgs/msg/WrenchStamped"
 IMAGE: Final = "sensor_msgs/msg/CompressedImage"
 CAMERA_INFO: Final = "sensor_msgs/msg/CameraInfo"
 VECTOR3: Final = "geometry_msgs/msg/Vector3Stamped"
+TF: Final = "tf2_msgs/msg/TFMessage"
 
 
 @dataclass(frozen=True, eq=False)
@@ -91,7 +93,17 @@ class CameraInfoPayload:
     camera: CameraModel
 
 
-Payload = PosePayload | WrenchPayload | ImagePayload | CameraInfoPayload | Vector3Payload
+@dataclass(frozen=True, eq=False)
+class TFPayload:
+    """Transforms of a ``tf2_msgs/msg/TFMessage``: ``(parent, child, p (3,) m, quat_wxyz (4,))``
+    each, ``T_parent_child``, all at the item's stamp."""
+
+    transforms: tuple[tuple[str, str, NDArray[np.float64], NDArray[np.float64]], ...]
+
+
+Payload = (
+    PosePayload | WrenchPayload | ImagePayload | CameraInfoPayload | Vector3Payload | TFPayload
+)
 
 
 @dataclass(frozen=True, eq=False)
@@ -136,6 +148,19 @@ class _Builder:
             return self.t["std_msgs/msg/Header"](seq=seq, stamp=stamp, frame_id=frame_id)
         return self.t["std_msgs/msg/Header"](stamp=stamp, frame_id=frame_id)
 
+    def _transform(
+        self, stream: Stream, t_ns: int, parent: str, child: str, p: Any, quat_wxyz: Any
+    ) -> Any:
+        t = self.t
+        qx, qy, qz, qw = (float(v) for v in quat_xyzw_from_wxyz(quat_wxyz))
+        tr = t["geometry_msgs/msg/Transform"](
+            translation=t["geometry_msgs/msg/Vector3"](*(float(v) for v in p)),
+            rotation=t["geometry_msgs/msg/Quaternion"](x=qx, y=qy, z=qz, w=qw),
+        )
+        return t["geometry_msgs/msg/TransformStamped"](
+            header=self.header(stream.topic, t_ns, parent), child_frame_id=child, transform=tr
+        )
+
     def build(self, stream: Stream, t_ns: int, payload: Payload) -> Any:
         h = self.header(stream.topic, t_ns, stream.frame_id)
         t = self.t
@@ -152,6 +177,8 @@ class _Builder:
             f = v3(*(float(v) for v in payload.force))
             tau = v3(*(float(v) for v in payload.torque))
             return t[WRENCH](header=h, wrench=t["geometry_msgs/msg/Wrench"](force=f, torque=tau))
+        if isinstance(payload, TFPayload):
+            return t[TF](transforms=[self._transform(stream, t_ns, *x) for x in payload.transforms])
         if isinstance(payload, Vector3Payload):
             vec = t["geometry_msgs/msg/Vector3"](*(float(v) for v in payload.v))
             return t[VECTOR3](header=h, vector=vec)
@@ -197,10 +224,17 @@ def _merged(streams: list[Stream]) -> Iterator[tuple[int, int, int, Payload]]:
     return heapq.merge(*gens, key=lambda item: (item[0], item[1]))
 
 
+def _ros1_store() -> Typestore:
+    """ROS 1 Noetic's types, with ``tf2_msgs/msg/TFMessage`` (rosbags' Noetic store lacks it)."""
+    store = get_typestore(Stores.ROS1_NOETIC)
+    store.register(get_types_from_msg("geometry_msgs/TransformStamped[] transforms", TF))
+    return store
+
+
 def _write_mcap(path: Path, streams: list[Stream], ros1: bool) -> None:
     from mcap.writer import Writer
 
-    store = get_typestore(Stores.ROS1_NOETIC if ros1 else Stores.ROS2_HUMBLE)
+    store = _ros1_store() if ros1 else get_typestore(Stores.ROS2_HUMBLE)
     builder = _Builder(store, ros1)
     with path.open("wb") as fh:
         writer = Writer(fh)
@@ -231,7 +265,7 @@ def _write_mcap(path: Path, streams: list[Stream], ros1: bool) -> None:
 
 
 def _write_bag1(path: Path, streams: list[Stream]) -> None:
-    store = get_typestore(Stores.ROS1_NOETIC)
+    store = _ros1_store()
     builder = _Builder(store, ros1=True)
     with Bag1Writer(path) as writer:
         conns = [writer.add_connection(s.topic, s.msgtype, typestore=store) for s in streams]
