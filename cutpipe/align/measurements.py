@@ -23,7 +23,7 @@ from numpy.typing import NDArray
 from cutpipe.core.camera import marker_corners
 from cutpipe.core.frames import transform_from_pq
 
-__all__ = ["CameraStream", "camera_streams", "pnp_covariance_cam"]
+__all__ = ["CameraStream", "camera_streams", "mocap_stream", "pnp_covariance_cam"]
 
 Array = NDArray[np.float64]
 
@@ -109,6 +109,41 @@ def _cam_to_world_flange(T_world_cam: Array, T_cam_flange: Array) -> Array:
 
 def _column(table: pa.Table, name: str) -> NDArray[np.float64]:
     return np.asarray(table.column(name).to_numpy(zero_copy_only=False), dtype=np.float64)
+
+
+def mocap_stream(
+    tool_pose: pa.Table,
+    T_world_mocap: Array,
+    T_body_flange: Array,
+    noise_m: float,
+    noise_rad: float,
+) -> CameraStream:
+    """The motion-capture samples as flange poses in W, with their covariance.
+
+    ``T_world_flange = T_world_mocap · T_mocap_body · T_body_flange``; the system's noise
+    (per axis, ``noise_m`` in position and ``noise_rad`` in rotation, isotropic) is carried to
+    the flange: ``δp_flange = δp_body − [r]× δθ`` with r the flange's offset from the body in W.
+    ``cov_unit`` is the covariance itself (σ = 1); ``reproj_px`` is 0.
+    """
+    p = np.column_stack([_column(tool_pose, c) for c in ("x", "y", "z")])
+    q = np.column_stack([_column(tool_pose, c) for c in ("qw", "qx", "qy", "qz")])
+    T_world_body = T_world_mocap @ transform_from_pq(p, q / np.linalg.norm(q, axis=1)[:, None])
+    T_wf = T_world_body @ T_body_flange
+    r = T_wf[:, :3, 3] - T_world_body[:, :3, 3]
+    J = np.zeros((len(p), 6, 6))
+    J[:, :3, :3] = np.eye(3)
+    J[:, :3, 3:] = -_skew(r)
+    J[:, 3:, 3:] = np.eye(3)
+    base = np.diag([noise_m**2] * 3 + [noise_rad**2] * 3)
+    cov = J @ base @ np.swapaxes(J, 1, 2)
+    return CameraStream(
+        camera="mocap",
+        t_ns=tool_pose.column("t_ns").to_numpy().astype(np.int64),
+        T_world_flange=T_wf,
+        cov_unit=0.5 * (cov + np.swapaxes(cov, 1, 2)),
+        reproj_px=np.zeros(len(p)),
+        n_frames=len(p),
+    )
 
 
 def camera_streams(

@@ -1,9 +1,13 @@
 """The align stage, pure: recording + calibration -> ``demo``; demos -> ``aligned_set``.
 
-Refused (:class:`AlignError`): no marker observations or no wrench, the marker
-seen in too small a share of the frames, a gap between detections longer than
-``max_gap_s``, a calibration without the transforms or the load, demos whose
-raw wrench came in different frames. A single demo is aligned onto itself
+The pose comes from the cameras, from a motion-capture system (``tool_pose``,
+with a calibration of it), or from both, each with its own noise.
+
+Refused (:class:`AlignError`): no marker observations (and no motion capture) or
+no wrench, the marker (without motion capture) seen in too small a share of the
+frames, a gap between detections longer than ``max_gap_s``, a calibration
+without the transforms or the load, demos whose raw wrench came in different
+frames. A single demo is aligned onto itself
 with a warning (DTW needs two).
 """
 
@@ -22,7 +26,7 @@ from cutpipe.align.damping import resample_damping, warp_damping
 from cutpipe.align.dtw import TOOL_POINT_ITERATIONS, dtw_align, warp_series
 from cutpipe.align.errors import AlignError
 from cutpipe.align.fusion import Measurement, fuse_poses
-from cutpipe.align.measurements import camera_streams
+from cutpipe.align.measurements import camera_streams, mocap_stream
 from cutpipe.align.params import AlignParams
 from cutpipe.align.trim import active_span
 from cutpipe.align.wrench import compensated_wrench_flange, lowpass_wrench
@@ -55,12 +59,37 @@ def _col(table: pa.Table, name: str) -> NDArray[Any]:
     return np.asarray(table.column(name).to_numpy(zero_copy_only=False))
 
 
+def _mocap_figures(recording: Artifact, where: str) -> dict[str, Any]:
+    frames = set(_col(recording.table("wrench"), "frame_id").tolist())
+    if len(frames) != 1:
+        raise AlignError(f"{where}: wrench comes in several frames {sorted(frames)}")
+    t = np.unique(_col(recording.table("tool_pose"), "t_ns").astype(np.int64))
+    if t.size < 2:
+        raise AlignError(f"{where}: tool_pose has {t.size} samples; align needs 2 or more")
+    seen = (
+        _col(recording.table("marker_observations"), "detected").astype(bool)
+        if recording.has_table("marker_observations")
+        else np.zeros(0, dtype=bool)
+    )
+    return {
+        "visible_share": float(seen.mean()) if seen.size else 0.0,
+        "frames": int(seen.size),
+        "detections": int(seen.sum()),
+        "longest_gap_s": float(np.diff(t).max() * 1e-9),
+        "wrench_frame_id": frames.pop(),
+        "mocap_samples": int(t.size),
+    }
+
+
 def check_recording(recording: Artifact, params: AlignParams) -> dict[str, Any]:
     """Refuse a recording the filter cannot follow; return its visibility figures."""
     where = f"{demo_name(recording)} ({recording.path})"
+    mocap = recording.has_table("tool_pose")
     for table in ("marker_observations", "wrench"):
-        if not recording.has_table(table):
+        if not recording.has_table(table) and not (mocap and table == "marker_observations"):
             raise AlignError(f"{where}: recording has no {table} table; align needs it")
+    if mocap:  # the motion capture carries the pose: the cameras' visibility is not needed
+        return _mocap_figures(recording, where)
     obs = recording.table("marker_observations")
     t_ns = _col(obs, "t_ns").astype(np.int64)
     det = _col(obs, "detected").astype(bool)
@@ -95,8 +124,9 @@ def check_calibration(
     cal: Mapping[str, Any], config: Config, where: str = "calibration"
 ) -> dict[str, Array]:
     """The arrays align needs; refuses a calibration that lacks a part, saying how to redo it."""
-    missing = [k for k in CAL_KEYS if k not in cal]
-    cams = [c for c in ("cam1", "cam2") if f"T_world_{c}" in cal]
+    mocap = "T_world_mocap" in cal and "T_body_flange" in cal
+    missing = [k for k in CAL_KEYS if k not in cal and not (mocap and k == "T_marker_flange")]
+    cams = [c for c in ("cam1", "cam2") if f"T_world_{c}" in cal] or (["mocap"] if mocap else [])
     if missing or not cams:
         if any(k in GRAVITY_KEYS for k in missing):
             raise AlignError(
@@ -159,14 +189,23 @@ def align_demo(
     figures = check_recording(recording, params)
     cal = check_calibration(calibration, config)
     T_world_cam = {c: cal[f"T_world_{c}"] for c in ("cam1", "cam2") if f"T_world_{c}" in cal}
-    streams = camera_streams(
-        recording.table("marker_observations"),
-        recording.table("camera_info"),
-        T_world_cam,
-        cal["T_marker_flange"],
-        float(np.asarray(cal.get("marker_size_m", config.marker.size_m))),
-        config.marker.size_m,
-    )
+    streams = []
+    if T_world_cam and recording.has_table("marker_observations"):
+        streams = camera_streams(
+            recording.table("marker_observations"),
+            recording.table("camera_info"),
+            T_world_cam,
+            cal["T_marker_flange"],
+            float(np.asarray(cal.get("marker_size_m", config.marker.size_m))),
+            config.marker.size_m,
+        )
+    if recording.has_table("tool_pose") and "T_world_mocap" in cal:
+        streams.append(
+            mocap_stream(
+                recording.table("tool_pose"), cal["T_world_mocap"], cal["T_body_flange"],
+                float(cal["mocap_noise_m"]), float(cal["mocap_noise_rad"]),
+            )
+        )  # fmt: skip
     # Camera stamps onto the robot clock (the offsets calibrate estimated).
     offsets = {
         s.camera: float(np.asarray(cal.get(f"time_offset_s_{s.camera}", 0.0))) for s in streams
@@ -179,7 +218,9 @@ def align_demo(
     if not streams:
         raise AlignError(f"{demo_name(recording)}: no detection from a calibrated camera")
     sigmas = {
-        s.camera: params.corner_noise_px
+        s.camera: 1.0  # the motion capture's covariance is absolute
+        if s.camera == "mocap"
+        else params.corner_noise_px
         or max(SIGMA_PER_REPROJ * float(np.sqrt(np.mean(s.reproj_px**2))), 1e-3)
         for s in streams
     }
@@ -253,7 +294,7 @@ def align_demo(
         "samples": len(sel),
         "trimmed_head_s": float(a / params.rate_hz),
         "trimmed_tail_s": float((int(inside.sum()) - b) / params.rate_hz),
-        "corner_noise_px": {k: float(v) for k, v in sigmas.items()},
+        "corner_noise_px": {k: float(v) for k, v in sigmas.items() if k != "mocap"},
         "time_offset_s": offsets,
         "rejected": {
             s.camera: int((~fused.accepted[meas.camera == k]).sum()) for k, s in enumerate(streams)

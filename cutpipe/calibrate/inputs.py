@@ -39,6 +39,9 @@ class SessionData:
     wrench_sensor : array, shape (m, 6), N and N·m in S, or None
     wrench_frames : tuple of str
         The distinct ``frame_id`` values of the wrench table.
+    tool_t_ns : array, shape (k,), int64 ns on the motion-capture clock, or None
+    T_mocap_body : array, shape (k, 4, 4), or None
+        The knife's rigid body in the motion-capture frame (``tool_pose``).
     """
 
     flange_t_ns: IntArray | None = None
@@ -48,6 +51,8 @@ class SessionData:
     wrench_t_ns: IntArray | None = None
     wrench_sensor: Array | None = None
     wrench_frames: tuple[str, ...] = ()
+    tool_t_ns: IntArray | None = None
+    T_mocap_body: Array | None = None
 
 
 def source_name(recording: Artifact) -> str:
@@ -110,4 +115,13 @@ def read_session(recording: Artifact) -> SessionData:
             wrench_t = wt.column("t_ns").to_numpy().astype(np.int64)
             wrench = _cols(wt, _WRENCH)
             frames = tuple(sorted(set(wt.column("frame_id").to_pylist())))
-    return SessionData(flange_t, T_wf, cameras, observations, wrench_t, wrench, frames)
+    tool_t: IntArray | None = None
+    T_mb: Array | None = None
+    if recording.has_table("tool_pose"):
+        tp = recording.table("tool_pose")
+        if tp.num_rows:
+            tool_t = tp.column("t_ns").to_numpy().astype(np.int64)
+            T_mb = _pose(tp)
+    return SessionData(
+        flange_t, T_wf, cameras, observations, wrench_t, wrench, frames, tool_t, T_mb
+    )

@@ -27,6 +27,7 @@ import numpy as np
 
 from cutpipe.calibrate.inputs import SessionData, read_session, source_name
 from cutpipe.calibrate.marker_size import describe, size_warning
+from cutpipe.calibrate.mocap import calibrate_mocap
 from cutpipe.calibrate.params import CalibrateParams
 from cutpipe.calibrate.parts import never_still, run_gravity, run_hand_eye, windows_table
 from cutpipe.calibrate.static import find_static_windows
@@ -65,9 +66,10 @@ def _check_inputs(
         raise CalibrationError(f"--only must be one of {', '.join(ONLY)}, got {only!r}")
     has_cams = bool(data.observations)
     has_wrench = data.wrench_sensor is not None
+    has_mocap = data.tool_t_ns is not None  # the knife tracked by motion capture
     run_he = only in (None, "hand-eye") and has_cams
     run_g = only in (None, "gravity") and has_wrench
-    if only == "hand-eye" and not has_cams:
+    if only == "hand-eye" and not has_cams and not has_mocap:
         raise CalibrationError(
             f"{where}: no camera_info / marker_observations: hand-eye needs the camera topics "
             f"({config.topics.cam1_image}, {config.topics.cam2_image} and their camera_info)"
@@ -77,12 +79,12 @@ def _check_inputs(
             f"{where}: no wrench ({config.topics.wrench}): gravity identification needs the "
             "F/T topic"
         )
-    if only is None and not has_cams and not has_wrench:
+    if only is None and not has_cams and not has_wrench and not has_mocap:
         raise CalibrationError(
             f"{where}: neither camera topics nor an F/T topic ({config.topics.wrench}): "
             "nothing to calibrate"
         )
-    if only is None and not has_cams:
+    if only is None and not has_cams and not has_mocap:
         warnings.append("no camera topics: hand-eye skipped (T_world_cam*, T_marker_flange absent)")
         missing["hand-eye"] = (
             f"no camera topics ({config.topics.cam1_image}, {config.topics.cam2_image}): "
@@ -239,6 +241,20 @@ def calibrate(
             "pose_residual_mm": he.pose_residual_mm,
             "pose_residual_deg": he.pose_residual_deg,
         }
+    run_mocap = only in (None, "hand-eye") and data.tool_t_ns is not None
+    if run_mocap:
+        assert data.tool_t_ns is not None and data.T_mocap_body is not None
+        mc = calibrate_mocap(
+            windows, data.flange_t_ns, data.T_world_flange, data.tool_t_ns, data.T_mocap_body,
+            params, where,
+        )  # fmt: skip
+        arrays.update(mc.arrays())
+        report["mocap"] = mc.report()
+        if not mc.observable and params.max_time_offset_s > 0:
+            warnings.append(
+                f"motion capture: time offset unobservable ({mc.n_moving} samples while moving, "
+                "need 10): set to 0; record the moves with the rigid body tracked"
+            )
     if run_g:
         T_flange_sensor = config.flange_sensor()
         arrays["T_flange_sensor"] = T_flange_sensor
@@ -263,10 +279,10 @@ def calibrate(
     table = windows_table(windows, set(he_used), set(g_used), run_he, run_g, params)
     reasons = Counter(r for r in table.column("reason").to_pylist() if r != "ok")
     used = sum(table.column("used").to_pylist())
-    report["parts"] = {"hand_eye": bool(run_he), "gravity": bool(run_g)}
+    report["parts"] = {"hand_eye": bool(run_he), "gravity": bool(run_g), "mocap": run_mocap}
     report["missing"] = {
         part: (f"not asked (--only {only})" if only is not None else missing.get(part, "failed"))
-        for part, ran in (("hand-eye", run_he), ("gravity", run_g))
+        for part, ran in (("hand-eye", run_he or run_mocap), ("gravity", run_g))
         if not ran
     }
     report["windows"] = {

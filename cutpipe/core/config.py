@@ -47,6 +47,7 @@ ROLES: tuple[str, ...] = (
     "cam1",
     "cam2",
     "arm_damping",
+    "tool_pose",
 )
 
 #: Stage tables that later stages read; kept verbatim until then.
@@ -65,6 +66,7 @@ class TopicMap:
     flange_pose: str = "/robot/flange_pose"
     joint_states: str = "/joint_states"
     arm_damping: str = "/human/arm_damping"
+    tool_pose: str = "/mocap/knife/pose"
 
     def image(self, camera: str) -> str:
         return str(getattr(self, f"{camera}_image"))

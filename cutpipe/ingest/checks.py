@@ -40,6 +40,7 @@ expected_types: Mapping[str, tuple[str, ...]] = {
     "flange_pose_tf": ("tf2_msgs/msg/TFMessage",),  # a frame chain on /tf
     "joint_states": ("sensor_msgs/msg/JointState",),
     "arm_damping": ("geometry_msgs/msg/Vector3Stamped",),
+    "tool_pose": ("geometry_msgs/msg/PoseStamped",),
 }
 
 

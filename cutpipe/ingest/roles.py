@@ -25,6 +25,7 @@ def role_topics(config: Config) -> dict[str, str]:
         "flange_pose": TF_TOPICS[0] if parse_chain(t.flange_pose) else t.flange_pose,
         "joint_states": t.joint_states,
         "arm_damping": t.arm_damping,
+        "tool_pose": t.tool_pose,
         "cam1": t.cam1_image,
         "cam2": t.cam2_image,
     }

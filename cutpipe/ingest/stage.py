@@ -135,6 +135,7 @@ def ingest_recording(
         raw_wrench: list[bytes | memoryview] = []
         poses: list[Any] = []
         tf_static: list[Any] = []
+        tool: list[Any] = []
         joints: list[Any] = []
         damping: list[Any] = []
         n_images = sum(rec.topics[roles[c]].count for c in cameras)
@@ -149,6 +150,8 @@ def ingest_recording(
                     poses.append(rec.deserialize(raw, topic))
                 elif role == "tf_static":
                     tf_static.append(rec.deserialize(raw, topic))
+                elif role == "tool_pose":
+                    tool.append(rec.deserialize(raw, topic))
                 elif role == "joint_states":
                     joints.append(rec.deserialize(raw, topic))
                 elif role == "arm_damping":
@@ -214,6 +217,12 @@ def ingest_recording(
                         f"/tf: {n} stamps of the chain {tf.report['chain']} left out (a transform "
                         f"missing for more than {tf.report['max_gap_s']:g} s around them)"
                     )
+        if "tool_pose" in roles:
+            tables["tool_pose"], timing[roles["tool_pose"]], dropped = _pose_table(
+                tool, roles["tool_pose"], where, limits
+            )
+            report["tool_pose"] = {"samples": tables["tool_pose"].num_rows, "dropped": dropped}
+            _warn_dropped(report, roles["tool_pose"], dropped)
         if "joint_states" in roles:
             tables["joint_states"], timing[roles["joint_states"]] = _joint_table(
                 joints, roles["joint_states"], where

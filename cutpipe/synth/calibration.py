@@ -21,6 +21,7 @@ from scipy.spatial.transform import Rotation
 
 from cutpipe.core.camera import CameraModel, MarkerSpec, marker_corners
 from cutpipe.core.frames import quat_from_matrix, transform_from_rt
+from cutpipe.synth.mocap import with_mocap
 from cutpipe.synth.motion import WaypointMotion
 from cutpipe.synth.scene import R_WORLD_FLANGE_NOMINAL, Scene, SceneParams, make_scene
 from cutpipe.synth.sensors import ImageRenderParams, T_cam_marker_series
@@ -66,6 +67,12 @@ class CalibrationParams:
         The robot publishes the flange as a frame chain on ``/tf`` and ``/tf_static``
         (:mod:`cutpipe.synth.tfchain`, read with ``[topics] flange_pose =
         "tf:base_link->tool0"``) instead of ``/robot/flange_pose``; same truth.
+    mocap : bool
+        Add a motion-capture system tracking the knife's rigid body
+        (:mod:`cutpipe.synth.mocap`: 120 Hz, 0.2 mm / 0.1 deg per axis), its clock
+        ``mocap_offset_s`` late.
+    cameras : bool
+        Record the cameras (False with ``mocap``: a motion-capture-only session).
     """
 
     n_poses: int = 18
@@ -83,6 +90,9 @@ class CalibrationParams:
     torque_noise_nm: float = 0.002
     inertial: bool = True
     flange_pose_tf: bool = False
+    mocap: bool = False
+    mocap_offset_s: float = 0.015
+    cameras: bool = True
 
     @property
     def duration_s(self) -> float:
@@ -204,6 +214,11 @@ def generate_calibration(
     path = recording_path(Path(out_dir), name, fmt)
     check_synth_target(path)
     streams, info, arrays = record_session(scene, spec, progress, label=name)
+    if p.mocap:
+        streams = with_mocap(
+            streams, info, motion.pose, CALIBRATION_T0_NS, motion.duration_s, (seed, 1),
+            p.mocap_offset_s, p.cameras,
+        )  # fmt: skip
     write_recording(path, fmt, streams)
 
     windows_ns = CALIBRATION_T0_NS + np.round(motion.static_windows_s() * 1e9).astype(np.int64)

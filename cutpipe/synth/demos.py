@@ -31,6 +31,7 @@ from scipy.spatial.transform import Rotation
 from cutpipe.core.camera import MarkerSpec
 from cutpipe.synth.calibration import CALIBRATION_T0_NS
 from cutpipe.synth.damping import arm_damping
+from cutpipe.synth.mocap import with_mocap
 from cutpipe.synth.motion import min_jerk
 from cutpipe.synth.scene import R_WORLD_FLANGE_NOMINAL, Scene, SceneParams, make_scene
 from cutpipe.synth.sensors import ImageRenderParams
@@ -72,6 +73,12 @@ class DemoParams:
     stiffness_n_m, stiffness2_n_m2, friction, drag_n_s_m2 : float
         Tissue model ``k1``, ``k2``, ``μ``, ``c``.
     arm_damping : bool
+    mocap : bool
+        Add a motion-capture system tracking the knife's rigid body
+        (:mod:`cutpipe.synth.mocap`: 120 Hz, 0.2 mm / 0.1 deg per axis), its clock
+        ``mocap_offset_s`` late.
+    cameras : bool
+        Record the cameras (False with ``mocap``: a motion-capture-only session).
         Publish the arm damping topic (the law of :mod:`cutpipe.synth.damping`).
     occlusion_fraction : float
         Expected fraction of frames hidden by the hand, per camera.
@@ -103,6 +110,9 @@ class DemoParams:
     force_noise_n: float = 0.05
     torque_noise_nm: float = 0.002
     arm_damping: bool = True
+    mocap: bool = False
+    mocap_offset_s: float = 0.015
+    cameras: bool = True
 
 
 def _sines(t: Array, amp: Array, freq: Array, phase: Array) -> Array:
@@ -298,6 +308,11 @@ def generate_demos(
             streams.append(Stream("/human/arm_damping", VECTOR3, "world", items))
             arrays["damping_t_ns"] = d_ns
             arrays["damping_n_s_m"] = damp
+        if p.mocap:
+            streams = with_mocap(
+                streams, info, motion.pose, t0, motion.duration_s, (seed, 3, i),
+                p.mocap_offset_s, p.cameras,
+            )  # fmt: skip
         write_recording(path, fmt, streams)
         arrays["traj_phase"] = motion.phase((arrays["traj_t_ns"] - t0) * 1e-9)
         truth = {
