@@ -69,7 +69,8 @@ def run_align(
     recordings = [_recording(store, Path(d), config, prog) for d in demos]
     frames = {}
     for rec in recordings:
-        frames[str(rec.path)] = check_recording(rec, params)["wrench_frame_id"]
+        figures = check_recording(rec, params, "T_world_mocap" in cal)
+        frames[str(rec.path)] = figures["wrench_frame_id"]
     if len(set(frames.values())) > 1:
         raise AlignError(
             "demos have wrench in different frames: "

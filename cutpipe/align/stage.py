@@ -81,10 +81,16 @@ def _mocap_figures(recording: Artifact, where: str) -> dict[str, Any]:
     }
 
 
-def check_recording(recording: Artifact, params: AlignParams) -> dict[str, Any]:
-    """Refuse a recording the filter cannot follow; return its visibility figures."""
+def check_recording(
+    recording: Artifact, params: AlignParams, calibrated_mocap: bool = False
+) -> dict[str, Any]:
+    """Refuse a recording the filter cannot follow; return its visibility figures.
+
+    With a ``tool_pose`` table and a calibration of the motion capture
+    (``calibrated_mocap``), the cameras' visibility is not needed.
+    """
     where = f"{demo_name(recording)} ({recording.path})"
-    mocap = recording.has_table("tool_pose")
+    mocap = recording.has_table("tool_pose") and calibrated_mocap
     for table in ("marker_observations", "wrench"):
         if not recording.has_table(table) and not (mocap and table == "marker_observations"):
             raise AlignError(f"{where}: recording has no {table} table; align needs it")
@@ -186,7 +192,7 @@ def align_demo(
     config : Config
     params : AlignParams
     """
-    figures = check_recording(recording, params)
+    figures = check_recording(recording, params, "T_world_mocap" in calibration)
     cal = check_calibration(calibration, config)
     T_world_cam = {c: cal[f"T_world_{c}"] for c in ("cam1", "cam2") if f"T_world_{c}" in cal}
     streams = []

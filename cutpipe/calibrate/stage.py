@@ -250,6 +250,7 @@ def calibrate(
         )  # fmt: skip
         arrays.update(mc.arrays())
         report["mocap"] = mc.report()
+        residuals.update(mocap_residual_mm=mc.residual_mm, mocap_residual_deg=mc.residual_deg)
         if not mc.observable and params.max_time_offset_s > 0:
             warnings.append(
                 f"motion capture: time offset unobservable ({mc.n_moving} samples while moving, "
