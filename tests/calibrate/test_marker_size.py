@@ -74,3 +74,21 @@ def test_marker_size_takes_configured_or_estimate_only() -> None:
     assert calibrate_params(cfg).marker_size == "estimate"
     with pytest.raises(ConfigError, match=r"\[calibrate\] marker_size: expected one of"):
         calibrate_params(config_from_dict({"calibrate": {"marker_size": 0.055}}))
+
+
+def test_the_command_prints_the_side_and_the_one_line_warning(recording_of, tmp_path) -> None:  # type: ignore[no-untyped-def]
+    from typer.testing import CliRunner
+
+    from cutpipe.cli.main import app
+
+    s = make_session(seed=31, n_poses=8, with_wrench=False, pnp_size_m=0.057)
+    cfg = tmp_path / "cell.toml"
+    cfg.write_text("[marker]\nsize_m = 0.057\n")
+    rec = recording_of(s)
+    args = ["calibrate", str(rec.path), "--out", str(tmp_path / "s"), "--config", str(cfg)]
+    res = CliRunner().invoke(app, [*args, "-q", "--only", "hand-eye"])
+    assert res.exit_code == 0, res.output
+    side = [ln for ln in res.output.splitlines() if ln.startswith("  marker side: ")]
+    assert len(side) == 1 and "from the robot's motion" in side[0]
+    warned = [ln for ln in res.output.splitlines() if ln.startswith("  warning: marker side")]
+    assert len(warned) == 1 and warned[0].endswith("set [marker] size_m = 0.06000")
