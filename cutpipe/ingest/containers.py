@@ -129,16 +129,15 @@ class _RosbagsRecording(Recording):
             except Exception as err:  # TypesysError, ValueError
                 fmt = "idl" if idl else "msg"
                 self._refused[topic] = (
-                    f"not readable: its {fmt} definition of {msgtype} cannot be parsed "
-                    f"({library_reason(err)})"
+                    f"not readable ({fmt} definition of {msgtype}: {library_reason(err)})"
                 )
                 return
         elif msgtype in default_typestore(encoding).types:
             store = default_typestore(encoding)
         else:
             self._refused[topic] = (
-                f"not readable: no message definition of {msgtype} in the bag, and it is not a "
-                f"{'ROS 1 Noetic' if encoding == 'ros1' else 'ROS 2 Humble'} type"
+                f"not readable (no message definition of {msgtype} in the bag, and not a "
+                f"{'ROS 1 Noetic' if encoding == 'ros1' else 'ROS 2 Humble'} type)"
             )
             return
         count = sum(c.msgcount for c in conns)

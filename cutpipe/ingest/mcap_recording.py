@@ -156,8 +156,8 @@ class McapRecording(Recording):
                     )
                 except Exception as err:  # TypesysError, UnicodeDecodeError, ValueError
                     self._refused[topic] = (
-                        f"not readable: its {schema.encoding} definition of {msgtype} cannot be "
-                        f"parsed ({library_reason(err)})"
+                        f"not readable ({schema.encoding} definition of {msgtype}: "
+                        f"{library_reason(err)})"
                     )
                     continue
             self.topics[topic] = TopicInfo(topic, msgtype, enc, count)

@@ -52,7 +52,8 @@ def present_roles(rec: Recording, config: Config, where: str) -> dict[str, str]:
     """
     for role, topic in role_topics(config).items():
         if topic in rec.refused:  # only a topic a role uses must be readable
-            raise IngestError(f"{topic} ({role}) in {where}: {rec.refused[topic]}")
+            key = f"{role}_image" if role in CAMERAS else role
+            raise IngestError(f"{topic} in {where}: {rec.refused[topic]}; fix [topics] {key}")
     roles = {r: topic for r, topic in role_topics(config).items() if topic in rec.topics}
     for role, topic in roles.items():
         decode.check_type(rec.topics[topic], type_key(role, config), where)

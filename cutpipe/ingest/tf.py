@@ -89,7 +89,7 @@ def _path(parents: dict[str, str], base: str, tool: str, spec: str, where: str) 
             frames = ", ".join(sorted(set(parents) | set(parents.values()))) or "none"
             raise IngestError(
                 f"/tf in {where}: [topics] flange_pose {spec!r}: no chain of transforms from "
-                f"{base} to {tool} (frames on /tf, /tf_static: {frames})"
+                f"{base} to {tool}; name two connected frames of /tf, /tf_static: {frames}"
             )
         path.append(up)
     return path[::-1]

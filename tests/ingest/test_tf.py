@@ -79,7 +79,11 @@ def test_stamps_across_a_gap_of_an_edge_are_left_out_and_counted() -> None:
 @pytest.mark.parametrize(
     ("spec", "static", "match"),
     [
-        ("tf:base->hand", STATIC, r"no chain of transforms from base to hand \(frames on"),
+        (
+            "tf:base->hand",
+            STATIC,
+            r"no chain of transforms from base to hand; name two connected frames",
+        ),
         ("tf:base->tool", [], r"no chain of transforms from base to tool"),
         ("tf:world->base", STATIC, r"has no transform on /tf \(only static"),
         ("tf:base->tool", [*STATIC, _msg(_ts("base", "l2", 0, (0, 0, 0)))], r"two parents"),

@@ -101,10 +101,12 @@ def test_a_service_event_topic_is_listed_not_readable_and_the_others_read(
         assert set(rec.refused) == {EVENT}
         why = rec.refused[EVENT]
         typ = "my_msgs/msg/SetBool_Event" if fmt == "bag1" else EVENT_T
-        assert re.match(rf"not readable: its \w+ definition of {typ} cannot be parsed", why)
+        assert re.match(
+            rf"not readable \(\w+ definition of {typ}: message definition does not", why
+        )
         assert "'---'" in why and "\n" not in why
         assert len(list(rec.raw_messages([WRENCH]))) == N
-        with pytest.raises(IngestError, match=rf"{EVENT} in cal.*: not readable"):
+        with pytest.raises(IngestError, match=rf"{EVENT} in cal.*: not readable \("):
             list(rec.raw_messages([EVENT]))
 
 
@@ -119,8 +121,9 @@ def test_a_role_whose_topic_is_not_readable_is_refused_naming_topic_and_role(
     tmp_path: Path,
 ) -> None:
     cfg = config_from_dict({"topics": {"wrench": EVENT}})
-    with pytest.raises(IngestError, match=rf"^{EVENT} \(wrench\) in cal\.mcap: not readable"):
+    with pytest.raises(IngestError, match=rf"^{EVENT} in cal\.mcap: not readable \(") as err:
         ingest_recording(_mcap(tmp_path / "cal.mcap"), cfg)
+    assert str(err.value).endswith("; fix [topics] wrench") and len(f"error: {err.value}") <= 200
 
 
 def test_inspect_lists_the_topic_that_is_not_readable(tmp_path: Path) -> None:
