@@ -23,7 +23,7 @@ from numpy.typing import NDArray
 from cutpipe.core.camera import marker_corners
 from cutpipe.core.frames import transform_from_pq
 
-__all__ = ["CameraStream", "camera_streams", "pnp_covariance_cam"]
+__all__ = ["CameraStream", "camera_streams", "mocap_stream", "pnp_covariance_cam"]
 
 Array = NDArray[np.float64]
 
@@ -111,12 +111,48 @@ def _column(table: pa.Table, name: str) -> NDArray[np.float64]:
     return np.asarray(table.column(name).to_numpy(zero_copy_only=False), dtype=np.float64)
 
 
+def mocap_stream(
+    tool_pose: pa.Table,
+    T_world_mocap: Array,
+    T_body_flange: Array,
+    noise_m: float,
+    noise_rad: float,
+) -> CameraStream:
+    """The motion-capture samples as flange poses in W, with their covariance.
+
+    ``T_world_flange = T_world_mocap · T_mocap_body · T_body_flange``; the system's noise
+    (per axis, ``noise_m`` in position and ``noise_rad`` in rotation, isotropic) is carried to
+    the flange: ``δp_flange = δp_body − [r]× δθ`` with r the flange's offset from the body in W.
+    ``cov_unit`` is the covariance itself (σ = 1); ``reproj_px`` is 0.
+    """
+    p = np.column_stack([_column(tool_pose, c) for c in ("x", "y", "z")])
+    q = np.column_stack([_column(tool_pose, c) for c in ("qw", "qx", "qy", "qz")])
+    T_world_body = T_world_mocap @ transform_from_pq(p, q / np.linalg.norm(q, axis=1)[:, None])
+    T_wf = T_world_body @ T_body_flange
+    r = T_wf[:, :3, 3] - T_world_body[:, :3, 3]
+    J = np.zeros((len(p), 6, 6))
+    J[:, :3, :3] = np.eye(3)
+    J[:, :3, 3:] = -_skew(r)
+    J[:, 3:, 3:] = np.eye(3)
+    base = np.diag([noise_m**2] * 3 + [noise_rad**2] * 3)
+    cov = J @ base @ np.swapaxes(J, 1, 2)
+    return CameraStream(
+        camera="mocap",
+        t_ns=tool_pose.column("t_ns").to_numpy().astype(np.int64),
+        T_world_flange=T_wf,
+        cov_unit=0.5 * (cov + np.swapaxes(cov, 1, 2)),
+        reproj_px=np.zeros(len(p)),
+        n_frames=len(p),
+    )
+
+
 def camera_streams(
     observations: pa.Table,
     camera_info: pa.Table,
     T_world_cam: dict[str, Array],
     T_marker_flange: Array,
     size_m: float,
+    pnp_size_m: float | None = None,
 ) -> list[CameraStream]:
     """The detections of each camera that has a calibrated pose, as flange poses in W.
 
@@ -130,7 +166,10 @@ def camera_streams(
         ``{"cam1": T_world_cam1, ...}``; a camera missing here is left out.
     T_marker_flange : array, shape (4, 4)
     size_m : float
-        Side of the marker square, m.
+        Side of the marker square the calibration's transforms are for, m.
+    pnp_size_m : float, optional
+        The side the recording's PnP poses were solved with (``[marker] size_m``), m;
+        their translations are scaled by ``size_m / pnp_size_m``. Default ``size_m``.
     """
     cams = observations.column("camera").to_numpy(zero_copy_only=False)
     detected = observations.column("detected").to_numpy(zero_copy_only=False).astype(bool)
@@ -144,6 +183,7 @@ def camera_streams(
         frames = cams == cam
         m = frames & detected
         p = np.column_stack([_column(observations, c)[m] for c in ("x", "y", "z")])
+        p *= size_m / (pnp_size_m or size_m)  # a PnP translation scales with the side
         q = np.column_stack([_column(observations, c)[m] for c in ("qw", "qx", "qy", "qz")])
         finite = np.all(np.isfinite(p), axis=1) & np.all(np.isfinite(q), axis=1)
         T_cam_marker = transform_from_pq(

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import difflib
 import math
+import re
 import tomllib
 from collections.abc import Iterable, Iterator, Mapping
 from dataclasses import asdict, dataclass, field, fields, replace
@@ -46,6 +47,7 @@ ROLES: tuple[str, ...] = (
     "cam1",
     "cam2",
     "arm_damping",
+    "tool_pose",
 )
 
 #: Stage tables that later stages read; kept verbatim until then.
@@ -64,6 +66,7 @@ class TopicMap:
     flange_pose: str = "/robot/flange_pose"
     joint_states: str = "/joint_states"
     arm_damping: str = "/human/arm_damping"
+    tool_pose: str = "/mocap/knife/pose"
 
     def image(self, camera: str) -> str:
         return str(getattr(self, f"{camera}_image"))
@@ -268,6 +271,10 @@ def _topics(c: _Checker, doc: Mapping[str, Any]) -> TopicMap:
     raw = c.table(doc, "topics", names)
     values = {k: c.string("topics", k, v) for k, v in raw.items()}
     for k, v in values.items():
+        if k == "flange_pose" and v.startswith("tf:"):  # a frame chain on /tf, /tf_static
+            if not re.fullmatch(r"tf:[^\s>]+->[^\s>]+", v):
+                raise c.fail("topics", k, f"expected a topic or tf:<base>-><tool>, got {v!r}")
+            continue
         if not v.startswith("/"):
             raise c.fail("topics", k, f"topic names start with '/', got {v!r}")
     return TopicMap(**values)

@@ -6,7 +6,9 @@ stream, in which the images go to the parallel detector as they are read and
 nothing else is held but the raw wrench bytes.
 
 Fatal (IngestError): an unreadable container, no topic of the map present, a
-required role absent, a topic of an unexpected type, a camera without
+required role absent, a topic of the map that cannot be read (its definition
+does not parse; topics of no role are never read), a topic of an unexpected
+type, a camera without
 camera_info, two different samples with one stamp, NaN or infinite samples.
 Counted: images without the marker, images that do not decode, wrench gaps,
 and per topic the samples that arrived out of stamp order (sorted) and the
@@ -26,12 +28,18 @@ from cutpipe.core.artifacts import ArtifactData
 from cutpipe.core.camera import CAMERAS, CameraModel, ImageJob, MarkerSpec
 from cutpipe.core.config import Config
 from cutpipe.core.errors import IngestError
-from cutpipe.core.frames import continuous_quat_signs
 from cutpipe.core.progress import Progress
-from cutpipe.ingest import checks, decode, plausible
+from cutpipe.ingest import decode, plausible
 from cutpipe.ingest.containers import Recording, open_recording
 from cutpipe.ingest.damping import damping_table
 from cutpipe.ingest.detect_pool import DetectionRow, detect_jobs
+from cutpipe.ingest.roles import lookalikes as _lookalikes
+from cutpipe.ingest.roles import present_roles as _present_roles
+from cutpipe.ingest.tables import joint_table as _joint_table
+from cutpipe.ingest.tables import pose_rows as _pose_rows
+from cutpipe.ingest.tables import pose_table as _pose_table
+from cutpipe.ingest.tables import wrench_table as _wrench_table
+from cutpipe.ingest.tf import TF_TOPICS, compose_chain, parse_chain
 
 __all__ = ["INGEST_VERSION", "Detector", "Progress", "ingest_params", "ingest_recording"]
 
@@ -56,54 +64,6 @@ def ingest_params(config: Config) -> dict[str, Any]:
         "version": INGEST_VERSION,
     }
     return params
-
-
-def _role_topics(config: Config) -> dict[str, str]:
-    t = config.topics
-    return {
-        "wrench": t.wrench,
-        "flange_pose": t.flange_pose,
-        "joint_states": t.joint_states,
-        "arm_damping": t.arm_damping,
-        "cam1": t.cam1_image,
-        "cam2": t.cam2_image,
-    }
-
-
-def _present_roles(rec: Recording, config: Config, where: str) -> dict[str, str]:
-    roles = {r: topic for r, topic in _role_topics(config).items() if topic in rec.topics}
-    for role, topic in roles.items():
-        decode.check_type(rec.topics[topic], f"{role}_image" if role in CAMERAS else role, where)
-    missing = [r for r in config.ingest.require if r not in roles]
-    if missing or not roles:
-        wanted = missing or list(_role_topics(config))
-        names = ", ".join(f"{_role_topics(config)[r]} ({r})" for r in wanted)
-        have = ", ".join(sorted(rec.topics)) or "none"
-        raise IngestError(f"{where}: topic {names} not in the recording; it has: {have}")
-    return roles
-
-
-def _lookalikes(rec: Recording, config: Config, roles: dict[str, str]) -> list[str]:
-    """Warnings for absent roles whose topic is there but unreadable, or that have a topic of
-    their type under another name (renamed, or a damaged topic record)."""
-    used = set(roles.values())
-    out = []
-    for role, topic in _role_topics(config).items():
-        if role in roles:
-            continue
-        if topic in rec.refused:
-            out.append(
-                f"{role}: topic {topic} is in the recording but unreadable: {rec.refused[topic]}"
-            )
-            continue
-        types = checks.expected_types[f"{role}_image" if role in CAMERAS else role]
-        alike = sorted(t for t, i in rec.topics.items() if i.msgtype in types and t not in used)
-        if alike:
-            out.append(
-                f"{role}: configured topic {topic} is not in the recording, but "
-                f"{', '.join(alike)} of its type is (renamed, or a damaged recording?)"
-            )
-    return out
 
 
 def _camera_models(
@@ -172,20 +132,29 @@ def ingest_recording(
         roles = _present_roles(rec, config, where)
         cameras = _camera_models(rec, config, roles, where)
         topic_role = {topic: role for role, topic in roles.items()}
+        chain = parse_chain(config.topics.flange_pose) if "flange_pose" in roles else None
+        if chain is not None and TF_TOPICS[1] in rec.topics:
+            topic_role[TF_TOPICS[1]] = "tf_static"
         raw_wrench: list[bytes | memoryview] = []
         poses: list[Any] = []
+        tf_static: list[Any] = []
+        tool: list[Any] = []
         joints: list[Any] = []
         damping: list[Any] = []
         n_images = sum(rec.topics[roles[c]].count for c in cameras)
         progress.start("detecting markers", n_images)
 
         def images() -> Iterator[ImageJob]:
-            for topic, _, raw in rec.raw_messages(list(roles.values())):
+            for topic, _, raw in rec.raw_messages(list(topic_role)):
                 role = topic_role[topic]
                 if role == "wrench":
                     raw_wrench.append(raw)
                 elif role == "flange_pose":
                     poses.append(rec.deserialize(raw, topic))
+                elif role == "tf_static":
+                    tf_static.append(rec.deserialize(raw, topic))
+                elif role == "tool_pose":
+                    tool.append(rec.deserialize(raw, topic))
                 elif role == "joint_states":
                     joints.append(rec.deserialize(raw, topic))
                 elif role == "arm_damping":
@@ -213,6 +182,7 @@ def ingest_recording(
             "source": str(path),
             "topics": {t: {"type": i.msgtype, "count": i.count} for t, i in rec.topics.items()},
             "roles_present": sorted(roles),
+            "not_readable": sorted(rec.refused),
             "warnings": [*rec.warnings, *_lookalikes(rec, config, roles)],
         }
         if rec.recovery is not None:
@@ -231,11 +201,31 @@ def ingest_recording(
                 k: report["wrench"][k] for k in ("out_of_order", "duplicates")
             }
         if "flange_pose" in roles:
-            tables["flange_pose"], timing[roles["flange_pose"]], dropped = _pose_table(
-                poses, roles["flange_pose"], where, limits
-            )
+            if chain is not None:
+                tf = compose_chain(poses, tf_static, config.topics.flange_pose, where)
+                tf_pose = (tf.t_ns, tf.p, tf.quat_wxyz, np.ones(len(tf.t_ns)))
+                tables["flange_pose"], timing[roles["flange_pose"]], dropped = _pose_rows(
+                    *tf_pose, config.topics.flange_pose, where, limits
+                )
+            else:
+                tables["flange_pose"], timing[roles["flange_pose"]], dropped = _pose_table(
+                    poses, roles["flange_pose"], where, limits
+                )
             report["flange_pose"] = {"samples": tables["flange_pose"].num_rows, "dropped": dropped}
             _warn_dropped(report, roles["flange_pose"], dropped)
+            if chain is not None:
+                report["flange_pose"]["tf"] = tf.report
+                if n := tf.report["left_out_gaps"]:
+                    report["warnings"].append(
+                        f"/tf: {n} stamps of the chain {tf.report['chain']} left out (a transform "
+                        f"missing for more than {tf.report['max_gap_s']:g} s around them)"
+                    )
+        if "tool_pose" in roles:
+            tables["tool_pose"], timing[roles["tool_pose"]], dropped = _pose_table(
+                tool, roles["tool_pose"], where, limits
+            )
+            report["tool_pose"] = {"samples": tables["tool_pose"].num_rows, "dropped": dropped}
+            _warn_dropped(report, roles["tool_pose"], dropped)
         if "joint_states" in roles:
             tables["joint_states"], timing[roles["joint_states"]] = _joint_table(
                 joints, roles["joint_states"], where
@@ -272,86 +262,6 @@ def _warn_dropped(report: dict[str, Any], topic: str, dropped: dict[str, int]) -
     if n := sum(dropped.values()):
         why = ", ".join(f"{c} {r}" for r, c in dropped.items() if c)
         report["warnings"].append(f"{topic}: {n} implausible samples dropped ({why})")
-
-
-def _wrench_table(
-    raws: list[bytes | memoryview], encoding: str, topic: str, where: str, limits: plausible.Limits
-) -> tuple[pa.Table, dict[str, Any]]:
-    cols = decode.decode_wrench(raws, encoding, topic=topic, path=where)
-    if len(cols.t_ns) == 0:
-        raise IngestError(f"{topic} in {where}: no readable samples (damaged recording?)")
-    names = ("fx", "fy", "fz", "tx", "ty", "tz")
-    decode.check_finite(cols.values, names, topic, where, t_ns=cols.t_ns)
-    order = decode.order_stamps(cols.t_ns, cols.values, topic, where)
-    t_ns, values = cols.t_ns[order.index], cols.values[order.index]
-    ranges = np.array([limits.force_range_n] * 3 + [limits.torque_range_nm] * 3)
-    keep, dropped = _plausible(values, ranges, limits)
-    t_ns, values = t_ns[keep], values[keep]
-    table = pa.table(
-        {
-            "t_ns": t_ns,
-            **{n: values[:, i] for i, n in enumerate(names)},
-            "frame_id": pa.array([cols.frame_id] * len(t_ns), pa.string()),
-        }
-    )
-    gaps = decode.count_gaps(t_ns)
-    period = float(np.median(np.diff(t_ns))) * 1e-9 if len(t_ns) > 1 else float("nan")
-    return table, {
-        "samples": len(t_ns),
-        "gaps": gaps,
-        "rate_hz": 1.0 / period,
-        "frame_id": cols.frame_id,
-        **order.as_dict(),
-        "dropped": dropped,
-    }
-
-
-def _plausible(
-    values: np.ndarray, ranges: np.ndarray, limits: plausible.Limits, quat_norm: Any = None
-) -> tuple[np.ndarray, dict[str, int]]:
-    """The rows to keep and the count of implausible ones dropped, per reason."""
-    bad = plausible.implausible(values, ranges, limits, quat_norm)
-    drop = np.zeros(len(values), dtype=bool)
-    for b in bad.values():
-        drop |= b
-    return ~drop, {reason: int(b.sum()) for reason, b in bad.items()}
-
-
-def _pose_table(
-    msgs: list[Any], topic: str, where: str, limits: plausible.Limits
-) -> tuple[pa.Table, dict[str, int], dict[str, int]]:
-    t_ns, p, q = decode.decode_pose_stamped(msgs, topic=topic, path=where)
-    decode.check_finite(
-        np.hstack([p, q]), ("x", "y", "z", "qw", "qx", "qy", "qz"), topic, where, t_ns=t_ns
-    )
-    order = decode.order_stamps(t_ns, np.hstack([p, q]), topic, where)
-    idx = order.index
-    o = [m.pose.orientation for m in msgs]
-    norm = np.linalg.norm(np.array([(a.x, a.y, a.z, a.w) for a in o]).reshape(-1, 4), axis=1)
-    t_ns, p, q, norm = t_ns[idx], p[idx], q[idx], norm[idx]
-    keep, dropped = _plausible(p, np.full(3, limits.position_range_m), limits, norm)
-    t_ns, p = t_ns[keep], p[keep]
-    q = continuous_quat_signs(q[keep])
-    cols = {"t_ns": t_ns, "x": p[:, 0], "y": p[:, 1], "z": p[:, 2]}
-    cols.update({a: q[:, j] for j, a in enumerate(("qw", "qx", "qy", "qz"))})
-    return pa.table(cols), order.as_dict(), dropped
-
-
-def _joint_table(msgs: list[Any], topic: str, where: str) -> tuple[pa.Table, dict[str, int]]:
-    js = decode.decode_joint_states(msgs, topic=topic, path=where)
-    values = np.hstack([js.position, js.velocity, js.effort])
-    order = decode.order_stamps(js.t_ns, values, topic, where)
-    i = order.index
-    n = len(i)
-    return pa.table(
-        {
-            "t_ns": js.t_ns[i],
-            "name": [list(js.names)] * n,
-            "position": list(js.position[i]),
-            "velocity": list(js.velocity[i]),
-            "effort": list(js.effort[i]),
-        }
-    ), order.as_dict()
 
 
 def _camera_table(cameras: dict[str, CameraModel]) -> pa.Table:
