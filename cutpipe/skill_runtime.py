@@ -1,19 +1,18 @@
 """Robot-side skill loader and DMP rollout: numpy and json only (copy this file to the robot).
 
-    skill = load("out/store/skill-0123abcd")        # the artifact folder
+    skill = load("out/store/skill-0123abcd")        # the artifact folder, verified
     t, x, q, s, wrench = rollout(skill, tau=10.0, x_goal=[0.5, 0.1, 0.2])
     vic = load_vic("out/store/skill-0123abcd")      # the variable-impedance skill, or None
-    v = ds_velocity(vic, "ds1", x_now)              # SEDS; desired_force, arm_damping_of,
-                                                    # approach_speed: the IO models
-    f_d = desired_force(vic, x_now, in_plane=True)  # as cutpipe's controller reads it
+    v = ds_velocity(vic, "ds1", x_now)  # and desired_force, approach_speed, arm_damping_of
 
-load() verifies the skill's bytes against its manifest before use, as cutpipe does.
-Integration as in cutpipe.learn.dmp (docs/method.md §5): semi-implicit Euler
-on the learned grid; quaternions (w, x, y, z); wrench interpolated over phase.
+load() checks the skill's bytes against its manifest as cutpipe does; every bad skill (unreadable,
+modified, incomplete, oversized, non-finite) raises SkillError. Rollout as cutpipe.learn.dmp
+(docs/method.md §5): semi-implicit Euler on the learned grid; quaternions (w, x, y, z).
 """
 
 import io
 import json
+import zipfile
 from hashlib import sha256
 from pathlib import Path
 from typing import Any
@@ -25,6 +24,18 @@ A = NDArray[np.float64]
 
 KIND, VERSION = "skill", 2
 VERSIONS = (1, 2)  # a v1 skill has no vic.npz
+MAX_NPZ_BYTES = 256 << 20  # inflated size of a skill's npz, checked before inflating
+SHAPES = {"x0": (3,), "x_goal": (3,), "q0_wxyz": (4,), "q_goal_wxyz": (4,), "tau_s": (),
+          "dt_s": (), "alpha_s": (), "dmp_stiffness": (), "dmp_damping": (), "dmp_widths": (-1,),
+          "dmp_centers": (-1,), "dmp_weights_pos": (-1, 3), "dmp_weights_rot": (-1, 3),
+          "ref_s": (-1,), "ref_wrench": (-1, 6)}  # fmt: skip  # what rollout needs; -1: any
+
+
+_CONJ = np.array([1.0, -1.0, -1.0, -1.0])  # q * _CONJ: the conjugate of a unit quaternion
+
+
+class SkillError(ValueError):
+    """A skill that must not reach the robot; the message is one line naming the file and why."""
 
 
 def _mul(a: A, b: A) -> A:  # Hamilton product of (w, x, y, z) quaternions
@@ -32,63 +43,68 @@ def _mul(a: A, b: A) -> A:  # Hamilton product of (w, x, y, z) quaternions
     return np.concatenate([[w * bw - v @ bv], w * bv + bw * v + np.cross(v, bv)])
 
 
-def _conj(q: A) -> A:
-    return np.array([q[0], -q[1], -q[2], -q[3]])
-
-
 def _log(q: A) -> A:  # rotation vector (angle x axis) of a unit quaternion
-    q = q if q[0] >= 0 else -q
-    n = np.linalg.norm(q[1:])
+    n = np.linalg.norm((q := q if q[0] >= 0 else -q)[1:])  # the short way round
     return q[1:] * (2.0 * np.arctan2(n, q[0]) / n if n > 1e-12 else 2.0)
 
 
 def _exp(r: A) -> A:  # unit quaternion of a rotation vector
     a = np.linalg.norm(r)
-    k = np.sin(a / 2) / a if a > 1e-12 else 0.5
-    return np.concatenate([[np.cos(a / 2)], r * k])
+    return np.concatenate([[np.cos(a / 2)], r * (np.sin(a / 2) / a if a > 1e-12 else 0.5)])
 
 
 def _verified(folder: Path, content_hash: str | None) -> dict[str, bytes]:
-    """The bytes of every data file of a skill folder, checked against its manifest.
-
-    Checks kind and version, that the manifest's ``files`` are plain names of
-    the folder (``skill.npz``, and ``vic.npz`` when present) and not links, their
-    sha256, and the ``content_hash`` over them (pinned when given).
-    """
-    m = json.loads((folder / "manifest.json").read_text())
-    if m.get("kind") != KIND or m.get("schema_version") not in VERSIONS:
-        raise ValueError(
-            f"{folder}: not a {KIND} v{VERSION} file: {m.get('kind')} v{m.get('schema_version')}"
-        )
-    files = m.get("files") or {}
-    names = set(files) if isinstance(files, dict) else set()
-    if "skill.npz" not in names or not names <= {"skill.npz", "vic.npz"}:
-        raise ValueError(f"{folder}: manifest files {sorted(names)} are not a skill's")
-    data = {}
-    for name in sorted(names):
-        f = folder / name
-        data[name] = b"" if f.is_symlink() or not f.is_file() else f.read_bytes()
+    """The bytes of a skill's files: kind, version, plain names, no links, sha256, content_hash."""
+    try:
+        doc = json.loads((folder / "manifest.json").read_text())
+    except (OSError, ValueError, RecursionError) as err:
+        raise SkillError(f"{folder}: no readable manifest.json ({type(err).__name__})") from None
+    m: dict[str, Any] = doc if isinstance(doc, dict) else {"kind": f"a JSON {type(doc).__name__}"}
+    kind, version, files = str(m.get("kind"))[:40], m.get("schema_version"), m.get("files", {})
+    if kind != KIND or type(version) is not int or version not in VERSIONS:
+        raise SkillError(f"{folder}: not a {KIND} v{VERSION} file: {kind} v{str(version)[:20]}")
+    ok = isinstance(files, dict) and all(isinstance(v, str) for v in files.values())
+    if not ok or "skill.npz" not in files or not set(files) <= {"skill.npz", "vic.npz"}:
+        raise SkillError(f"{folder}: manifest 'files' is not a skill's (skill.npz, vic.npz)")
+    data = {n: b"" if (f := folder / n).is_symlink() or not f.is_file() else f.read_bytes()
+            for n in sorted(files)}  # fmt: skip
     whole = sha256(json.dumps(files, sort_keys=True, separators=(",", ":")).encode()).hexdigest()
-    if any(sha256(b).hexdigest() != files[n] for n, b in data.items()) or (
-        m.get("content_hash") != whole
-    ):
-        raise ValueError(f"{folder}: skill files do not match their manifest hashes (modified?)")
-    if content_hash is not None and content_hash != whole:
-        raise ValueError(f"{folder}: content hash {whole} is not the expected {content_hash}")
+    bad = any(sha256(b).hexdigest() != files[n] for n, b in data.items())
+    if bad or m.get("content_hash") != whole or content_hash not in (None, whole):
+        pin = f"content hash {whole} is not the expected {content_hash}"
+        raise SkillError(f"{folder}: " + (pin if whole == m.get("content_hash") and not bad else
+                         "skill files do not match their manifest hashes (modified?)"))  # fmt: skip
     return data  # hashed and loaded from the same bytes
 
 
-def _arrays(data: bytes) -> dict[str, A]:
-    with np.load(io.BytesIO(data), allow_pickle=False) as npz:
-        return {k: npz[k] for k in npz.files}
+def _arrays(data: bytes, where: str) -> dict[str, A]:
+    """An npz's arrays: sizes checked before inflating, no pickles, numeric, every float finite."""
+    try:
+        size = sum(i.file_size for i in zipfile.ZipFile(io.BytesIO(data)).infolist())
+        out = {} if size > MAX_NPZ_BYTES else dict(np.load(io.BytesIO(data), allow_pickle=False))
+    except (OSError, ValueError, EOFError, MemoryError, zipfile.BadZipFile) as err:
+        raise SkillError(f"{where}: unreadable npz ({type(err).__name__}); refused") from None
+    if size > MAX_NPZ_BYTES:
+        raise SkillError(f"{where}: inflates to {size} bytes, over {MAX_NPZ_BYTES}; refused")
+    for k, v in out.items():
+        if v.dtype.kind not in "biuf":
+            raise SkillError(f"{where}: array {k!r} is {v.dtype}, not numeric; refused")
+        if v.dtype.kind == "f" and not np.isfinite(v).all():
+            i = tuple(int(j) for j in np.argwhere(~np.isfinite(v))[0])
+            raise SkillError(f"{where}: array {k!r} is {v[i]} at index {list(i)}; refused")
+    return out
 
 
 def load(folder: str | Path, content_hash: str | None = None) -> dict[str, A]:
-    """A skill folder's DMP arrays, verified: kind, version, sha256 of its files, content_hash.
-
-    ``content_hash`` pins the skill (as ``cutpipe inspect`` prints it); refuses any mismatch.
-    """
-    return _arrays(_verified(Path(folder), content_hash)["skill.npz"])
+    """A skill's verified DMP arrays; ``content_hash`` pins it (as cutpipe inspect prints it)."""
+    a = _arrays(_verified(Path(folder), content_hash)["skill.npz"], where := f"{folder}/skill.npz")
+    for k, s in SHAPES.items():
+        got = a[k].shape if k in a else None
+        if got is None or len(got) != len(s) or any(w not in (-1, g) for w, g in zip(s, got)):  # noqa: B905
+            raise SkillError(f"{where}: array {k!r} has shape {got}, expected {s}; refused")
+    if not (a["tau_s"] > 0 and a["dt_s"] > 0 and a["tau_s"] / a["dt_s"] < 1e7):
+        raise SkillError(f"{where}: tau_s {a['tau_s']} and dt_s {a['dt_s']} are not a grid")
+    return a
 
 
 def rollout(
@@ -105,30 +121,24 @@ def rollout(
     g = phi / phi.sum(axis=1, keepdims=True)
     fp, fr = g @ a["dmp_weights_pos"], g @ a["dmp_weights_rot"]
     k, d, du = float(a["dmp_stiffness"]), float(a["dmp_damping"]), 1.0 / (n - 1)
-    x0, q0 = a["x0"], a["q0_wxyz"]
-    x, q = np.empty((n, 3)), np.empty((n, 4))
+    x0, q0, x, q = a["x0"], a["q0_wxyz"], np.empty((n, 3)), np.empty((n, 4))
     x[0], q[0] = x0, q0
     v, eta = np.zeros(3), np.zeros(3)
     for i in range(n - 1):
-        e0, eg = _log(_mul(q[i], _conj(q0))), _log(_mul(qg, _conj(q[i])))
+        e0, eg = _log(_mul(q[i], q0 * _CONJ)), _log(_mul(qg, q[i] * _CONJ))
         v = v + du * (k * (s[i] * (fp[i] - (x[i] - x0)) + (1 - s[i]) * (xg - x[i])) - d * v)
         eta = eta + du * (k * (s[i] * (fr[i] - e0) + (1 - s[i]) * eg) - d * eta)
         x[i + 1] = x[i] + du * v
         qn = _mul(_exp(eta * du), q[i])
         q[i + 1] = qn / np.linalg.norm(qn)
-    order = np.argsort(a["ref_s"])
-    xs, fs = a["ref_s"][order], a["ref_wrench"][order]
-    wrench = np.column_stack([np.interp(s, xs, fs[:, j]) for j in range(6)])
-    return t, x, q, s, wrench
-
-
-# -- the variable-impedance skill (Wu & Billard; docs/variable-impedance.md) --
+    xs, fs = a["ref_s"][order := np.argsort(a["ref_s"])], a["ref_wrench"][order]
+    return t, x, q, s, np.column_stack([np.interp(s, xs, fs[:, j]) for j in range(6)])
 
 
 def load_vic(folder: str | Path, content_hash: str | None = None) -> dict[str, A] | None:
-    """The arrays of a skill's ``vic.npz`` (verified as in :func:`load`), or None without one."""
+    """``vic.npz``'s arrays, verified as in :func:`load` (docs/variable-impedance.md), or None."""
     data = _verified(Path(folder), content_hash)
-    return _arrays(data["vic.npz"]) if "vic.npz" in data else None
+    return _arrays(data["vic.npz"], f"{folder}/vic.npz") if "vic.npz" in data else None
 
 
 def _gauss_weights(priors: A, mu: A, cov: A, u: A) -> A:  # (K, n), normalised over K
@@ -137,8 +147,7 @@ def _gauss_weights(priors: A, mu: A, cov: A, u: A) -> A:  # (K, n), normalised o
     logw = np.log(priors)[:, None] - 0.5 * np.sum(z**2, axis=2)
     logw -= np.log(np.diagonal(L, axis1=1, axis2=2)).sum(axis=1)[:, None]
     w = np.exp(logw - logw.max(axis=0, keepdims=True))
-    out: A = w / w.sum(axis=0, keepdims=True)
-    return out
+    return np.asarray(w / w.sum(axis=0, keepdims=True), dtype=np.float64)
 
 
 def gmr(priors: A, means: A, covs: A, u: A) -> A:
@@ -147,8 +156,7 @@ def gmr(priors: A, means: A, covs: A, u: A) -> A:
     w = _gauss_weights(priors, means[:, :p], covs[:, :p, :p], u)
     gain = covs[:, p:, :p] @ np.linalg.inv(covs[:, :p, :p])
     cond = means[:, None, p:] + (u[None] - means[:, None, :p]) @ np.transpose(gain, (0, 2, 1))
-    out: A = np.sum(w[..., None] * cond, axis=0)
-    return out
+    return np.asarray(np.sum(w[..., None] * cond, axis=0), dtype=np.float64)
 
 
 def ds_velocity(vic: dict[str, A], name: str, x: A, attractor: A | None = None) -> A:
@@ -157,13 +165,11 @@ def ds_velocity(vic: dict[str, A], name: str, x: A, attractor: A | None = None) 
     pri, mu, cov = vic[f"{name}_priors"], vic[f"{name}_means"], vic[f"{name}_covariances"]
     w = _gauss_weights(pri, mu[:, :3], cov[:, :3, :3], xi)
     A_k = cov[:, 3:, :3] @ np.linalg.inv(cov[:, :3, :3])
-    out: A = np.sum(w[..., None] * (xi @ np.transpose(A_k, (0, 2, 1))), axis=0)
-    return out
+    return np.asarray(np.sum(w[..., None] * (xi @ np.transpose(A_k, (0, 2, 1))), axis=0))
 
 
 def desired_force(vic: dict[str, A], x: A, in_plane: bool = False) -> A:
-    """F_d (n, 3) N in W at x (n, 3) m: eq. (7); ``in_plane``: as cutpipe's controller reads it,
-    on x's place in the cut's vertical plane, the input across the cut marginalised (§5)."""
+    """F_d (n, 3) N in W at x (n, 3) m, eq. (7); ``in_plane``: as cutpipe's controller (§5)."""
     pri, mu, cov = vic["force_gmr_priors"], vic["force_gmr_means"], vic["force_gmr_covariances"]
     u = np.atleast_2d(x)
     if in_plane:
@@ -177,8 +183,7 @@ def desired_force(vic: dict[str, A], x: A, in_plane: bool = False) -> A:
 
 def approach_speed(vic: dict[str, A], force: A) -> A:
     """v_d (n,) m/s for forces (n, 3) N: eq. (9)."""
-    g = "speed_gmr"
-    u = np.atleast_2d(force)
+    g, u = "speed_gmr", np.atleast_2d(force)
     return gmr(vic[f"{g}_priors"], vic[f"{g}_means"], vic[f"{g}_covariances"], u)[:, 0]
 
 
@@ -191,5 +196,4 @@ def arm_damping_of(vic: dict[str, A], force: A) -> A:
     yn = (vic["gpr_y_train"] - vic["gpr_y_mean"]) / vic["gpr_y_std"]
     alpha = np.linalg.solve(L.T, np.linalg.solve(L, yn))
     Ks = c * np.exp(-0.5 * np.sum(((np.atleast_2d(force)[:, None] - X[None]) / ls) ** 2, axis=2))
-    out: A = Ks @ alpha * vic["gpr_y_std"] + vic["gpr_y_mean"]
-    return out
+    return np.asarray(Ks @ alpha * vic["gpr_y_std"] + vic["gpr_y_mean"], dtype=np.float64)

@@ -243,7 +243,7 @@ def calibrate(
     elif config.T_flange_sensor is not None:
         arrays["T_flange_sensor"] = config.flange_sensor()
     for name, v in residuals.items():
-        if v is not None:
+        if v is not None and np.isfinite(v):  # a residual that could not be computed: left out
             arrays[name] = np.array(v, dtype=np.float64)
     table = windows_table(windows, set(he_used), set(g_used), run_he, run_g, params)
     reasons = Counter(r for r in table.column("reason").to_pylist() if r != "ok")

@@ -63,15 +63,21 @@ def _summarizer(kind: str) -> Callable[[Artifact], dict[str, Any]]:
 
 def _artifact_summary(path: Path) -> tuple[dict[str, Any], list[str]]:
     from cutpipe.core.artifacts import open_artifact
+    from cutpipe.core.finite import FINITE_KINDS
 
-    art = open_artifact(path)
+    art = open_artifact(path, values=False)
     m = art.manifest
     extra: dict[str, Any] = {}
+    try:
+        if art.kind in FINITE_KINDS:
+            art.check_values()
+    except ArtifactError as err:  # shown, not hidden: no stage or robot would read it
+        extra["values"] = f"refused ({err})"
     if art.kind in SUMMARIES:
         try:
-            extra = _summarizer(art.kind)(art)
+            extra |= _summarizer(art.kind)(art)
         except ArtifactError as err:  # another program's artifact: no figures, the rest stands
-            extra = {"figures": f"none ({err})"}
+            extra["figures"] = f"none ({err})"
     return extra | {
         "kind": m["kind"],
         "path": str(art.path),

@@ -43,6 +43,7 @@ from cutpipe.core.conform import (
 )
 from cutpipe.core.errors import ArtifactError, library_reason
 from cutpipe.core.fingerprint import code_fingerprint
+from cutpipe.core.finite import FINITE_KINDS, check_finite_arrays, check_finite_table, read_npz
 from cutpipe.core.npz import npz_bytes
 from cutpipe.core.outdir import check_store_root
 from cutpipe.core.spec import KindSpec
@@ -162,7 +163,10 @@ class Artifact:
             raise ArtifactError(
                 f"{file}: unreadable Parquet table ({library_reason(err)})"
             ) from err
-        return conform_table(table, self.spec, name, str(file))
+        table = conform_table(table, self.spec, name, str(file))
+        if self.spec.kind in FINITE_KINDS:
+            check_finite_table(table, name, str(file))
+        return table
 
     def arrays(self, name: str) -> dict[str, np.ndarray]:
         """Read an npz file (never with pickles) and check it against the kind's spec."""
@@ -173,25 +177,33 @@ class Artifact:
             raise ArtifactError(
                 f"{file}: not an npz (a zip of .npy arrays); write it with numpy.savez"
             )
-        try:
-            with np.load(file, allow_pickle=False) as npz:
-                arrays = {k: npz[k] for k in npz.files}
-        except (OSError, ValueError, zipfile.BadZipFile) as err:
-            reason = "object arrays" if "pickle" in str(err) else str(err).splitlines()[0][:80]
-            raise ArtifactError(
-                f"{file}: unreadable npz ({reason}); arrays must be numeric"
-            ) from err
+        arrays = read_npz(file, self.spec.kind)
         check_arrays(arrays, self.spec, name, str(file))
+        if self.spec.kind in FINITE_KINDS:
+            check_finite_arrays(arrays, str(file))
         return arrays
 
+    def check_values(self) -> None:
+        """Read every table and npz of the kind's spec present, refusing any value that fails."""
+        for t in self.spec.tables:
+            if self.has_table(t.name):
+                self.table(t.name)
+        for n in self.spec.npz:
+            if (self.path / f"{n.name}.npz").is_file():
+                self.arrays(n.name)
 
-def open_artifact(path: Path, kind: str | Collection[str] | None = None) -> Artifact:
-    """Open an artifact folder, check its manifest, schema version and file hashes.
+
+def open_artifact(
+    path: Path, kind: str | Collection[str] | None = None, *, values: bool = True
+) -> Artifact:
+    """Open an artifact folder, check its manifest, schema version, file hashes and values.
 
     Parameters
     ----------
     path : the artifact folder (or its ``manifest.json``)
     kind : the kind(s) the caller accepts; ``None`` accepts any known kind
+    values : read every table and npz of a kind of :data:`FINITE_KINDS` now and refuse
+        a non-finite value (``False``: only ``inspect``, which reports it instead)
     """
     path = Path(path)
     if path.name == MANIFEST:
@@ -222,6 +234,8 @@ def open_artifact(path: Path, kind: str | Collection[str] | None = None) -> Arti
     manifest["content_hash"] = content
     art = Artifact(path, manifest, spec)
     art.hashed_here = hashed_here
+    if values and spec.kind in FINITE_KINDS:
+        art.check_values()  # finite or refused, before any stage or robot sees a value
     return art
 
 
@@ -325,6 +339,8 @@ class Store:
             tables: dict[str, Any] = {}
             for name, table in sorted(data.tables.items()):
                 table = conform_table(table, spec, name, f"{data.kind} table {name!r}")
+                if data.kind in FINITE_KINDS:
+                    check_finite_table(table, name, f"{data.kind} table {name!r}")
                 _write_parquet(table, tmp / f"{name}.parquet")
                 tables[name] = {
                     "rows": table.num_rows,
@@ -334,6 +350,8 @@ class Store:
             for name, arrays in sorted(data.arrays.items()):
                 _write_npz(arrays, tmp / f"{name}.npz")
                 check_arrays(arrays, spec, name, f"{data.kind} npz {name!r}")
+                if data.kind in FINITE_KINDS:
+                    check_finite_arrays(dict(arrays), f"{data.kind} npz {name!r}")
                 npz[name] = [a.describe() for a in spec.npz_spec(name).arrays if a.name in arrays]
             files = data_file_hashes(tmp)
             content = _content_hash(files)

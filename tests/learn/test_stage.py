@@ -13,7 +13,7 @@ from typer.testing import CliRunner
 from cutpipe import skill_runtime
 from cutpipe.core.artifacts import Artifact, Store
 from cutpipe.core.config import Config, config_from_dict
-from cutpipe.core.errors import ConfigError, SchemaVersionError
+from cutpipe.core.errors import ArtifactError, ConfigError, SchemaVersionError
 from cutpipe.learn.errors import FitError
 from cutpipe.learn.params import fit_params
 from cutpipe.learn.run import run_fit
@@ -82,9 +82,9 @@ def _broken(arrays4: dict, **changes: object) -> dict:
 def test_nan_is_refused_naming_the_column(tmp_path: Path, arrays4: dict, store: Store) -> None:
     fz = arrays4["fz"].copy()
     fz[300] = np.nan
-    art = write_aligned(tmp_path / "nan", _broken(arrays4, fz=fz))
-    with pytest.raises(FitError, match=r"column 'fz' .* 1 NaN or infinite values .*demo_01"):
-        run_fit(store, art.path, Config())
+    # An aligned set holding a NaN is never written (nor opened): docs/data-safety.md.
+    with pytest.raises(ArtifactError, match=r"column 'fz' of table 'aligned' holds nan at row 300"):
+        write_aligned(tmp_path / "nan", _broken(arrays4, fz=fz))
     assert not store.root.exists() or not any(
         p for p in store.root.iterdir() if not p.name.startswith(".")
     )  # nothing partial; the store's own .locks may exist
