@@ -114,6 +114,8 @@ def _read_toml(path: Path, what: str) -> dict[str, Any]:
         raise ConfigError(f"{path}: {what} not found") from None
     except (OSError, tomllib.TOMLDecodeError, UnicodeDecodeError) as err:
         raise ConfigError(f"{path}: unreadable {what} ({library_reason(err)})") from err
+    except RecursionError:
+        raise ConfigError(f"{path}: nested too deeply to be a {what}") from None
 
 
 def _scenario(base: Path, sc: Any, where: str) -> Scenario:

@@ -28,7 +28,12 @@ def run_cluster(
     pipes = [load_pipeline(p) for p in paths]
     if stamp is not None and len(pipes) > 1:
         raise ConfigError("--stamp takes one pipeline file (its inputs go into STAMP.d)")
+    from cutpipe.cli.run_cmd import check_run_outputs
+
+    for root in [out] if out is not None else [p.store for p in pipes]:
+        check_run_outputs(root, stamp)
     store = store_of(pipes, out)
+    check_run_outputs(store, stamp)  # the resolved store, as the workers will see it
     result = run_pipelines(pipes, store, scheduler, quiet=quiet)
     failures = [f.line() for f in result.failures]
     if stamp is not None and not failures:

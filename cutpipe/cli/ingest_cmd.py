@@ -17,6 +17,8 @@ from cutpipe.cli.common import (
     progress_bar,
 )
 
+_CAMERA_COUNTS = ("detected", "images", "no_marker", "undecodable")
+
 
 def ingest(
     recording: Annotated[
@@ -44,16 +46,22 @@ def ingest(
     cfg = load_checked_config(config)
     with progress_bar(quiet) as progress:
         art, skipped = run_ingest(Store(out), recording, cfg, progress)
+    from cutpipe.core.fields import entries, field
+
+    m, where = art.manifest, art.path
     report = art.report
     lines = [f"{'reused' if skipped else 'wrote'} recording artifact of {recording}"]
-    for name, t in art.manifest["tables"].items():
-        lines.append(f"  {name}: {t['rows']} rows")
-    for cam, c in report.get("cameras", {}).items():
+    for name in entries(m, "tables", where):
+        lines.append(f"  {name}: {field(m, f'tables.{name}.rows', int, where)} rows")
+    for cam in entries(m, "report.cameras", where):
+        c = {k: field(m, f"report.cameras.{cam}.{k}", int, where) for k in _CAMERA_COUNTS}
         lines.append(
             f"  {cam}: marker in {c['detected']}/{c['images']} images "
             f"({c['no_marker']} without it, {c['undecodable']} undecodable)"
         )
     if "wrench" in report:
-        lines.append(f"  wrench: {report['wrench']['gaps']} gaps (dropped samples)")
-    lines += [f"  warning: {w}" for w in report.get("warnings", [])]
+        gaps = field(m, "report.wrench.gaps", int, where)
+        lines.append(f"  wrench: {gaps} gaps (dropped samples)")
+    warnings = field(m, "report.warnings", list, where) if "warnings" in report else []
+    lines += [f"  warning: {w}" for w in warnings]
     emit({"skipped": skipped, "report": report}, art.path, as_json, lines, print_path)

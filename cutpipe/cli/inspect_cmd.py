@@ -38,8 +38,11 @@ def _rows(art: Artifact) -> dict[str, int]:
     """Rows per table, from the manifest or, for another program's artifact, the files."""
     import pyarrow.parquet as pq
 
+    from cutpipe.core.fields import entries, field
+
     if "tables" in art.manifest:
-        return {name: int(t["rows"]) for name, t in art.manifest["tables"].items()}
+        m, where = art.manifest, art.path
+        return {n: field(m, f"tables.{n}.rows", int, where) for n in entries(m, "tables", where)}
     return {
         t.name: pq.ParquetFile(art.path / f"{t.name}.parquet").metadata.num_rows
         for t in art.spec.tables
@@ -61,12 +64,30 @@ def _summarizer(kind: str) -> Callable[[Artifact], dict[str, Any]]:
     return fn
 
 
+def _check_report_fields(art: Artifact) -> None:
+    """The report fields inspect prints, typed (an edited manifest: one line, no KeyError)."""
+    from cutpipe.core.fields import entries, field
+
+    m, where = art.manifest, art.path
+    for cam in entries(m, "report.cameras", where):
+        for k in ("detected", "images"):
+            field(m, f"report.cameras.{cam}.{k}", int, where)
+    if "wrench" in art.report:
+        for k, typ in (("samples", int), ("rate_hz", float), ("gaps", int), ("frame_id", str)):
+            field(m, f"report.wrench.{k}", typ, where)
+    if "warnings" in art.report:
+        field(m, "report.warnings", list, where)
+    for name in entries(m, "inputs", where):
+        field(m, f"inputs.{name}.content_hash", str, where)
+
+
 def _artifact_summary(path: Path) -> tuple[dict[str, Any], list[str]]:
     from cutpipe.core.artifacts import open_artifact
     from cutpipe.core.finite import FINITE_KINDS
 
     art = open_artifact(path, values=False)
     m = art.manifest
+    _check_report_fields(art)
     extra: dict[str, Any] = {}
     try:
         if art.kind in FINITE_KINDS:

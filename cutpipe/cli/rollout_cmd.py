@@ -3,30 +3,21 @@
 from __future__ import annotations
 
 import os
-import uuid
 from pathlib import Path
 from typing import Annotated
 
 import typer
 
 from cutpipe.core.errors import CutpipeError
-from cutpipe.core.outdir import check_replaceable_file
+from cutpipe.core.outdir import check_replaceable_file, record_output
+from cutpipe.core.tmpfiles import sweep_own_temporaries, temp_path
 
 #: How far a --goal may lie outside the demonstrated workspace before rollout warns, m.
 GOAL_MARGIN_M = 0.05
 
 COLUMNS = ("t", "x", "y", "z", "qw", "qx", "qy", "qz", "fx", "fy", "fz", "tx", "ty", "tz")
-
-
-def _is_rollout(path: Path) -> bool:
-    """A Parquet file with exactly the rollout's columns: one this command wrote."""
-    import pyarrow as pa
-    import pyarrow.parquet as pq
-
-    try:
-        return tuple(pq.read_schema(path).names) == COLUMNS
-    except pa.ArrowException:
-        return False
+#: What the ledger beside an output calls a table rollout wrote (cutpipe.core.outdir).
+WHAT = "rollout Parquet table"
 
 
 def rollout(
@@ -66,6 +57,8 @@ def rollout(
     from cutpipe.core.artifacts import open_artifact
     from cutpipe.learn.skill import load_skill
 
+    check_replaceable_file(out, WHAT)
+    sweep_own_temporaries(out)
     if tau is not None and not tau > 0:
         raise CutpipeError(f"--tau: expected a positive duration in s, got {tau}")
     if goal is not None and not all(np.isfinite(goal)):
@@ -82,14 +75,14 @@ def rollout(
             raise CutpipeError(msg + "; choose a goal inside it")
         typer.echo(f"warning: {msg}; the rollout extrapolates", err=True)
     r = sk.rollout(tau=tau, x_goal=None if goal is None else np.array(goal, dtype=np.float64))
-    check_replaceable_file(out, _is_rollout, "rollout Parquet table")
     data = np.column_stack([r.t, r.x_world, r.quat_wxyz, r.wrench])
     table = pa.table({c: data[:, j] for j, c in enumerate(COLUMNS)})
     out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = out.with_name(f".{out.name}.{os.getpid()}-{uuid.uuid4().hex[:8]}.tmp")
+    tmp = temp_path(out)
     try:
         pq.write_table(table, tmp)
         os.replace(tmp, out)
+        record_output(out, WHAT)
     finally:
         tmp.unlink(missing_ok=True)
     typer.echo(str(out))

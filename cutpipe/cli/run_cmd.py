@@ -12,7 +12,7 @@ import typer
 
 from cutpipe.cli.common import JsonOpt, progress_bar
 from cutpipe.core.errors import ConfigError
-from cutpipe.core.outdir import check_replaceable_file
+from cutpipe.core.outdir import check_replaceable_file, check_store_root, record_output
 
 if TYPE_CHECKING:
     from cutpipe.core.artifacts import Artifact, Store
@@ -33,18 +33,32 @@ def _dep_file(stamp: Path) -> Path:
     return stamp.with_name(stamp.name + ".d")
 
 
+#: The kind a stamp names itself, and what the output ledger calls its ``.d`` file.
+STAMP_KIND, DEPS = "run-stamp", "make dependency file of a run stamp"
+
+
 def _is_stamp(path: Path) -> bool:
-    """A file ``--stamp`` wrote: a JSON list of stage rows."""
+    """A file ``--stamp`` wrote: a JSON object that says so (``written_by``, ``kind``)."""
     try:
-        return isinstance(json.loads(path.read_text()), list)
-    except (UnicodeDecodeError, ValueError):
+        doc = json.loads(path.read_text())
+    except (UnicodeDecodeError, ValueError, RecursionError):
         return False
+    return isinstance(doc, dict) and (doc.get("written_by"), doc.get("kind")) == (
+        "cutpipe",
+        STAMP_KIND,
+    )
 
 
-def _is_dep(stamp: Path) -> Callable[[Path], bool]:
-    """A ``stamp.d`` this command wrote: it starts with the make rule of ``stamp``."""
-    head = f"{_make_escape(stamp)}: ".encode()
-    return lambda path: path.read_bytes().startswith(head)
+def check_run_outputs(store: Path, stamp: Path | None) -> None:
+    """The output gate of ``run``, with or without ``--scheduler``, before any work starts.
+
+    The store folder (:func:`cutpipe.core.outdir.check_store_root`); a stamp is new
+    or one ``run`` wrote, and its ``.d`` new or listed in the output ledger.
+    """
+    check_store_root(store)
+    if stamp is not None:
+        check_replaceable_file(stamp, "run stamp", "--stamp", is_ours=_is_stamp)
+        check_replaceable_file(_dep_file(stamp), DEPS, "--stamp")
 
 
 def write_stamp(stamp: Path, pipe: Pipeline, rows: list[dict[str, Any]]) -> None:
@@ -63,7 +77,9 @@ def write_stamp(stamp: Path, pipe: Pipeline, rows: list[dict[str, Any]]) -> None
     text = f"{_make_escape(stamp)}: " + " \\\n  ".join(deps) + "\n\n"
     text += "".join(f"{d}:\n" for d in deps)
     _dep_file(stamp).write_text(text)
-    stamp.write_text(json.dumps(rows, indent=1) + "\n")
+    record_output(_dep_file(stamp), DEPS)
+    doc = {"written_by": "cutpipe", "kind": STAMP_KIND, "runs": rows}
+    stamp.write_text(json.dumps(doc, indent=1) + "\n")
 
 
 def run(
@@ -137,9 +153,7 @@ def run(
     t_start = time.perf_counter()
     pipe = load_pipeline(pipeline)
     cfg = pipe.base_config()
-    if stamp is not None:
-        check_replaceable_file(stamp, _is_stamp, "run stamp (a JSON list)")
-        check_replaceable_file(_dep_file(stamp), _is_dep(stamp), "make dependency file")
+    check_run_outputs(out or pipe.store, stamp)
     store = Store(out or pipe.store)
     rows: list[dict[str, Any]] = []
 

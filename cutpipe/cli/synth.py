@@ -43,6 +43,13 @@ QualityOpt = Annotated[
 QuietOpt = Annotated[bool, typer.Option("--quiet", "-q", help="No progress bar.")]
 
 
+def _check_out(out: Path) -> None:
+    """The output gate: a folder (new or existing), not a link, not inside an artifact."""
+    from cutpipe.core.outdir import check_output_folder
+
+    check_output_folder(out, "folder for recordings", "--out")
+
+
 def _echo_paths(paths: list[Path]) -> None:
     from cutpipe.synth.truth import truth_paths
 
@@ -75,6 +82,8 @@ def calibration(
     """
     from cutpipe.synth.calibration import CalibrationParams, generate_calibration
 
+    _check_out(out)
+
     params = CalibrationParams(
         n_poses=poses, camera_rate_hz=camera_rate, scale=scale, jpeg_quality=jpeg_quality
     )
@@ -105,6 +114,8 @@ def demos(
         cutpipe synth demos --out sample_data --seed 7 --format mcap --count 4
     """
     from cutpipe.synth.demos import DemoParams, generate_demos
+
+    _check_out(out)
 
     params = DemoParams(camera_rate_hz=camera_rate, scale=scale, jpeg_quality=jpeg_quality)
     with progress_bar(quiet) as progress:

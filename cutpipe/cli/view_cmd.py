@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import shutil
 import subprocess
 import sys
@@ -35,10 +36,13 @@ def view(
         cutpipe view out/store/skill-* -o out/skill.rrd   # then: rerun out/skill.rrd
     """
     from cutpipe.core.artifacts import open_artifact
-    from cutpipe.viz.view import write_rrd
+    from cutpipe.core.outdir import check_replaceable_file
+    from cutpipe.viz.view import RRD, write_rrd
 
+    if out is not None:
+        check_replaceable_file(out, RRD, "-o")  # before any work
     arts = [open_artifact(p) for p in artifacts]
-    target = out or arts[0].path.with_suffix(".rrd")
+    target = out or Path(os.path.abspath(arts[0].path)).with_suffix(".rrd")
     result = write_rrd(arts, target)
     if spawn:
         exe = shutil.which("rerun")

@@ -328,6 +328,8 @@ def load_config(path: Path | None) -> Config:
         raise ConfigError(f"{path}: config file not found") from None
     except tomllib.TOMLDecodeError as err:
         raise ConfigError(f"{path}: not valid TOML ({library_reason(err)})") from err
+    except RecursionError:
+        raise ConfigError(f"{path}: nested too deeply to be a cutpipe config") from None
     except UnicodeDecodeError as err:
         raise ConfigError(
             f"{path}: not UTF-8 text (byte {err.object[err.start]:#04x} at offset {err.start}); "

@@ -12,7 +12,6 @@ from __future__ import annotations
 import json
 import os
 import shutil
-import uuid
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -24,6 +23,8 @@ import pyarrow.parquet as pq
 
 from cutpipe import __version__
 from cutpipe.core.artifacts import Artifact
+from cutpipe.core.outdir import check_output_folder
+from cutpipe.core.tmpfiles import old_path, sweep_own_temporaries, temp_path
 from cutpipe.export import layout
 from cutpipe.export.cameras import CameraWriter, camera_sizes, video_key
 from cutpipe.export.episodes import PHASE, Episode, data_table, phase_segments, resample_demo
@@ -76,7 +77,9 @@ class ExportResult:
 
 
 def check_out(out: Path) -> None:
-    """Refuse an ``--out`` that exists and is neither empty nor a cutpipe export."""
+    """Refuse an ``--out`` that is a link, lies in an artifact, or is neither new, empty
+    nor a cutpipe export."""
+    check_output_folder(out, "LeRobot export folder", "--out")  # links, artifacts, files
     if not out.exists() or (out.is_dir() and not any(out.iterdir())):
         return
     marker = out / MARKER
@@ -271,9 +274,9 @@ def write_export(plan: ExportPlan, progress: Progress | None = None) -> ExportRe
     """Write a planned export into a temporary folder beside ``--out``, then rename it there."""
     out = plan.out
     check_out(out)
+    sweep_own_temporaries(out)
     out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = out.parent / f".{out.name}.tmp-{os.getpid()}-{uuid.uuid4().hex[:8]}"
-    old = out.parent / f".{out.name}.old-{uuid.uuid4().hex[:8]}"
+    tmp, old = temp_path(out), old_path(out)
     try:
         result = _write(tmp, plan.sources, plan.episodes, plan.params, progress or Progress())
         _fsync_tree(tmp)

@@ -13,7 +13,6 @@ import html
 import json
 import os
 import shutil
-import uuid
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -23,6 +22,7 @@ from cutpipe.core.artifacts import Artifact
 from cutpipe.core.errors import ArtifactError
 from cutpipe.core.numfmt import fmt_value
 from cutpipe.core.outdir import REPORT_MARKER, check_replaceable_folder, write_marker
+from cutpipe.core.tmpfiles import old_path, sweep_own_temporaries, temp_path
 from cutpipe.report.figures_learn import aligned_set_figures, skill_figures
 from cutpipe.report.figures_sim import simulation_figures
 from cutpipe.report.figures_stages import (
@@ -211,8 +211,9 @@ def write_report(art: Artifact, out: Path, dpi: int = 110) -> ReportResult:
         raise ArtifactError(f"{art.path}: no report page for artifacts of kind {art.kind}")
     out = Path(os.path.abspath(out))
     check_replaceable_folder(out, REPORT_MARKER, "report folder")
+    sweep_own_temporaries(out)
     out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = out.with_name(f".{out.name}.{os.getpid()}-{uuid.uuid4().hex[:8]}.tmp")
+    tmp = temp_path(out)
     tmp.mkdir()
     try:
         pics = []
@@ -237,7 +238,7 @@ def write_report(art: Artifact, out: Path, dpi: int = 110) -> ReportResult:
         write_marker(tmp, REPORT_MARKER, artifact=art.path.name, content_hash=art.content_hash)
         if out.exists():
             check_replaceable_folder(out, REPORT_MARKER, "report folder")
-            old = out.with_name(f".{out.name}.old-{uuid.uuid4().hex[:8]}")
+            old = old_path(out)
             out.rename(old)
             shutil.rmtree(old, ignore_errors=True)
         os.rename(tmp, out)

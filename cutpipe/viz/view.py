@@ -2,7 +2,7 @@
 
 The file is written to a temporary name beside the target and renamed into
 place, so a viewer never sees half a file; an existing file is replaced only
-if it is a rerun recording (a user's other file is refused). ``.rrd`` files carry no
+if the ledger beside it says view wrote it (:mod:`cutpipe.core.outdir`). ``.rrd`` files carry no
 compatibility promise between rerun versions: they are views, regenerated from
 artifacts, never the record.
 """
@@ -21,7 +21,8 @@ import rerun.blueprint as rrb
 
 from cutpipe.core.artifacts import Artifact
 from cutpipe.core.errors import ArtifactError
-from cutpipe.core.outdir import check_replaceable_file, starts_with
+from cutpipe.core.outdir import check_replaceable_file, record_output
+from cutpipe.core.tmpfiles import sweep_own_temporaries, temp_path
 from cutpipe.viz.rrd_learn import log_aligned_set, log_skill
 from cutpipe.viz.rrd_sim import log_simulation
 from cutpipe.viz.rrd_stages import log_calibration, log_demo, log_recording
@@ -30,8 +31,8 @@ __all__ = ["APPLICATION_ID", "VIEWS", "ViewResult", "entity_root", "write_rrd"]
 
 APPLICATION_ID = "cutpipe"
 
-#: A rerun recording file starts with "RRF" and a format digit (RRF2 since rerun 0.19).
-is_rrd = starts_with(b"RRF")
+#: What the ledger beside an output calls a recording view wrote (cutpipe.core.outdir).
+RRD = "rerun recording (.rrd)"
 
 Logger = Callable[[rr.RecordingStream, Artifact, str], rrb.Container]
 
@@ -79,9 +80,10 @@ def write_rrd(artifacts: Sequence[Artifact], out: Path) -> ViewResult:
         if art.kind not in VIEWS:
             raise ArtifactError(f"{art.path}: no view for artifacts of kind {art.kind}")
     out = Path(out)
-    check_replaceable_file(out, is_rrd, "rerun recording (.rrd)")
+    check_replaceable_file(out, RRD, "-o")
+    sweep_own_temporaries(out)
     out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = out.with_name(f".{out.name}.{os.getpid()}-{uuid.uuid4().hex[:8]}.tmp")
+    tmp = temp_path(out)
     rec = rr.RecordingStream(APPLICATION_ID, recording_id=uuid.uuid4().hex)
     seconds: dict[str, float] = {}
     try:
@@ -97,6 +99,7 @@ def write_rrd(artifacts: Sequence[Artifact], out: Path) -> ViewResult:
         rec.flush()
         rec.disconnect()
         os.replace(tmp, out)
+        record_output(out, RRD)
     finally:
         if tmp.exists():
             tmp.unlink()

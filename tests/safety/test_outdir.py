@@ -36,7 +36,7 @@ def test_report_into_the_store_is_refused_and_the_store_is_intact(cli, small_sto
     store = skill.path.parent
     before = snapshot(store)
     refused(cli("report", skill.path, "-o", store), "not a report folder cutpipe wrote")
-    refused(cli("report", skill.path, "-o", skill.path), "not a report folder")
+    refused(cli("report", skill.path, "-o", skill.path), "lies inside the artifact")
     assert snapshot(store) == before
 
 

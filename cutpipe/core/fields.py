@@ -1,0 +1,66 @@
+"""One typed accessor for manifest fields: a missing or mistyped entry is one line, no KeyError.
+
+A manifest's ``report``, ``tables`` and ``inputs`` are not covered by the
+content hash (they describe the data, they are not the data), so a reused
+artifact's manifest may have been edited. Every command reads such fields
+through :func:`field`:
+
+    gaps = field(art.manifest, "report.wrench.gaps", int, art.path)
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any, TypeVar
+
+from cutpipe.core.errors import ArtifactError
+
+__all__ = ["field", "entries"]
+
+T = TypeVar("T")
+_NAMES = {dict: "an object", list: "a list", str: "a string", int: "an integer", float: "a number"}
+
+
+def _fits(value: Any, typ: type) -> bool:
+    if typ is float:
+        return isinstance(value, int | float) and not isinstance(value, bool)
+    if typ is int:
+        return isinstance(value, int) and not isinstance(value, bool)
+    return isinstance(value, typ)
+
+
+def field(doc: Mapping[str, Any], dotted: str, typ: type[T], where: Path | str) -> T:
+    """``doc[a][b]...`` for ``dotted`` = ``"a.b..."``, of JSON type ``typ``; else ArtifactError.
+
+    ``bool`` is not an ``int``; an ``int`` is a ``float``.
+    """
+    value: Any = doc
+    for i, key in enumerate(dotted.split(".")):
+        if not isinstance(value, Mapping) or key not in value:
+            have = ".".join(dotted.split(".")[:i]) or "the manifest"
+            raise ArtifactError(
+                f"{where}/manifest.json: {have} has no {key!r} (edited?); recompute the artifact"
+            )
+        value = value[key]
+    if not _fits(value, typ):
+        raise ArtifactError(
+            f"{where}/manifest.json: {dotted} must be {_NAMES.get(typ, typ.__name__)}, "
+            f"got {type(value).__name__} (edited?); recompute the artifact"
+        )
+    return float(value) if typ is float else value  # type: ignore[return-value]
+
+
+def entries(doc: Mapping[str, Any], dotted: str, where: Path | str) -> dict[str, Any]:
+    """The object at ``dotted`` (missing: empty), each entry an object; else ArtifactError."""
+    head, _, last = dotted.rpartition(".")
+    parent = field(doc, head, dict, where) if head else doc
+    if last not in parent:
+        return {}
+    out = field(doc, dotted, dict, where)
+    for name, entry in out.items():
+        if not isinstance(entry, dict):
+            raise ArtifactError(
+                f"{where}/manifest.json: {dotted}.{name} must be an object (edited?)"
+            )
+    return out
