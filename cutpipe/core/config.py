@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import difflib
 import math
+import os
 import tomllib
 from collections.abc import Iterable, Iterator, Mapping
 from dataclasses import asdict, dataclass, field, fields, replace
@@ -37,6 +38,22 @@ __all__ = [
 MAX_SAMPLES = 20_000_000
 
 Bounds = Mapping[str, tuple[float | None, float | None, str]]
+
+#: Ranges of keys that size work or memory, or must stay within the contract, beyond
+#: what each stage's own ``BOUNDS`` says (the tighter end of both applies).
+CONTRACT_BOUNDS: Mapping[str, Bounds] = {
+    "align": {"rate_hz": (1.0, None, "the pose grid of a demo: at least 1 Hz")},
+    "simulate": {
+        "plate_stiffness_n_m": (None, 1e12, "the implicit admittance update's stable range"),
+        "plate_shear_stiffness_n_m": (None, 1e12, "the implicit admittance update's range"),
+    },
+    "fit": {
+        "stiffness": (None, 1e6, "a DMP gain; the rollout's Euler step diverges beyond"),
+        "damping": (None, 1e6, "a DMP gain; the rollout's Euler step diverges beyond"),
+    },
+}
+#: ``[ingest] workers`` at most this many per core of the machine.
+WORKERS_PER_CORE = 4
 
 #: Roles of a recording whose topic ingest looks for (docs/contract.md, Recordings).
 ROLES: tuple[str, ...] = (
@@ -148,7 +165,7 @@ def check_params(params: Any, table: str, where: str, bounds: Bounds | None = No
         for x in _numbers(getattr(params, f.name)):
             if not math.isfinite(x):
                 raise ConfigError(f"{where}: [{table}] {f.name}: expected a finite number, got {x}")
-            lo, hi, why = (bounds or {}).get(f.name, (None, None, ""))
+            lo, hi, why = _bound(table, f.name, bounds)
             if (lo is not None and x < lo) or (hi is not None and x > hi):
                 span = (
                     f"{lo:g}..{hi:g}"
@@ -159,6 +176,16 @@ def check_params(params: Any, table: str, where: str, bounds: Bounds | None = No
                 raise ConfigError(
                     f"{where}: [{table}] {f.name}: expected {span}{reason}, got {x:g}"
                 )
+
+
+def _bound(table: str, key: str, bounds: Bounds | None) -> tuple[float | None, float | None, str]:
+    """The tighter of the stage's own bound of ``key`` and :data:`CONTRACT_BOUNDS`'s."""
+    lo1, hi1, why1 = (bounds or {}).get(key, (None, None, ""))
+    lo2, hi2, why2 = CONTRACT_BOUNDS.get(table, {}).get(key, (None, None, ""))
+    lows = [v for v in (lo1, lo2) if v is not None]
+    highs = [v for v in (hi1, hi2) if v is not None]
+    why = "; ".join(w for w in (why1, why2) if w)
+    return (max(lows) if lows else None, min(highs) if highs else None, why)
 
 
 def unknown_key(key: str, known: Iterable[str]) -> str:
@@ -226,9 +253,26 @@ def _marker(c: _Checker, doc: Mapping[str, Any]) -> MarkerSpec:
         spec = replace(spec, dictionary=name)
     if "id" in raw:
         spec = replace(spec, marker_id=c.integer("marker", "id", raw["id"]))
+        n = _dictionary_size(spec.dictionary)
+        if spec.marker_id >= n:
+            raise c.fail(
+                "marker",
+                "id",
+                f"expected 0..{n - 1} (the ids of {spec.dictionary}), got {spec.marker_id}",
+            )
     if "size_m" in raw:
         spec = replace(spec, size_m=c.positive("marker", "size_m", raw["size_m"]))
+        if spec.size_m > 10.0:
+            raise c.fail("marker", "size_m", f"expected at most 10 m, got {spec.size_m:g}")
     return spec
+
+
+def _dictionary_size(name: str) -> int:
+    """How many markers the cv2.aruco predefined dictionary ``name`` holds."""
+    import cv2
+
+    d = cv2.aruco.getPredefinedDictionary(getattr(cv2.aruco, name))
+    return int(d.bytesList.shape[0])
 
 
 def _sensor_frame(c: _Checker, doc: Mapping[str, Any]) -> str | None:
@@ -282,7 +326,16 @@ def _ingest(c: _Checker, doc: Mapping[str, Any]) -> IngestParams:
             raise c.fail("ingest", "require", f"expected a list of roles from {ROLES}, got {req!r}")
         params = replace(params, require=tuple(req))
     if "workers" in raw:
-        params = replace(params, workers=c.integer("ingest", "workers", raw["workers"]))
+        workers = c.integer("ingest", "workers", raw["workers"])
+        most = (os.cpu_count() or 1) * WORKERS_PER_CORE
+        if workers > most:
+            raise c.fail(
+                "ingest",
+                "workers",
+                f"expected 0..{most} (this machine's cores x "
+                f"{WORKERS_PER_CORE}; 0 = every core), got {workers}",
+            )
+        params = replace(params, workers=workers)
     if "force_range_n" in raw:
         f = c.positive("ingest", "force_range_n", raw["force_range_n"])
         params = replace(params, force_range_n=f)

@@ -109,7 +109,7 @@ def check_manifest(path: Path, manifest: Any) -> KindSpec:
                 )
     spec = kind_spec(str(manifest["kind"]), where)
     version = manifest.get("schema_version")
-    if not isinstance(version, int):
+    if not isinstance(version, int) or isinstance(version, bool):
         raise ArtifactError(f"{where}: schema_version missing or not an integer")
     if version not in READABLE_VERSIONS[spec.kind]:
         newer = version > spec.version

@@ -52,11 +52,15 @@ def field(doc: Mapping[str, Any], dotted: str, typ: type[T], where: Path | str) 
 
 
 def entries(doc: Mapping[str, Any], dotted: str, where: Path | str) -> dict[str, Any]:
-    """The object at ``dotted`` (missing: empty), each entry an object; else ArtifactError."""
-    head, _, last = dotted.rpartition(".")
-    parent = field(doc, head, dict, where) if head else doc
-    if last not in parent:
-        return {}
+    """The object at ``dotted`` (absent anywhere on the way: empty), each entry an object.
+
+    Raises ArtifactError when something on the way is there but not an object.
+    """
+    value: Any = doc
+    for key in dotted.split("."):
+        if not isinstance(value, Mapping) or key not in value:
+            return {}
+        value = value[key]
     out = field(doc, dotted, dict, where)
     for name, entry in out.items():
         if not isinstance(entry, dict):

@@ -12,7 +12,6 @@ the artifact, then by content hash in the artifact's store.
 
 from __future__ import annotations
 
-import json
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -21,8 +20,10 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from cutpipe.core.artifacts import MANIFEST, Artifact, hash_path, open_artifact
+from cutpipe.core.artifacts import Artifact, hash_path, open_artifact
 from cutpipe.core.camera import CAMERAS, ImageJob
+from cutpipe.core.fields import entries
+from cutpipe.core.follow import find_input
 from cutpipe.export.errors import ExportError
 from cutpipe.ingest import decode
 from cutpipe.ingest.containers import open_recording
@@ -55,21 +56,11 @@ class CameraImages:
     jobs: list[ImageJob] = field(repr=False)
 
 
-def _find(ref: dict[str, Any], near: Path, kind: str) -> Path | None:
-    """The artifact a manifest input names: at its path, beside ``near``, or by hash."""
-    given = Path(str(ref.get("path", "")))
-    for cand in (given, near.parent / given.name):
-        if (cand / MANIFEST).is_file():
-            return cand
-    want = ref.get("content_hash")
-    for cand in sorted(near.parent.glob(f"{kind}-*")):
-        try:
-            m = json.loads((cand / MANIFEST).read_text())
-        except (OSError, ValueError):
-            continue
-        if m.get("content_hash") == want:
-            return cand
-    return None
+def _find(art: Artifact, name: str, kind: str) -> Artifact | None:
+    """The input ``name`` of ``art``, verified (:func:`cutpipe.core.follow.find_input`)."""
+    if name not in art.manifest.get("inputs", {}):
+        return None
+    return find_input(art, name, kind)
 
 
 def resolve_demos(paths: Sequence[Path]) -> list[tuple[Artifact, str | None]]:
@@ -87,14 +78,14 @@ def resolve_demos(paths: Sequence[Path]) -> list[tuple[Artifact, str | None]]:
         if art.kind == "demo":
             found.append((art, None))
         else:
-            for name, ref in sorted(art.manifest.get("inputs", {}).items()):
-                where = _find(ref, art.path, "demo")
-                if where is None:
+            for name in sorted(entries(art.manifest, "inputs", art.path)):
+                demo = _find(art, name, "demo")
+                if demo is None:
                     raise ExportError(
-                        f"{art.path}: its input {name} ({ref.get('path')}) is not found "
+                        f"{art.path}: its input {name} is not found "
                         "(not there, not beside it, no demo of that content hash in its store)"
                     )
-                found.append((open_artifact(where, "demo"), str(art.path)))
+                found.append((demo, str(art.path)))
         for demo, via in found:
             if demo.content_hash not in seen:
                 seen.add(demo.content_hash)
@@ -116,12 +107,9 @@ def demo_sources(
     """
     out = []
     for demo, via in demos:
-        inputs = demo.manifest.get("inputs", {})
         name = demo.report.get("name", demo.path.name)
-        rec_path = _find(inputs.get("recording", {}), demo.path, "recording")
-        rec = open_artifact(rec_path, "recording") if rec_path else None
-        cal_path = _find(inputs.get("calibration", {}), demo.path, "calibration")
-        cal = open_artifact(cal_path, "calibration") if cal_path else None
+        rec = _find(demo, "recording", "recording")
+        cal = _find(demo, "calibration", "calibration")
         container = None
         if rec is not None:
             ref = rec.manifest.get("inputs", {}).get("recording", {})

@@ -10,15 +10,13 @@ demo.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pyarrow as pa
 from numpy.typing import NDArray
 
-from cutpipe.core.artifacts import Artifact, open_artifact
-from cutpipe.core.errors import ArtifactError
+from cutpipe.core.artifacts import Artifact
 from cutpipe.core.frames import invert_transform, transform_from_pq
 
 __all__ = [
@@ -211,22 +209,14 @@ def demo_track(art: Artifact) -> DemoTrack:
 
 
 def input_artifact(art: Artifact, name: str, kind: str) -> Artifact | None:
-    """The input ``name`` of ``art`` if it can still be found, else None.
+    """The input ``name`` of ``art`` if it can still be found in its store, else None.
 
-    The manifest's path is tried as written, then as a sibling folder in the
-    same store (the store may have moved or the path may be relative to
-    another working directory).
+    Found through :func:`cutpipe.core.follow.find_input`: an input found outside
+    the store, or with another content hash than the recorded one, is refused.
     """
+    from cutpipe.core.follow import find_input
+
     ref = art.manifest.get("inputs", {}).get(name)
     if not isinstance(ref, dict) or not ref.get("path"):
         return None
-    p = Path(str(ref["path"]))
-    for cand in (p, art.path.parent / p.name):
-        if (cand / "manifest.json").is_file():
-            try:
-                found = open_artifact(cand, kind)
-            except ArtifactError:
-                continue
-            if found.content_hash == ref.get("content_hash"):
-                return found
-    return None
+    return find_input(art, name, kind)
