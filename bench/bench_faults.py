@@ -23,7 +23,15 @@ a zeroed range. Each is ingested (in-process, 20 s alarm) and classified:
   JPEG's entropy-coded data, gives a valid value no container without a
   checksum can tell from the true one).
 
+Part 3 (targets) and part 4 (tampers): bench/faults_targets.py. Part 3 runs every
+writing command (``run`` with and without ``--scheduler``) against 13 output targets
+(new, a user's file, folder, ``.``, links, inside an artifact, the store's ``.locks``)
+and counts user files replaced, artifacts broken, tracebacks and links followed;
+part 4 edits one manifest field (or one value, consistently rehashed) and counts
+the tampers not refused; the robot loader must raise SkillError only.
+
 Usage: .venv/bin/python bench/bench_faults.py [--kills N] [--mutations N] [--seed S]
+       [--no-targets] [--no-tampers]
 """
 
 from __future__ import annotations
@@ -47,6 +55,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from bench.faults_targets import COMMANDS, TARGETS, print_matrix, print_tampers  # noqa: E402
 from cutpipe.core.artifacts import Store, open_artifact  # noqa: E402
 from cutpipe.core.config import Config, IngestParams  # noqa: E402
 from cutpipe.core.errors import ArtifactError, CutpipeError  # noqa: E402
@@ -87,14 +96,24 @@ def store_state(root: Path) -> tuple[set[str], int]:
     return ok, bad
 
 
-def kills(n: int, rng: random.Random, work: Path) -> dict[str, int]:
+def base(work: Path) -> tuple[Path, Path]:
+    """The small recordings and their complete store (built once): (pipeline file, store)."""
     from tests.viz.small import write_recordings
 
-    pipe = write_recordings(work / "rec")
     store = work / "rec" / "store"
+    pipe = work / "rec" / "pipeline.toml"
+    if not store.is_dir():
+        pipe = write_recordings(work / "rec")
+        env = {**os.environ, "PYTHONPATH": str(ROOT), "OPENBLAS_NUM_THREADS": "1"}
+        cli = [sys.executable, "-m", "cutpipe.cli.main", "run", str(pipe)]
+        subprocess.run(cli, env=env, check=True, capture_output=True)
+    return pipe, store
+
+
+def kills(n: int, rng: random.Random, work: Path) -> dict[str, int]:
+    pipe, store = base(work)
     env = {**os.environ, "PYTHONPATH": str(ROOT), "OPENBLAS_NUM_THREADS": "1"}
     cli = [sys.executable, "-m", "cutpipe.cli.main"]
-    subprocess.run([*cli, "run", str(pipe)], env=env, check=True, capture_output=True)
     aligned = next(p for p in store.iterdir() if p.name.startswith("aligned_set-"))
     demo = next((work / "rec" / "demos").glob("*.mcap"))
     cfg = work / "rec" / "cutpipe.toml"
@@ -286,6 +305,8 @@ def main() -> int:
     ap.add_argument("--kills", type=int, default=6, help="random SIGKILLs (default 6)")
     ap.add_argument("--mutations", type=int, default=200, help="per container (default 200)")
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--no-targets", action="store_true", help="skip part 3 (output targets)")
+    ap.add_argument("--no-tampers", action="store_true", help="skip part 4 (tampers)")
     args = ap.parse_args()
     rng = random.Random(args.seed)
     with tempfile.TemporaryDirectory(prefix="cutpipe-faults-") as tmp:
@@ -295,6 +316,19 @@ def main() -> int:
         k = kills(args.kills, rng, work) if args.kills else {}
         print(f"part 2: {args.mutations} mutated recordings per container", flush=True)
         f = fuzz(args.mutations, rng, work)
+        matrix, tampered, runtime = {}, {}, {}
+        if not args.no_targets or not args.no_tampers:
+            from bench.faults_targets import runtime_corpus, tampers, target_matrix
+
+            pipe, store = base(work)
+            rec = next((work / "rec" / "demos").glob("*.mcap"))
+            if not args.no_targets:
+                print(f"part 3: {len(COMMANDS)} commands x {len(TARGETS)} output targets")
+                matrix = target_matrix(store, pipe, rec, work / "targets")
+            if not args.no_tampers:
+                print("part 4: manifest-field and value tampers; the robot loader's corpus")
+                tampered = tampers(store, pipe, work / "tampers")
+                runtime = runtime_corpus(store, work / "runtime")
         print(f"\n({time.perf_counter() - t0:.0f} s)")
     print("\nkills      orphans  corrupt  lost  leftovers   (target: 0 0 0 0)")
     if k:
@@ -317,6 +351,10 @@ def main() -> int:
             )
         for e in r["tracebacks"]:
             print(f"{name}: traceback example: {e}")
+    if matrix:
+        print_matrix(matrix)
+    if tampered or runtime:
+        print_tampers(tampered, runtime)
     return 0
 
 
