@@ -48,16 +48,25 @@ def align(
     cfg = load_checked_config(config)
     with progress_bar(quiet) as progress:
         demo_arts, aligned = run_align(Store(out), demos, calibration, cfg, progress)
+    from cutpipe.core.fields import field
+
     lines = []
-    for art in demo_arts:
-        r = art.report
+    for art in demo_arts:  # reused artifacts: their report fields typed, one line if edited
+        m, at = art.manifest, art.path
+        rejected = field(m, "report.rejected", dict, at).values()
         lines.append(
-            f"demo {r['name']}: {r['samples']} samples, marker in {r['visible_share']:.0%} of "
-            f"frames, {sum(r['rejected'].values())} detections gated out  {art.path}"
+            f"demo {field(m, 'report.name', str, at)}: {field(m, 'report.samples', int, at)} "
+            f"samples, marker in {field(m, 'report.visible_share', float, at):.0%} of frames, "
+            f"{sum(int(v) if isinstance(v, int) else 0 for v in rejected)} detections gated out"
+            f"  {art.path}"
         )
-    rep = aligned.report
-    lines.append(f"aligned {len(rep['demos'])} demos onto {rep['reference']} (M = {rep['M']})")
-    lines += [f"  warning: {w}" for w in rep.get("warnings", [])]
+    m, at = aligned.manifest, aligned.path
+    lines.append(
+        f"aligned {len(field(m, 'report.demos', list, at))} demos onto "
+        f"{field(m, 'report.reference', str, at)} (M = {field(m, 'report.M', int, at)})"
+    )
+    warnings = field(m, "report.warnings", list, at) if "warnings" in aligned.report else []
+    lines += [f"  warning: {w}" for w in warnings]
     summary = {
         "demos": [{"path": str(a.path), "report": a.report} for a in demo_arts],
         "aligned_set": aligned.report,
