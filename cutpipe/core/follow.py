@@ -25,7 +25,7 @@ __all__ = ["find_input"]
 
 
 def _store_of(art: Artifact) -> Path:
-    return Path(os.path.realpath(art.path.parent))
+    return Path(os.path.realpath(art.path)).parent
 
 
 def find_input(art: Artifact, name: str, kind: str) -> Artifact | None:

@@ -67,7 +67,10 @@ def _lstat(path: Path) -> os.stat_result | None:
 
 
 def _is_artifact_folder(folder: Path) -> bool:
-    """``folder`` holds a cutpipe manifest (a JSON object with a kind and a schema version)."""
+    """``folder`` holds a cutpipe manifest (a JSON object with a kind and a schema version).
+
+    Another tool's ``manifest.json`` (one without both) does not make a folder an artifact.
+    """
     m = folder / _MANIFEST
     try:
         if not m.is_file() or m.stat().st_size > _MAX_MANIFEST:
@@ -75,7 +78,7 @@ def _is_artifact_folder(folder: Path) -> bool:
         doc = json.loads(m.read_bytes())
     except (OSError, ValueError, RecursionError):
         return True  # unreadable: treat it as an artifact's, never write into it
-    return isinstance(doc, dict) and "kind" in doc
+    return isinstance(doc, dict) and isinstance(doc.get("kind"), str) and "schema_version" in doc
 
 
 def check_not_inside_artifact(path: Path, option: str = "--out") -> None:

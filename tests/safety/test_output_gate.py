@@ -18,7 +18,7 @@ def store(small_store, tmp_path) -> Path:
     """A copy of the small store (its skill, demo and calibration), to be attacked."""
     root = tmp_path / "store"
     root.mkdir()
-    for kind in ("skill", "demo", "calibration", "calibration_recording"):
+    for kind in ("skill", "aligned_set", "demo", "calibration", "calibration_recording"):
         src = small_store[kind].path
         shutil.copytree(src, root / src.name)
     return root
@@ -150,3 +150,10 @@ def test_an_edited_report_of_a_reused_recording_is_one_line(cli, small_store, tm
     source = Path(m["inputs"]["recording"]["path"])
     config = source.parent.parent / "cutpipe.toml"
     refused(cli("ingest", source, "--out", root, "--config", config), "report.wrench", "'gaps'")
+
+
+def test_another_tools_manifest_does_not_make_a_folder_an_artifact(cli, store, tmp_path):
+    theirs = tmp_path / "webapp"
+    theirs.mkdir()
+    (theirs / "manifest.json").write_text('{"kind": "Deployment", "name": "x"}')
+    assert cli("rollout", _one(store, "skill"), "--out", theirs / "cut.parquet").code == 0
