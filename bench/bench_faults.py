@@ -31,7 +31,10 @@ part 4 edits one manifest field (or one value, consistently rehashed) and counts
 the tampers not refused; the robot loader must raise SkillError only.
 
 Usage: .venv/bin/python bench/bench_faults.py [--kills N] [--mutations N] [--seed S]
-       [--no-targets] [--no-tampers]
+       [--no-targets] [--no-tampers] [--export-kills N]
+
+Part 5: ``--export-kills`` times, ``cutpipe export lerobot`` is SIGKILLed while its
+temporary folder exists; then one export runs to the end: nothing may be left.
 """
 
 from __future__ import annotations
@@ -307,6 +310,7 @@ def main() -> int:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--no-targets", action="store_true", help="skip part 3 (output targets)")
     ap.add_argument("--no-tampers", action="store_true", help="skip part 4 (tampers)")
+    ap.add_argument("--export-kills", type=int, default=10, help="part 5 (default 10)")
     args = ap.parse_args()
     rng = random.Random(args.seed)
     with tempfile.TemporaryDirectory(prefix="cutpipe-faults-") as tmp:
@@ -316,9 +320,9 @@ def main() -> int:
         k = kills(args.kills, rng, work) if args.kills else {}
         print(f"part 2: {args.mutations} mutated recordings per container", flush=True)
         f = fuzz(args.mutations, rng, work)
-        matrix, tampered, runtime = {}, {}, {}
-        if not args.no_targets or not args.no_tampers:
-            from bench.faults_targets import runtime_corpus, tampers, target_matrix
+        matrix, tampered, runtime, ek = {}, {}, {}, {}
+        if not args.no_targets or not args.no_tampers or args.export_kills:
+            from bench.faults_targets import export_kills, runtime_corpus, tampers, target_matrix
 
             pipe, store = base(work)
             rec = next((work / "rec" / "demos").glob("*.mcap"))
@@ -329,6 +333,9 @@ def main() -> int:
                 print("part 4: manifest-field and value tampers; the robot loader's corpus")
                 tampered = tampers(store, pipe, work / "tampers")
                 runtime = runtime_corpus(store, work / "runtime")
+            if args.export_kills:
+                print(f"part 5: {args.export_kills} SIGKILLs of export lerobot, then an export")
+                ek = export_kills(args.export_kills, store, work / "export-kills", args.seed)
         print(f"\n({time.perf_counter() - t0:.0f} s)")
     print("\nkills      orphans  corrupt  lost  leftovers   (target: 0 0 0 0)")
     if k:
@@ -355,6 +362,11 @@ def main() -> int:
         print_matrix(matrix)
     if tampered or runtime:
         print_tampers(tampered, runtime)
+    if ek:
+        print(
+            f"\nexport lerobot: {ek['kills']} SIGKILLs, {ek['left']} left temporaries, "
+            f"{ek['leftovers']} left after the next export (target: 0)"
+        )
     return 0
 
 

@@ -415,3 +415,48 @@ def print_tampers(t: dict[str, str], rt: dict[str, str]) -> None:
         kinds[v] = kinds.get(v, 0) + 1
     print(f"skill_runtime.load over {len(rt)} bad skills: "
           + ", ".join(f"{k} {v}" for k, v in sorted(kinds.items())))  # fmt: skip
+
+
+# -- part 5: SIGKILL of export lerobot, then the next export --------------------------------
+
+
+def export_kills(n: int, base_store: Path, work: Path, seed: int = 0) -> dict[str, int]:
+    """SIGKILL ``export lerobot`` ``n`` times while its temporary exists; then export again.
+
+    Counts the kills that left something beside ``--out`` (``left``) and what is still
+    there after the next, complete export (``leftovers``; target 0).
+    """
+    import random
+    import signal
+    import subprocess
+    import time
+
+    rng = random.Random(seed)
+    root = Path(__file__).resolve().parents[1]
+    env = {**os.environ, "PYTHONPATH": str(root), "OPENBLAS_NUM_THREADS": "1"}
+    aligned = next(base_store.glob("aligned_set-*"))
+    work.mkdir(parents=True, exist_ok=True)
+    out = work / "ds"
+    args = [sys.executable, "-m", "cutpipe.cli.main", "export", "lerobot", str(aligned)]
+    args += ["--out", str(out), "-q"]
+
+    def beside() -> list[str]:
+        return [p.name for p in work.iterdir() if p.name.startswith(".ds.")]
+
+    totals = {"kills": 0, "left": 0, "leftovers": 0}
+    for k in range(n):
+        proc = subprocess.Popen(args, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        deadline = time.monotonic() + 120
+        while not beside() and proc.poll() is None and time.monotonic() < deadline:
+            time.sleep(0.005)
+        time.sleep(rng.uniform(0.0, 0.5))  # somewhere while it writes
+        if proc.poll() is None:
+            proc.send_signal(signal.SIGKILL)
+            totals["kills"] += 1
+        proc.wait()
+        totals["left"] += bool(beside())
+        code, err = cli(["export", "lerobot", aligned, "--out", out, "-q"])
+        left = beside()
+        totals["leftovers"] += len(left)
+        print(f"  kill {k + 1:2d} export: exit {code} after, {len(left)} leftovers", flush=True)
+    return totals
