@@ -48,7 +48,7 @@ GRAVITY_KEYS = ("force_bias", "torque_bias", "mass_kg", "com_sensor_m")
 def demo_name(recording: Artifact) -> str:
     """The name of a demo: the stem of the recording it was ingested from."""
     src = recording.manifest.get("inputs", {}).get("recording", {}).get("path")
-    return Path(src).stem if src else recording.path.name
+    return Path(src).stem if isinstance(src, str) and src else recording.path.name
 
 
 def _col(table: pa.Table, name: str) -> NDArray[Any]:

@@ -23,6 +23,7 @@ from numpy.typing import NDArray
 from cutpipe.core.artifacts import Artifact, hash_path, open_artifact
 from cutpipe.core.camera import CAMERAS, ImageJob
 from cutpipe.core.fields import entries
+from cutpipe.core.fields import field as manifest_field
 from cutpipe.core.follow import find_input
 from cutpipe.export.errors import ExportError
 from cutpipe.ingest import decode
@@ -149,8 +150,13 @@ def _container(ref: dict[str, Any], near: Path, check: bool, name: str) -> Path 
 
 def camera_topics(recording: Artifact) -> dict[str, str]:
     """The image topic of each camera the recording was ingested with (and has)."""
-    topics = recording.manifest.get("params", {}).get("topics", {})
-    present = recording.report.get("roles_present", list(CAMERAS))
+    m, where = recording.manifest, recording.path
+    topics: dict[str, Any] = {}
+    if "topics" in m.get("params", {}):
+        topics = manifest_field(m, "params.topics", dict, where)
+    present = list(CAMERAS)
+    if "roles_present" in recording.report:
+        present = manifest_field(m, "report.roles_present", list, where)
     return {
         c: str(topics[f"{c}_image"]) for c in CAMERAS if c in present and f"{c}_image" in topics
     }
