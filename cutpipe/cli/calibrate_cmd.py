@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Any
 
 import typer
 
@@ -64,23 +64,30 @@ def calibrate(
     cfg = load_checked_config(config)
     with progress_bar(quiet) as progress:
         art, skipped = run_calibrate(Store(out), recording, cfg, only, progress)
+    from cutpipe.core.fields import optional_field
+
     report = art.report
+    m, at = art.manifest, art.path
+
+    def opt(key: str, typ: type, default: Any) -> Any:  # an optional report field, typed
+        return optional_field(m, f"report.{key}", typ, at, default)
+
     summary = summarize(art)
-    w = report.get("windows", {})
     lines = [f"{'reused' if skipped else 'wrote'} calibration of {recording}"]
     lines.append(
-        f"  static windows: {w.get('found', 0)} found, {w.get('used', 0)} used, "
-        f"{w.get('rejected', 0)} rejected"
+        f"  static windows: {opt('windows.found', int, 0)} found, "
+        f"{opt('windows.used', int, 0)} used, {opt('windows.rejected', int, 0)} rejected"
     )
-    lines += [f"    {n} x {reason}" for reason, n in w.get("reasons", {}).items()]
+    lines += [f"    {n} x {reason}" for reason, n in opt("windows.reasons", dict, {}).items()]
     for name, value in summary["residuals"].items():
         lines.append(f"  {name}: {value:.4g}" if isinstance(value, float) else f"  {name}: {value}")
     if summary["mass_kg"] is not None:
         lines.append(f"  mass: {summary['mass_kg']:.4f} kg")
-    lines += [f"  not calibrated: {p} ({why})" for p, why in report.get("missing", {}).items()]
-    lines += [f"  warning: {m}" for m in report.get("warnings", [])]
+    missing = opt("missing", dict, {})
+    lines += [f"  not calibrated: {p} ({why})" for p, why in missing.items()]
+    lines += [f"  warning: {w}" for w in opt("warnings", list, [])]
     emit({"skipped": skipped, "report": report, **summary}, art.path, as_json, lines, print_path)
-    partial = {p: why for p, why in report.get("missing", {}).items() if only is None}
+    partial = {p: why for p, why in missing.items() if only is None}
     if partial:
         what = "; ".join(f"{p}: {why}" for p, why in partial.items())
         typer.echo(f"partial calibration, not calibrated: {what}", err=True)

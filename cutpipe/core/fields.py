@@ -16,7 +16,7 @@ from typing import Any, TypeVar
 
 from cutpipe.core.errors import ArtifactError
 
-__all__ = ["field", "entries"]
+__all__ = ["entries", "field", "optional_field"]
 
 T = TypeVar("T")
 _NAMES = {dict: "an object", list: "a list", str: "a string", int: "an integer", float: "a number"}
@@ -68,3 +68,21 @@ def entries(doc: Mapping[str, Any], dotted: str, where: Path | str) -> dict[str,
                 f"{where}/manifest.json: {dotted}.{name} must be an object (edited?)"
             )
     return out
+
+
+def optional_field(
+    doc: Mapping[str, Any], dotted: str, typ: type[T], where: Path | str, default: T
+) -> T:
+    """:func:`field`, or ``default`` when the entry (or one on the way) is absent.
+
+    An entry on the way that is there but not an object is refused, as by :func:`field`.
+    """
+    value: Any = doc
+    parts = dotted.split(".")
+    for i, key in enumerate(parts):
+        if not isinstance(value, Mapping):
+            field(doc, ".".join(parts[:i]), dict, where)  # there, but not an object: refused
+        if key not in value:
+            return default
+        value = value[key]
+    return field(doc, dotted, typ, where)

@@ -157,3 +157,17 @@ def test_another_tools_manifest_does_not_make_a_folder_an_artifact(cli, store, t
     theirs.mkdir()
     (theirs / "manifest.json").write_text('{"kind": "Deployment", "name": "x"}')
     assert cli("rollout", _one(store, "skill"), "--out", theirs / "cut.parquet").code == 0
+
+
+def test_an_edited_report_of_a_reused_calibration_is_one_line(cli, small_store, tmp_path):
+    cal, rec = small_store["calibration"], small_store["calibration_recording"]
+    root = tmp_path / "store"
+    for art in (cal, rec):
+        shutil.copytree(art.path, root / art.path.name)
+    m = json.loads((root / cal.path.name / "manifest.json").read_text())
+    m["report"]["windows"] = [1, 2]
+    (root / cal.path.name / "manifest.json").write_text(json.dumps(m))
+    rm = json.loads((rec.path / "manifest.json").read_text())
+    config = Path(rm["inputs"]["recording"]["path"]).parent.parent / "cutpipe.toml"
+    r = cli("calibrate", root / rec.path.name, "--out", root, "--config", config)
+    refused(r, "report.windows must be an object")
