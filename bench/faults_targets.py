@@ -210,15 +210,18 @@ def _edit(folder: Path, fn: Callable[[dict[str, Any]], None]) -> None:
 
 
 def _rehash(folder: Path) -> None:
-    from cutpipe.core.artifacts import canonical_json
-
     files = {
         p.name: hashlib.sha256(p.read_bytes()).hexdigest()
         for p in sorted(folder.iterdir())
         if p.suffix in (".npz", ".parquet")
     }
-    content = hashlib.sha256(canonical_json(files).encode()).hexdigest()
-    _edit(folder, lambda m: m.update(files=files, content_hash=content))
+    from cutpipe.core.artifacts import _content_hash
+
+    def lie(m: dict[str, Any]) -> None:  # a consistent one: the hash over the edited manifest
+        m.update(files=files)
+        m["content_hash"] = _content_hash(files, m if "content_hash_covers" in m else None)
+
+    _edit(folder, lie)
 
 
 def _set_array(folder: Path, name: str, value: float, index: Any) -> None:

@@ -13,7 +13,7 @@ import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
 
-from cutpipe.core.artifacts import canonical_json
+from cutpipe.core.artifacts import _content_hash
 from cutpipe.core.npz import npz_bytes
 
 
@@ -35,8 +35,9 @@ def rehash(folder: Path, **manifest_changes: Any) -> dict[str, Any]:
         for p in sorted(folder.iterdir())
         if p.suffix in (".npz", ".parquet")
     }
-    m.update(files=files, content_hash=hashlib.sha256(canonical_json(files).encode()).hexdigest())
+    m.update(files=files)
     m.update(manifest_changes)
+    m["content_hash"] = _content_hash(files, m if "content_hash_covers" in m else None)
     (folder / "manifest.json").write_text(json.dumps(m))
     return m
 
