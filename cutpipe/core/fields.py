@@ -1,9 +1,10 @@
 """One typed accessor for manifest fields: a missing or mistyped entry is one line, no KeyError.
 
-A manifest's ``report``, ``tables`` and ``inputs`` are not covered by the
-content hash (they describe the data, they are not the data), so a reused
-artifact's manifest may have been edited. Every command reads such fields
-through :func:`field`:
+A manifest's ``report``, ``params`` and ``inputs`` are covered by the content
+hash of a manifest cutpipe wrote (an edit is refused on opening), but not its
+``tables``, nor anything of another program's or an older cutpipe's manifest
+(no ``content_hash_covers``), which may hold any JSON. Every command reads such
+fields through :func:`field`:
 
     gaps = field(art.manifest, "report.wrench.gaps", int, art.path)
 """
