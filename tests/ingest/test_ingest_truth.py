@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import json
+
 import numpy as np
 import pyarrow as pa
 import pytest
@@ -118,5 +120,6 @@ def test_every_container_gives_the_same_tables(tmp_path):
             inputs={"recording": InputRef.of_file(rec)},
         )
         assert all(isinstance(t, pa.Table) for t in data.tables.values())
-        hashes[fmt] = art.content_hash
+        # the data files (the content hash also covers each container's own file hash)
+        hashes[fmt] = json.dumps(art.manifest["files"], sort_keys=True)
     assert len(set(hashes.values())) == 1, hashes

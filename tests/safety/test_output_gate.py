@@ -140,7 +140,11 @@ def test_a_config_of_5000_nested_brackets_is_one_line(cli, store, tmp_path):
     refused(cli("fit", _one(store, "skill"), "--out", tmp_path / "s", "--config", deep), "nested")
 
 
-def test_an_edited_report_of_a_reused_recording_is_one_line(cli, small_store, tmp_path):
+def test_an_edited_report_of_a_reused_recording_is_set_aside_and_recomputed(
+    cli, small_store, tmp_path
+):
+    """The report is inside the content hash: the edited folder is no artifact of its key,
+    kept aside as ``.damaged-*`` (never deleted, never read) and the recording ingested anew."""
     rec = small_store["calibration_recording"]
     root = tmp_path / "store"
     shutil.copytree(rec.path, root / rec.path.name)
@@ -149,7 +153,11 @@ def test_an_edited_report_of_a_reused_recording_is_one_line(cli, small_store, tm
     (root / rec.path.name / "manifest.json").write_text(json.dumps(m))
     source = Path(m["inputs"]["recording"]["path"])
     config = source.parent.parent / "cutpipe.toml"
-    refused(cli("ingest", source, "--out", root, "--config", config), "report.wrench", "'gaps'")
+    r = cli("ingest", source, "--out", root, "--config", config)
+    assert r.code == 0, (r.out, r.err)
+    assert len(list(root.glob(f".damaged-{rec.path.name}-*"))) == 1
+    fresh = json.loads((root / rec.path.name / "manifest.json").read_text())
+    assert isinstance(fresh["report"]["wrench"]["gaps"], int)
 
 
 def test_another_tools_manifest_does_not_make_a_folder_an_artifact(cli, store, tmp_path):
@@ -159,7 +167,9 @@ def test_another_tools_manifest_does_not_make_a_folder_an_artifact(cli, store, t
     assert cli("rollout", _one(store, "skill"), "--out", theirs / "cut.parquet").code == 0
 
 
-def test_an_edited_report_of_a_reused_calibration_is_one_line(cli, small_store, tmp_path):
+def test_an_edited_report_of_a_reused_calibration_is_set_aside_and_recomputed(
+    cli, small_store, tmp_path
+):
     cal, rec = small_store["calibration"], small_store["calibration_recording"]
     root = tmp_path / "store"
     for art in (cal, rec):
@@ -170,4 +180,7 @@ def test_an_edited_report_of_a_reused_calibration_is_one_line(cli, small_store, 
     rm = json.loads((rec.path / "manifest.json").read_text())
     config = Path(rm["inputs"]["recording"]["path"]).parent.parent / "cutpipe.toml"
     r = cli("calibrate", root / rec.path.name, "--out", root, "--config", config)
-    refused(r, "report.windows must be an object")
+    assert r.code == 0, (r.out, r.err)
+    assert len(list(root.glob(f".damaged-{cal.path.name}-*"))) == 1
+    fresh = json.loads((root / cal.path.name / "manifest.json").read_text())
+    assert isinstance(fresh["report"]["windows"], dict)

@@ -164,5 +164,6 @@ def test_the_default_fit_cuts_the_idle_head_at_the_onset_the_demos_tremor_gives(
     kept_arrays, kept = fit_vic(aligned, VicParams(seds_onset_s=0.0))
     for k in ("ds2_means", "ds1_means", "ds3_means"):
         np.testing.assert_array_equal(auto_arrays[k], set_arrays[k])
-    assert not np.allclose(auto_arrays["ds2_means"], kept_arrays["ds2_means"])
+    a, b = auto_arrays["ds2_means"], kept_arrays["ds2_means"]
+    assert a.shape != b.shape or not np.allclose(a, b)
     assert kept["seds_onset"] == {"onset_s": 0.0, "how": "set"}
