@@ -82,8 +82,8 @@ def _write_sets(out: Path, store: Path | None) -> dict[str, str]:
         data = ArtifactData(
             "aligned_set",
             tables={
+                **{t.name: art.table(t.name) for t in art.spec.tables if art.has_table(t.name)},
                 "aligned": pa.table(cols, schema=table.schema),
-                **({"paths": art.table("paths")} if art.has_table("paths") else {}),
             },
             report=art.report,
         )
@@ -170,6 +170,8 @@ def _compare(ref: Path, other: Path, name: str, twin: str | None = None) -> dict
 
     def diff(keys: list[str]) -> float:
         ks = [k for k in keys if k in a.files]
+        if any(a[k].shape != b[k].shape for k in ks):
+            return float("inf")  # other phases: other samples
         return max((float(np.max(np.abs(a[k] - b[k]))) for k in ks), default=float("nan"))
 
     flips = sum(
