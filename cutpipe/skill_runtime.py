@@ -28,7 +28,6 @@ SHAPES = {"x0": (3,), "x_goal": (3,), "q0_wxyz": (4,), "q_goal_wxyz": (4,), "tau
           "dt_s": (), "alpha_s": (), "dmp_stiffness": (), "dmp_damping": (), "dmp_widths": (-1,),
           "dmp_centers": (-1,), "dmp_weights_pos": (-1, 3), "dmp_weights_rot": (-1, 3),
           "ref_s": (-1,), "ref_wrench": (-1, 6)}  # fmt: skip  # what rollout needs; -1: any
-
 _CONJ = np.array([1.0, -1.0, -1.0, -1.0])  # q * _CONJ: the conjugate of a unit quaternion
 
 
@@ -66,8 +65,8 @@ def _verified(folder: Path, content_hash: str | None) -> dict[str, bytes]:
         raise SkillError(f"{folder}: manifest 'files' is not a skill's (skill.npz, vic.npz)")
     data = {n: b"" if (f := folder / n).is_symlink() or not f.is_file() else f.read_bytes()
             for n in sorted(files)}  # fmt: skip
-    ins = m.get("inputs") if isinstance(m.get("inputs"), dict) else {}
-    ins = {n: r.get("content_hash") if isinstance(r, dict) else r for n, r in ins.items()}
+    raw: dict[str, Any] = m["inputs"] if isinstance(m.get("inputs"), dict) else {}
+    ins = {n: r.get("content_hash") if isinstance(r, dict) else r for n, r in raw.items()}
     part = dict(files=files, inputs=ins, params=m.get("params", {}), report=m.get("report", {}))
     whole = sha256(json.dumps(part if m.get("content_hash_covers") else files, sort_keys=True,
                               separators=(",", ":")).encode()).hexdigest()  # fmt: skip
@@ -184,7 +183,8 @@ def desired_force(vic: dict[str, A], x: A, in_plane: bool = False) -> A:
 
 def approach_speed(vic: dict[str, A], force: A) -> A:
     """v_d (n,) m/s for forces (n, 3) N: eq. (9)."""
-    return gmr(*(vic[f"speed_gmr_{k}"] for k in ("priors", "means", "covariances")), force)[:, 0]
+    p, m, c = (vic[f"speed_gmr_{k}"] for k in ("priors", "means", "covariances"))
+    return gmr(p, m, c, force)[:, 0]
 
 
 def arm_damping_of(vic: dict[str, A], force: A) -> A:
