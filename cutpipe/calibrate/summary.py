@@ -8,6 +8,7 @@ import numpy as np
 
 from cutpipe.core.artifacts import Artifact
 from cutpipe.core.errors import ArtifactError
+from cutpipe.core.fields import optional_field
 
 __all__ = ["SUMMARY_KEYS", "summarize"]
 
@@ -60,8 +61,7 @@ def summarize(art: Artifact) -> dict[str, Any]:
         key = f"time_offset_s_cam{k}"
         if out[key] is None and f"T_world_cam{k}" in arrays:
             out[key] = 0.0
-    size = art.report.get("marker_size")
+    size = optional_field(art.manifest, "report.marker_size", object, art.path, None)
     out["marker_size"] = dict(size) if isinstance(size, dict) else None
-    residuals = dict(art.report.get("residuals", {}))
-    out["residuals"] = residuals
+    out["residuals"] = dict(optional_field(art.manifest, "report.residuals", dict, art.path, {}))
     return out

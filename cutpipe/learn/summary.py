@@ -6,6 +6,7 @@ from typing import Any
 
 from cutpipe.core.artifacts import Artifact
 from cutpipe.core.errors import ArtifactError
+from cutpipe.core.fields import field, optional_field
 from cutpipe.learn.names import QUALITY_SCALARS
 
 __all__ = ["SUMMARY_KEYS", "summarize"]
@@ -43,20 +44,24 @@ def summarize(art: Artifact) -> dict[str, Any]:
             f"{art.path / 'manifest.json'}: its report has no quality figures "
             "(a skill of another program?); refit it with cutpipe fit for them"
         )
-    q, dmp = report["quality"], report["dmp"]
-    out: dict[str, Any] = {k: q[k] for k in ("latent_dim", *QUALITY_SCALARS, "n_components")}
+    m, where = art.manifest, art.path
+
+    def one(dotted: str) -> Any:  # a figure of the report: a number (or null) or a list
+        value = field(m, f"report.{dotted}", object, where)
+        if not isinstance(value, int | float | list | str | type(None)) or isinstance(value, bool):
+            raise ArtifactError(f"{where}/manifest.json: report.{dotted} is no figure (edited?)")
+        return value
+
+    scalars = ("latent_dim", *QUALITY_SCALARS)
+    out: dict[str, Any] = {k: one(f"quality.{k}") for k in (*scalars, "n_components")}
     # Skills fitted before the GMM method was selectable were all K = 10 k-means + EM.
-    gmm = report.get("gmm", {})
-    out["gmm_method"] = gmm.get("method", "kmeans_em")
-    out["components_rule"] = gmm.get("components", 10)
+    out["gmm_method"] = optional_field(m, "report.gmm.method", str, where, "kmeans_em")
+    out["components_rule"] = optional_field(m, "report.gmm.components", object, where, 10)
     out.update(
-        n_basis=dmp["n_basis"],
-        tau_s=dmp["tau_s"],
-        rollout_rmse_m=dmp["rollout_rmse_m"],
-        rollout_rmse_rad=dmp["rollout_rmse_rad"],
-        goal_error_m=dmp["goal_error_m"],
+        {k: one(f"dmp.{k}") for k in ("n_basis", "tau_s", "rollout_rmse_m", "rollout_rmse_rad")}
     )
-    out["quality_1d"] = {k: report["quality_1d"][k] for k in ("latent_dim", *QUALITY_SCALARS)}
-    out["constant_features"] = q["constant_features"]
-    out["warnings"] = report.get("warnings", [])
+    out["goal_error_m"] = one("dmp.goal_error_m")
+    out["quality_1d"] = {k: one(f"quality_1d.{k}") for k in scalars}
+    out["constant_features"] = field(m, "report.quality.constant_features", list, where)
+    out["warnings"] = optional_field(m, "report.warnings", list, where, [])
     return out

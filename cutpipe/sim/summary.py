@@ -8,6 +8,7 @@ import numpy as np
 
 from cutpipe.core.artifacts import Artifact
 from cutpipe.core.errors import ArtifactError
+from cutpipe.core.fields import field, optional_field
 from cutpipe.sim.names import AXES
 from cutpipe.sim.vic_tables import fig12, table1, table2, table3
 
@@ -62,7 +63,7 @@ def block_cut_pct(art: Artifact) -> dict[tuple[str, float], float]:
     :mod:`cutpipe.sim.metrics`); the share is over every bin of the block.
     Empty for an artifact without a kerf table or its parameters.
     """
-    p = art.manifest.get("params", {}).get("simulate", {})
+    p = optional_field(art.manifest, "params.simulate", dict, art.path, {})
     if not art.has_table("kerf") or not {"tissue_size_m", "tissue_yield_m"} <= set(p):
         return {}
     through = (
@@ -95,7 +96,7 @@ def vic_summary(art: Artifact) -> dict[str, Any] | None:
     if not art.has_table("vic_runs"):
         return None
     rows = art.table("vic_runs").to_pylist()
-    rep = art.report.get("vic", {}) if isinstance(art.report, dict) else {}
+    rep = optional_field(art.manifest, "report.vic", dict, art.path, {})
     timing = art.manifest.get("timing")
     wall = timing.get("vic_wall_s") if isinstance(timing, dict) else None
     return {
@@ -151,11 +152,15 @@ def summarize(art: Artifact) -> dict[str, Any]:
         peaks[c] = [r["peak_contact_force_n"] for r in rows]
         growth[c] = _growth([r["offset_m"] for r in rows], peaks[c])
     return {
-        "robot": rep["robot"],
-        "rate_hz": rep["rate_hz"],
-        "plate_z0_m": rep["plate_z0_m"],
-        "plate_stiffness_max_n_m": rep["plate_stiffness_max_n_m"],
-        "admittance_update": rep.get("admittance_update", "explicit"),
+        "robot": field(art.manifest, "report.robot", str, art.path),
+        "rate_hz": field(art.manifest, "report.rate_hz", float, art.path),
+        "plate_z0_m": field(art.manifest, "report.plate_z0_m", float, art.path),
+        "plate_stiffness_max_n_m": field(
+            art.manifest, "report.plate_stiffness_max_n_m", float, art.path
+        ),
+        "admittance_update": optional_field(
+            art.manifest, "report.admittance_update", str, art.path, "explicit"
+        ),
         "plate_stiffness_max_explicit_n_m": rep.get(
             "plate_stiffness_max_explicit_n_m", rep["plate_stiffness_max_n_m"]
         ),
@@ -171,6 +176,6 @@ def summarize(art: Artifact) -> dict[str, Any]:
         "table2": table2,
         "peak_force_n": peaks,
         "peak_force_growth_n_per_m": growth,
-        "warnings": rep.get("warnings", []),
+        "warnings": optional_field(art.manifest, "report.warnings", list, art.path, []),
         "vic": vic_summary(art),
     }

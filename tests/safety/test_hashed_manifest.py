@@ -101,3 +101,41 @@ def test_the_skill_fields_simulate_reads_are_hashed(vic_skill7, tmp_path, field)
     _edit(folder, field, {"edited": True})
     with pytest.raises(ArtifactError, match="content_hash does not match"):
         open_artifact(folder)
+
+
+def _as_foreign(folder: Path, edit: tuple[str, ...], value: Any) -> None:
+    """The manifest of another program (no content_hash_covers, the files' hash alone) with
+    one report field of the wrong type: read (not refused by the hash), so the typed reads
+    must say what is wrong in one line."""
+    import hashlib
+
+    m = json.loads((folder / "manifest.json").read_text())
+    del m["content_hash_covers"]
+    m["content_hash"] = hashlib.sha256(
+        json.dumps(m["files"], sort_keys=True, separators=(",", ":")).encode()
+    ).hexdigest()
+    node = m
+    for key in edit[:-1]:
+        node = node[key]
+    node[edit[-1]] = value
+    (folder / "manifest.json").write_text(json.dumps(m))
+
+
+@pytest.mark.parametrize(
+    ("field", "value", "name"),
+    [
+        (("report", "dmp", "tau_s"), {"a": 1}, "report.dmp.tau_s"),
+        (("report", "quality"), "high", "report.quality"),
+        (("report", "warnings"), 3, "report.warnings"),
+    ],
+)
+def test_a_foreign_skills_mistyped_report_is_one_line_in_its_summary(
+    vic_skill7, tmp_path, field, value, name
+) -> None:
+    from cutpipe.learn.summary import summarize
+
+    folder = tmp_path / vic_skill7.path.name
+    shutil.copytree(vic_skill7.path, folder)
+    _as_foreign(folder, field, value)
+    with pytest.raises(ArtifactError, match=name.replace(".", r"\.")):
+        summarize(open_artifact(folder))
