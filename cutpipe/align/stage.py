@@ -32,6 +32,7 @@ from cutpipe.align.trim import active_span
 from cutpipe.align.wrench import compensated_wrench_flange, lowpass_wrench
 from cutpipe.core.artifacts import Artifact, ArtifactData
 from cutpipe.core.config import Config
+from cutpipe.core.fields import input_path, optional_field
 from cutpipe.core.frames import continuous_quat_signs, quat_from_matrix
 from cutpipe.vic.errors import VicError
 from cutpipe.vic.phases import PhaseParams, phases_table, segment_phases, warp_phases
@@ -51,8 +52,8 @@ GRAVITY_KEYS = ("force_bias", "torque_bias", "mass_kg", "com_sensor_m")
 
 def demo_name(recording: Artifact) -> str:
     """The name of a demo: the stem of the recording it was ingested from."""
-    src = recording.manifest.get("inputs", {}).get("recording", {}).get("path")
-    return Path(src).stem if isinstance(src, str) and src else recording.path.name
+    src = input_path(recording.manifest, "recording", recording.path)
+    return Path(src).stem if src else recording.path.name
 
 
 def _col(table: pa.Table, name: str) -> NDArray[Any]:
@@ -336,8 +337,11 @@ def align_set(demos: Sequence[Artifact], params: AlignParams) -> ArtifactData:
     """
     if not demos:
         raise AlignError("no demos to align")
-    names = [str(d.report.get("name", d.path.name)) for d in demos]
-    frames = {n: d.report.get("wrench_frame_id") for n, d in zip(names, demos, strict=True)}
+    names = [optional_field(d.manifest, "report.name", str, d.path, d.path.name) for d in demos]
+    frames = {
+        n: optional_field(d.manifest, "report.wrench_frame_id", object, d.path, None)
+        for n, d in zip(names, demos, strict=True)
+    }
     if len(set(frames.values())) > 1:
         raise AlignError(
             "demos have wrench in different frames: "

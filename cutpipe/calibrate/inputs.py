@@ -11,6 +11,7 @@ from numpy.typing import NDArray
 from cutpipe.calibrate.static import Observations
 from cutpipe.core.artifacts import Artifact
 from cutpipe.core.camera import CAMERAS, CameraModel
+from cutpipe.core.fields import input_path
 from cutpipe.core.frames import transform_from_pq
 
 __all__ = ["SessionData", "read_session", "source_name"]
@@ -57,9 +58,8 @@ class SessionData:
 
 def source_name(recording: Artifact) -> str:
     """The recording file an artifact was ingested from (for messages), else its folder."""
-    ref = recording.manifest.get("inputs", {}).get("recording", {})
-    path = ref.get("path") if isinstance(ref, dict) else None
-    return str(path) if path else str(recording.path)
+    path = input_path(recording.manifest, "recording", recording.path)
+    return path or str(recording.path)
 
 
 def _cols(table: pa.Table, names: tuple[str, ...]) -> Array:

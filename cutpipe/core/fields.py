@@ -17,7 +17,7 @@ from typing import Any, TypeVar
 
 from cutpipe.core.errors import ArtifactError
 
-__all__ = ["entries", "field", "optional_field"]
+__all__ = ["entries", "field", "input_path", "inputs", "optional_field"]
 
 T = TypeVar("T")
 _NAMES = {dict: "an object", list: "a list", str: "a string", int: "an integer", float: "a number"}
@@ -87,3 +87,16 @@ def optional_field(
             return default
         value = value[key]
     return field(doc, dotted, typ, where)
+
+
+def inputs(doc: Mapping[str, Any], where: Path | str) -> dict[str, dict[str, Any]]:
+    """The manifest's ``inputs`` (absent: empty), each an object; else ArtifactError."""
+    return entries(doc, "inputs", where)
+
+
+def input_path(doc: Mapping[str, Any], name: str, where: Path | str) -> str | None:
+    """``inputs.<name>.path`` when it is a non-empty string, else None; a mistyped entry on
+    the way is refused in one line."""
+    ref = inputs(doc, where).get(name)
+    path = ref.get("path") if ref is not None else None
+    return path if isinstance(path, str) and path else None

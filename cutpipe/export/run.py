@@ -23,6 +23,8 @@ import pyarrow.parquet as pq
 
 from cutpipe import __version__
 from cutpipe.core.artifacts import Artifact
+from cutpipe.core.fields import inputs as manifest_inputs
+from cutpipe.core.fields import optional_field
 from cutpipe.core.outdir import check_output_folder
 from cutpipe.core.tmpfiles import old_path, sweep_own_temporaries, temp_path
 from cutpipe.export import layout
@@ -166,15 +168,17 @@ def _write(
             stats[video_key(cam)] = histogram_stats(w.histograms[i], w.sampled[i])
         rows.append(row)
         ep_stats.append(stats)
+        rec_ins = (
+            manifest_inputs(src.recording.manifest, src.recording.path) if src.recording else {}
+        )
         ep_reports.append(
             {
                 "episode_index": i, "name": ep.name, "frames": ep.length,
                 "t0_ns": int(ep.t_ns[0]), "t_end_ns": int(ep.t_ns[-1]),
                 "demo": _ref(src.demo), "aligned_set": src.aligned_set,
                 "recording_artifact": _ref(src.recording),
-                "recording": src.recording.manifest.get("inputs", {}).get("recording")
-                if src.recording else None,
-                "calibration": src.demo.manifest.get("inputs", {}).get("calibration"),
+                "recording": rec_ins.get("recording") if src.recording else None,
+                "calibration": manifest_inputs(src.demo.manifest, src.demo.path).get("calibration"),
                 "images_read_from": str(src.container) if src.container and writers else None,
                 "cameras": cam_reports, "phases": phase_segments(ep.phase),
             }
@@ -264,7 +268,11 @@ def plan_export(inputs: Sequence[Path], out: Path, params: ExportParams) -> Expo
     check_out(out)
     sources = demo_sources(resolve_demos(inputs), params.videos)
     episodes = [
-        resample_demo(demo_table(s.demo), params.fps, str(s.demo.report.get("name", i)))
+        resample_demo(
+            demo_table(s.demo),
+            params.fps,
+            optional_field(s.demo.manifest, "report.name", str, s.demo.path, str(i)),
+        )
         for i, s in enumerate(sources)
     ]
     return ExportPlan(out, params, tuple(sources), tuple(episodes))

@@ -22,7 +22,7 @@ from numpy.typing import NDArray
 
 from cutpipe.core.artifacts import Artifact, hash_path, open_artifact
 from cutpipe.core.camera import CAMERAS, ImageJob
-from cutpipe.core.fields import entries
+from cutpipe.core.fields import entries, input_path, inputs, optional_field
 from cutpipe.core.fields import field as manifest_field
 from cutpipe.core.follow import find_input
 from cutpipe.export.errors import ExportError
@@ -59,7 +59,7 @@ class CameraImages:
 
 def _find(art: Artifact, name: str, kind: str) -> Artifact | None:
     """The input ``name`` of ``art``, verified (:func:`cutpipe.core.follow.find_input`)."""
-    if name not in art.manifest.get("inputs", {}):
+    if name not in inputs(art.manifest, art.path):
         return None
     return find_input(art, name, kind)
 
@@ -108,17 +108,17 @@ def demo_sources(
     """
     out = []
     for demo, via in demos:
-        name = demo.report.get("name", demo.path.name)
+        name = optional_field(demo.manifest, "report.name", str, demo.path, demo.path.name)
         rec = _find(demo, "recording", "recording")
         cal = _find(demo, "calibration", "calibration")
         container = None
         if rec is not None:
-            ref = rec.manifest.get("inputs", {}).get("recording", {})
+            ref = inputs(rec.manifest, rec.path).get("recording", {})
             container = _container(ref, rec.path, need_images, str(name))
         if need_images and container is None:
             holder = demo if rec is None else rec
             what = "its recording artifact" if rec is None else "the recording"
-            what += f" {holder.manifest.get('inputs', {}).get('recording', {}).get('path')}"
+            what += f" {input_path(holder.manifest, 'recording', holder.path)}"
             raise ExportError(
                 f"demo {name} ({demo.path}): {what} is not found, so its camera images are not "
                 "either; run from the folder the demos were ingested in, or pass --no-videos"

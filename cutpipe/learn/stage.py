@@ -13,6 +13,7 @@ import numpy as np
 from cutpipe.core.artifacts import Artifact, ArtifactData
 from cutpipe.core.config import MAX_SAMPLES
 from cutpipe.core.errors import ConfigError
+from cutpipe.core.fields import inputs
 from cutpipe.core.frames import quat_angle
 from cutpipe.learn.demos import DemoSet, demo_set_from_table
 from cutpipe.learn.dmp import PhaseDMP, phase
@@ -29,8 +30,8 @@ __all__ = ["admittance_stiffness", "calibration_hash", "fit"]
 
 def calibration_hash(aligned: Artifact) -> str | None:
     """The calibration content hash the aligned set's manifest names, if any."""
-    ref = aligned.manifest.get("inputs", {}).get("calibration")
-    if isinstance(ref, dict) and isinstance(ref.get("content_hash"), str):
+    ref = inputs(aligned.manifest, aligned.path).get("calibration")
+    if ref is not None and isinstance(ref.get("content_hash"), str):
         return str(ref["content_hash"])
     return None
 

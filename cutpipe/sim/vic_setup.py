@@ -9,6 +9,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from cutpipe.core.artifacts import Artifact
+from cutpipe.core.fields import entries
 from cutpipe.sim.contact import ContactModel, TissueBox
 from cutpipe.sim.errors import SimulationError
 from cutpipe.sim.params import SimParams
@@ -68,7 +69,7 @@ def skill_cut_s(skill: Artifact, ref: Reference) -> float:
     """The skill's own cut phase, s: the mean phase-2 length of its demos (the fit report's
     ``vic.phases``, samples on the common axis, as long as the reference), or
     :data:`CUT_S_DEFAULT` when the report has no phases."""
-    phases = (skill.report.get("vic") or {}).get("phases") or {}
+    phases = entries(skill.manifest, "report.vic.phases", skill.path)
     if not phases:
         return CUT_S_DEFAULT
     dt = [(ref.t[-1] - ref.t[0]) / max(int(p["n"]) - 1, 1) for p in phases.values()]

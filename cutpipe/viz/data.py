@@ -17,6 +17,7 @@ import pyarrow as pa
 from numpy.typing import NDArray
 
 from cutpipe.core.artifacts import Artifact
+from cutpipe.core.fields import input_path, optional_field
 from cutpipe.core.frames import invert_transform, transform_from_pq
 
 __all__ = [
@@ -196,7 +197,7 @@ def demo_track(art: Artifact) -> DemoTrack:
             sel = cp.filter(pa.array(cams == cam))
             tc = (sel.column("t_ns").to_numpy() - t_ns0).astype(np.float64) * 1e-9 + t_off
             cameras[str(cam)] = (tc, _cols(sel, POS), _cols(sel, QUAT))
-    name = str(art.report.get("name", art.path.name))
+    name = optional_field(art.manifest, "report.name", str, art.path, art.path.name)
     return DemoTrack(
         name=name,
         t=t,
@@ -216,7 +217,6 @@ def input_artifact(art: Artifact, name: str, kind: str) -> Artifact | None:
     """
     from cutpipe.core.follow import find_input
 
-    ref = art.manifest.get("inputs", {}).get(name)
-    if not isinstance(ref, dict) or not ref.get("path"):
+    if input_path(art.manifest, name, art.path) is None:
         return None
     return find_input(art, name, kind)

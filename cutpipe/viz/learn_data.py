@@ -8,6 +8,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from cutpipe.core.artifacts import Artifact
+from cutpipe.core.fields import inputs, optional_field
 from cutpipe.core.frames import quat_conj, quat_mul, rotvec_from_quat
 from cutpipe.learn.demos import DemoSet, demo_set_from_table
 from cutpipe.learn.gmr import gmr_predict
@@ -66,7 +67,7 @@ def aligned_data(art: Artifact) -> AlignedData:
     """Before and after DTW; 'before' comes from the demo artifacts the set names as inputs."""
     after = Curves.of_set(demo_set_from_table(art.table("aligned"), str(art.path)))
     before_items = []
-    for name in sorted(art.manifest.get("inputs", {})):
+    for name in sorted(inputs(art.manifest, art.path)):
         found = input_artifact(art, name, "demo")
         if found is not None:
             before_items.append(demo_track(found))
@@ -86,7 +87,8 @@ def aligned_data(art: Artifact) -> AlignedData:
         ij = np.column_stack([p.column("i").to_numpy(), p.column("j").to_numpy()]).astype(np.int64)
         for n in sorted(set(names.tolist())):
             paths[str(n)] = ij[names == n]
-    return AlignedData(str(art.report.get("reference", "")), after, before, paths)
+    reference = optional_field(art.manifest, "report.reference", str, art.path, "")
+    return AlignedData(reference, after, before, paths)
 
 
 def gmm_ellipses(means: Array, covariances: Array, n_std: float = 2.0, n: int = 65) -> Array:
