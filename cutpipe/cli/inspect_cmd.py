@@ -12,12 +12,16 @@ import typer
 
 from cutpipe.cli.common import JsonOpt
 from cutpipe.core.errors import ArtifactError
+from cutpipe.core.fields import entries, field
 
 if TYPE_CHECKING:
     from cutpipe.core.artifacts import Artifact
 
 #: The manifest's file name (cutpipe.core.artifacts.MANIFEST; not imported: pyarrow).
 MANIFEST = "manifest.json"
+
+#: The recording report's wrench figures that inspect prints.
+WRENCH_KEYS = ("samples", "rate_hz", "gaps", "frame_id")
 
 
 def _recording_summary(path: Path) -> dict[str, Any]:
@@ -147,14 +151,15 @@ def inspect(
         typer.echo(f"  input {name}: {ref.get('path', '')} ({ref['content_hash'][:16]})")
     for name, rows in summary["tables"].items():
         typer.echo(f"  table {name}: {rows} rows")
-    report = summary["report"]
-    for cam, c in report.get("cameras", {}).items():
-        rate = c["detected"] / c["images"] if c["images"] else 0.0
-        typer.echo(f"  {cam}: marker detected in {c['detected']}/{c['images']} ({rate:.0%})")
+    report, where = summary["report"], summary["path"]
+    for cam, c in entries(summary, "report.cameras", where).items():
+        det, n = (field(c, k, int, f"{where} report.cameras.{cam}") for k in ("detected", "images"))
+        typer.echo(f"  {cam}: marker detected in {det}/{n} ({det / n if n else 0.0:.0%})")
     if "wrench" in report:
-        w = report["wrench"]
+        w = {k: field(summary, f"report.wrench.{k}", object, where) for k in WRENCH_KEYS}
+        rate = field(summary, "report.wrench.rate_hz", float, where)
         typer.echo(
-            f"  wrench: {w['samples']} samples at {w['rate_hz']:.1f} Hz, {w['gaps']} gaps, "
+            f"  wrench: {w['samples']} samples at {rate:.1f} Hz, {w['gaps']} gaps, "
             f"frame {w['frame_id']!r}"
         )
     for key in figures:
