@@ -88,7 +88,7 @@ def test_align_set_refuses_different_wrench_frames(setup) -> None:  # type: igno
 
     from cutpipe.align import AlignParams, align_set
 
-    fake = [SimpleNamespace(report={"name": n, "wrench_frame_id": f}, path=Path(n))
+    fake = [SimpleNamespace(manifest={"report": {"name": n, "wrench_frame_id": f}}, path=Path(n))
             for n, f in (("a", "ft_sensor"), ("b", "sensor_link"))]  # fmt: skip
     with pytest.raises(AlignError, match="different frames: a: ft_sensor, b: sensor_link"):
         align_set(fake, AlignParams())  # type: ignore[arg-type]

@@ -14,6 +14,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -250,10 +252,11 @@ def test_the_mid_cut_push_comes_at_a_share_of_the_skills_own_cut(sim) -> None:
     # the skill's own cut: its demos' mean phase 2 on the common axis (8 s over 401 samples)
     phases = {"a": {"cut_start": 100, "cut_end": 200, "n": 401}}
     phases["b"] = {"cut_start": 120, "cut_end": 260, "n": 401}
-    skill = SimpleNamespace(report={"vic": {"phases": phases}})
+    skill = SimpleNamespace(manifest={"report": {"vic": {"phases": phases}}}, path=Path("s"))
     ref = SimpleNamespace(t=np.linspace(0.0, 8.0, 801))
     assert skill_cut_s(skill, ref) == pytest.approx(120 * 0.02)  # type: ignore[arg-type]
-    assert skill_cut_s(SimpleNamespace(report={}), ref) == CUT_S_DEFAULT  # type: ignore[arg-type]
+    bare = SimpleNamespace(manifest={"report": {}}, path=Path("s"))
+    assert skill_cut_s(bare, ref) == CUT_S_DEFAULT  # type: ignore[arg-type]
     assert sim.cut_s > 0.5
     up = np.array([0.0, 0.0, 25.0])
     starts = []
