@@ -167,9 +167,14 @@ def _closure(entries: tuple[str, ...], root: Path) -> tuple[list[str], set[str]]
     return sorted(seen), others
 
 
+def _entries(kind: str) -> tuple[str, ...]:
+    """The entry modules of ``kind``; an unknown kind: every kind's."""
+    return KIND_ENTRY.get(kind, tuple(sorted({*sum(KIND_ENTRY.values(), ())})))
+
+
 def code_modules(kind: str, root: Path = _ROOT) -> list[str]:
     """The cutpipe modules whose source enters ``kind``'s fingerprint (sorted names)."""
-    return _closure(KIND_ENTRY.get(kind, tuple(sorted({*sum(KIND_ENTRY.values(), ())}))), root)[0]
+    return _closure(_entries(kind), root)[0]
 
 
 @functools.cache
@@ -227,7 +232,7 @@ def _files(modules: list[str], root: Path) -> list[Path]:
 
 @functools.cache
 def _fingerprint(kind: str, root: Path) -> tuple[tuple[str, str], ...]:
-    entries = KIND_ENTRY.get(kind, tuple(sorted({*sum(KIND_ENTRY.values(), ())})))
+    entries = _entries(kind)
     modules, others = _closure(entries, root)
     h = hashlib.sha256()
     for f in _files(modules, root):

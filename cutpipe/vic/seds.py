@@ -94,6 +94,30 @@ def seds_velocity(priors: Array, means: Array, covariances: Array, xi: Array) ->
     return out
 
 
+def _bands(r: Array, k: int) -> NDArray[np.intp]:
+    """The band (0..k-1) of each sample: k bands of equal count along ``r``, the distance
+    to the attractor (an EM start with the components in order along the motion)."""
+    out: NDArray[np.intp] = np.minimum(
+        (np.argsort(np.argsort(r, kind="stable")) * k) // len(r), k - 1
+    )
+    return out
+
+
+def _joint(mu_x: Array, s_x: Array, A: Array, S: Array) -> tuple[Array, Array]:
+    """The joint means (K, 2d) and covariances (K, 2d, 2d) over ``[ξ, ξ̇]`` of gates
+    ``(μ_ξ, Σ_ξ)``, gains ``A`` and velocity residual covariances ``S``: ``μ_ξ̇ = A μ_ξ``
+    (``b = 0``) and ``Σ = [[Σ_ξ, Σ_ξ Aᵀ], [A Σ_ξ, A Σ_ξ Aᵀ + S]]``."""
+    s_vx = A @ s_x
+    sigma = np.concatenate(
+        [
+            np.concatenate([s_x, np.transpose(s_vx, (0, 2, 1))], axis=2),
+            np.concatenate([s_vx, s_vx @ np.transpose(A, (0, 2, 1)) + S], axis=2),
+        ],
+        axis=1,
+    )
+    return np.concatenate([mu_x, (A @ mu_x[..., None])[..., 0]], axis=1), sigma
+
+
 class SedsVelocity:
     """``f(ξ)`` of a SEDS model with its gains and gate factors computed once: what
     :func:`seds_velocity` gives (to rounding), for the many small calls of a rollout."""
@@ -240,15 +264,7 @@ class SEDS:
         eye = self.reg_covar * np.eye(d)
         s_x = Lx @ np.transpose(Lx, (0, 2, 1)) + eye
         S = Ls @ np.transpose(Ls, (0, 2, 1)) + eye
-        s_vx = A @ s_x
-        sigma = np.concatenate(
-            [
-                np.concatenate([s_x, np.transpose(s_vx, (0, 2, 1))], axis=2),
-                np.concatenate([s_vx, s_vx @ np.transpose(A, (0, 2, 1)) + S], axis=2),
-            ],
-            axis=1,
-        )
-        mu = np.concatenate([mu_x, (A @ mu_x[..., None])[..., 0]], axis=1)
+        mu, sigma = _joint(mu_x, s_x, A, S)
         pi = np.exp(log_pi - _lse(log_pi, 0))
         return pi, mu, sigma, A
 
@@ -257,11 +273,7 @@ class SEDS:
         if along_path:
             # EM started from K bands of equal count in the distance to the attractor:
             # the components lie in order along the motion, where their gains can differ
-            r = np.linalg.norm(data[:, :d], axis=1)
-            band = np.minimum(
-                (np.argsort(np.argsort(r, kind="stable")) * self.n_components) // len(r),
-                self.n_components - 1,
-            )
+            band = _bands(np.linalg.norm(data[:, :d], axis=1), self.n_components)
             means_init = np.array([data[band == k].mean(axis=0) for k in range(self.n_components)])
         gmm = GaussianMixture(
             self.n_components,
@@ -505,10 +517,9 @@ class SEDS:
 
     def _fit_convex(self, x: Array, v: Array, scale: float, name: str) -> SEDS:
         """The ``"convex"`` fit on scaled samples (see the class)."""
-        K, (n, d) = self.n_components, x.shape
+        K, d = self.n_components, x.shape[1]
         with threadpool_limits(limits=1):
-            r = np.linalg.norm(x, axis=1)
-            band = np.minimum((np.argsort(np.argsort(r, kind="stable")) * K) // n, K - 1)
+            band = _bands(np.linalg.norm(x, axis=1), K)
             gmm = GaussianMixture(
                 K,
                 covariance_type="full",
@@ -530,16 +541,9 @@ class SEDS:
         S = np.einsum("kn,ni,nj->kij", h, res, res) / np.maximum(h.sum(axis=1), 1e-12)[
             :, None, None
         ] + 1e-4 * np.eye(d)
-        s_vx = A @ s_x
-        sigma = np.concatenate(
-            [
-                np.concatenate([s_x, np.transpose(s_vx, (0, 2, 1))], axis=2),
-                np.concatenate([s_vx, s_vx @ np.transpose(A, (0, 2, 1)) + S], axis=2),
-            ],
-            axis=1,
-        )
+        mu, sigma = _joint(mu_x, s_x, A, S)
         self.priors_ = pi
-        self.means_ = np.concatenate([mu_x, (A @ mu_x[..., None])[..., 0]], axis=1) * scale
+        self.means_ = mu * scale
         self.covariances_ = sigma * scale**2
         self.A_ = A
         self.objective_ = float(0.5 * np.mean(np.sum(res**2, axis=1)))
